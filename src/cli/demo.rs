@@ -1,0 +1,14 @@
+//! `nosecap demo`.
+
+/// Arguments of `nosecap demo`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Arguments not yet defined.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    pub rest: Vec<String>,
+}
+
+/// Run `nosecap demo`.
+pub fn run(_args: Args) -> anyhow::Result<u8> {
+    anyhow::bail!("nosecap demo is not available yet")
+}

@@ -1,0 +1,14 @@
+//! `nosecap node`.
+
+/// Arguments of `nosecap node`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Arguments not yet defined.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    pub rest: Vec<String>,
+}
+
+/// Run `nosecap node`.
+pub fn run(_args: Args) -> anyhow::Result<u8> {
+    anyhow::bail!("nosecap node is not available yet")
+}

@@ -1,0 +1,275 @@
+//! Proximity aerodynamics of the nose cap (seed section II.C, Reference 3).
+//!
+//! CN, CA and CM are tabulated against angle of attack (0..180 deg) with the separation ratio
+//! dX/D as parameter. Interpolation is linear in alpha (subroutine TBL) and linear between the
+//! two bracketing dX/D curves (listing: `XCM = ((XCHK-XCHK1)/(XCHK1-XCHK2))*(XCM1-XCM2)+XCM1`).
+//! In free flight (the sled test, no afterbody) only the largest-ratio curve is used.
+//! Negative alpha uses the axisymmetric extension: CN and CM odd, CA even.
+
+use super::tables::{interpolate, locate, validate, Clamp};
+use super::ModelError;
+use serde::{Deserialize, Serialize};
+
+/// Whether the booster afterbody is present.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum AeroMode {
+    /// Near the booster: coefficients depend on alpha and dX/D (the seed's default).
+    #[default]
+    Proximity,
+    /// No afterbody (rocket-sled test): the dX/D = 1 curves only (listing line 146, XCHK = 1).
+    FreeFlight,
+}
+
+/// One coefficient curve at a fixed separation ratio.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Curve {
+    /// dX/D of this curve.
+    pub separation_ratio: f64,
+    /// Coefficient at each of the table's alpha breakpoints.
+    pub values: Vec<f64>,
+}
+
+/// A family of curves for one coefficient, sorted by ascending separation ratio.
+#[derive(Debug, Clone, PartialEq)]
+struct Family {
+    ratios: Vec<f64>,
+    curves: Vec<Vec<f64>>,
+}
+
+impl Family {
+    fn new(name: &str, alpha_len: usize, curves: &[Curve]) -> Result<Self, ModelError> {
+        if curves.is_empty() {
+            return Err(ModelError::InvalidTable {
+                table: name.to_string(),
+                rule: "needs at least one curve".into(),
+            });
+        }
+        let mut sorted: Vec<&Curve> = curves.iter().collect();
+        sorted.sort_by(|a, b| a.separation_ratio.total_cmp(&b.separation_ratio));
+        let ratios: Vec<f64> = sorted.iter().map(|c| c.separation_ratio).collect();
+        validate(&format!("{name} separation ratios"), &ratios, &ratios, true)?;
+        for c in &sorted {
+            let label = format!("{name} at dX/D = {}", c.separation_ratio);
+            if c.values.len() != alpha_len {
+                return Err(ModelError::InvalidTable {
+                    table: label,
+                    rule: format!(
+                        "has {} values but the alpha breakpoints are {alpha_len}: the lengths must be equal",
+                        c.values.len()
+                    ),
+                });
+            }
+            if let Some((i, v)) = c.values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(ModelError::InvalidTable {
+                    table: label,
+                    rule: format!("value {i} ({v}) is not finite"),
+                });
+            }
+        }
+        Ok(Self {
+            ratios,
+            curves: sorted.iter().map(|c| c.values.clone()).collect(),
+        })
+    }
+
+    /// Coefficient at a located alpha and a separation ratio.
+    #[inline]
+    fn eval(&self, ia: usize, fa: f64, ratio: Option<f64>) -> (f64, Clamp) {
+        let last = self.curves.len() - 1;
+        let Some(ratio) = ratio else {
+            return (interpolate(&self.curves[last], ia, fa), Clamp::None);
+        };
+        if last == 0 {
+            return (interpolate(&self.curves[0], ia, fa), Clamp::None);
+        }
+        let (ir, fr, clamp) = locate(&self.ratios, ratio);
+        let lo = interpolate(&self.curves[ir], ia, fa);
+        if fr == 0.0 {
+            return (lo, clamp);
+        }
+        let hi = interpolate(&self.curves[ir + 1], ia, fa);
+        (lo + fr * (hi - lo), clamp)
+    }
+}
+
+/// The aerodynamic data of a vehicle, as written in its data file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AeroData {
+    /// Angle-of-attack breakpoints, deg, ascending, within 0..=180.
+    pub alpha_deg: Vec<f64>,
+    /// CN curves.
+    pub normal_force: Vec<Curve>,
+    /// CA curves.
+    pub axial_force: Vec<Curve>,
+    /// CM curves (reference length: the reference diameter).
+    pub pitching_moment: Vec<Curve>,
+}
+
+/// Validated, ready-to-evaluate aerodynamic tables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AeroTables {
+    alpha_deg: Vec<f64>,
+    cn: Family,
+    ca: Family,
+    cm: Family,
+    data: AeroData,
+}
+
+/// The three coefficients at one point, and which inputs were clamped.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Coefficients {
+    /// Normal force coefficient CN.
+    pub cn: f64,
+    /// Axial force coefficient CA.
+    pub ca: f64,
+    /// Pitching moment coefficient CM (the seed's XCM).
+    pub cm: f64,
+    /// |alpha| fell outside the alpha breakpoints.
+    pub alpha_clamped: bool,
+    /// dX/D fell below the smallest curve's ratio (the cap behind its mated position).
+    pub ratio_below_table: bool,
+}
+
+impl AeroTables {
+    /// Validate the data: alpha ascending within [0, 180] deg, every curve the same length.
+    pub fn new(data: AeroData) -> Result<Self, ModelError> {
+        validate("aero alpha_deg", &data.alpha_deg, &data.alpha_deg, false)?;
+        let (first, last) = (data.alpha_deg[0], data.alpha_deg[data.alpha_deg.len() - 1]);
+        if first < 0.0 || last > 180.0 {
+            return Err(ModelError::InvalidTable {
+                table: "aero alpha_deg".into(),
+                rule: format!(
+                    "breakpoints span {first}..{last} deg but must lie within 0..180 deg \
+                     (negative angles come from the axisymmetric extension)"
+                ),
+            });
+        }
+        let n = data.alpha_deg.len();
+        Ok(Self {
+            cn: Family::new("aero normal_force", n, &data.normal_force)?,
+            ca: Family::new("aero axial_force", n, &data.axial_force)?,
+            cm: Family::new("aero pitching_moment", n, &data.pitching_moment)?,
+            alpha_deg: data.alpha_deg.clone(),
+            data,
+        })
+    }
+
+    /// The data these tables were built from.
+    pub fn data(&self) -> &AeroData {
+        &self.data
+    }
+
+    /// Coefficients at angle of attack `alpha_rad` (any sign, within +-pi) and separation ratio
+    /// `ratio` (dX/D), in the given mode.
+    #[inline]
+    pub fn coefficients(&self, alpha_rad: f64, ratio: f64, mode: AeroMode) -> Coefficients {
+        let alpha_deg = alpha_rad.to_degrees();
+        let sign = if alpha_deg < 0.0 { -1.0 } else { 1.0 };
+        let (ia, fa, alpha_clamp) = locate(&self.alpha_deg, alpha_deg.abs());
+        let ratio = match mode {
+            AeroMode::Proximity => Some(ratio),
+            AeroMode::FreeFlight => None,
+        };
+        let (cn, rc) = self.cn.eval(ia, fa, ratio);
+        let (ca, _) = self.ca.eval(ia, fa, ratio);
+        let (cm, _) = self.cm.eval(ia, fa, ratio);
+        Coefficients {
+            cn: sign * cn,
+            ca,
+            cm: sign * cm,
+            alpha_clamped: alpha_clamp != Clamp::None,
+            ratio_below_table: rc == Clamp::Below,
+        }
+    }
+
+    /// A copy with every coefficient scaled (dispersions): CN, CA, CM factors.
+    pub fn scaled(&self, cn: f64, ca: f64, cm: f64) -> Self {
+        let scale = |curves: &[Curve], k: f64| -> Vec<Curve> {
+            curves
+                .iter()
+                .map(|c| Curve {
+                    separation_ratio: c.separation_ratio,
+                    values: c.values.iter().map(|v| v * k).collect(),
+                })
+                .collect()
+        };
+        let data = AeroData {
+            alpha_deg: self.data.alpha_deg.clone(),
+            normal_force: scale(&self.data.normal_force, cn),
+            axial_force: scale(&self.data.axial_force, ca),
+            pitching_moment: scale(&self.data.pitching_moment, cm),
+        };
+        // Scaling keeps every validated property (lengths, ordering); finite factors keep values finite.
+        Self::new(data).unwrap_or_else(|_| self.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tables() -> AeroTables {
+        let alpha = vec![0.0, 90.0, 180.0];
+        AeroTables::new(AeroData {
+            alpha_deg: alpha,
+            normal_force: vec![
+                Curve {
+                    separation_ratio: 1.0,
+                    values: vec![0.0, 1.0, 0.0],
+                },
+                Curve {
+                    separation_ratio: 0.0,
+                    values: vec![0.0, 3.0, 0.0],
+                },
+            ],
+            axial_force: vec![Curve {
+                separation_ratio: 1.0,
+                values: vec![0.4, 0.0, -1.4],
+            }],
+            pitching_moment: vec![
+                Curve {
+                    separation_ratio: 0.0,
+                    values: vec![0.0, -0.2, 0.0],
+                },
+                Curve {
+                    separation_ratio: 1.0,
+                    values: vec![0.0, -0.1, 0.0],
+                },
+            ],
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn exact_at_breakpoints_linear_between_and_symmetric() {
+        let t = tables();
+        let c = t.coefficients(90f64.to_radians(), 0.0, AeroMode::Proximity);
+        assert!((c.cn - 3.0).abs() < 1e-12 && (c.cm + 0.2).abs() < 1e-12);
+        let c = t.coefficients(90f64.to_radians(), 0.25, AeroMode::Proximity);
+        assert!((c.cn - 2.5).abs() < 1e-12, "{}", c.cn);
+        let c = t.coefficients(45f64.to_radians(), 1.0, AeroMode::Proximity);
+        assert!((c.cn - 0.5).abs() < 1e-12 && (c.ca - 0.2).abs() < 1e-12);
+        let m = t.coefficients(-45f64.to_radians(), 1.0, AeroMode::Proximity);
+        assert_eq!((m.cn, m.ca, m.cm), (-c.cn, c.ca, -c.cm));
+        // Free flight: the dX/D = 1 curve whatever the ratio.
+        let f = t.coefficients(90f64.to_radians(), 0.0, AeroMode::FreeFlight);
+        assert!((f.cn - 1.0).abs() < 1e-12);
+        // Beyond the largest ratio: that curve, not counted; below the smallest: clamped, counted.
+        let a = t.coefficients(90f64.to_radians(), 7.0, AeroMode::Proximity);
+        assert!((a.cn - 1.0).abs() < 1e-12 && !a.ratio_below_table);
+        let b = t.coefficients(90f64.to_radians(), -0.5, AeroMode::Proximity);
+        assert!((b.cn - 3.0).abs() < 1e-12 && b.ratio_below_table);
+    }
+
+    #[test]
+    fn mismatched_curve_is_refused_with_its_name() {
+        let mut d = tables().data().clone();
+        d.normal_force[0].values.pop();
+        let e = AeroTables::new(d).unwrap_err().to_string();
+        assert!(
+            e.contains("normal_force at dX/D = 1") && e.contains("lengths must be equal"),
+            "{e}"
+        );
+    }
+}

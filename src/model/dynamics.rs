@@ -1,0 +1,343 @@
+//! State, initial conditions and the equations of motion of seed section II.B.
+//!
+//! Frames (the seed's): the inertial X1I axis is horizontal (forward), Z1I vertical, positive
+//! down. Body axes: X1 along the cap axis toward the nose, Z1 perpendicular. Attitude `theta`
+//! is nose-up positive from X1I. Positions X, Z are the cap CG relative to its mated position,
+//! in axes that move with the (non-rotating, constant-velocity) booster, parallel to X1I, Z1I.
+
+use super::aero::{AeroMode, Coefficients};
+use super::tables::{Clamp, Table1};
+use super::vehicle::Vehicle;
+use super::{require_finite, require_positive, require_range, ModelError};
+use nalgebra::{Rotation2, SVector, Vector2};
+
+/// The integrated state as a vector: `[X, Z, theta, theta_dot, U1, W1]` (m, m, rad, rad/s, m/s, m/s).
+pub type StateVector = SVector<f64, 6>;
+
+/// Index names into a [`StateVector`].
+pub mod idx {
+    pub const X: usize = 0;
+    pub const Z: usize = 1;
+    pub const THETA: usize = 2;
+    pub const THETA_DOT: usize = 3;
+    pub const U1: usize = 4;
+    pub const W1: usize = 5;
+}
+
+/// The cap's state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// Elapsed time since separation, s.
+    pub elapsed_s: f64,
+    /// `[X, Z, theta, theta_dot, U1, W1]`.
+    pub y: StateVector,
+}
+
+/// Conditions at the instant of separation (the seed's DCAP inputs, in SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conditions {
+    /// Angle of attack of the mated booster and cap, rad (ALPH).
+    pub angle_of_attack_rad: f64,
+    /// Dynamic pressure, Pa (DYNPR).
+    pub dynamic_pressure_pa: f64,
+    /// Flight-path angle, rad, climbing positive (GAMMA).
+    pub flight_path_angle_rad: f64,
+    /// Pitch rate, rad/s (THID).
+    pub pitch_rate_rad_s: f64,
+    /// Separation velocity increment along the cap axis, m/s (DV).
+    pub delta_v_mps: f64,
+    /// Air density, kg/m^3 (RHO).
+    pub air_density_kg_m3: f64,
+    /// Gravity, m/s^2 (G).
+    pub gravity_mps2: f64,
+}
+
+/// Largest dynamic pressure accepted, Pa (well above any SRB re-entry condition).
+pub const MAX_DYNAMIC_PRESSURE_PA: f64 = 1.0e6;
+/// Largest separation velocity increment accepted, m/s.
+pub const MAX_DELTA_V_MPS: f64 = 1.0e3;
+/// Largest pitch rate accepted, rad/s.
+pub const MAX_PITCH_RATE_RAD_S: f64 = 100.0;
+
+impl Conditions {
+    /// Check every field against its rule; the error names the field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let pi = std::f64::consts::PI;
+        require_range(
+            "angle_of_attack",
+            self.angle_of_attack_rad,
+            -pi,
+            pi,
+            "must lie within -pi..pi rad (-180..180 deg)",
+        )?;
+        require_range(
+            "dynamic_pressure",
+            self.dynamic_pressure_pa,
+            0.0,
+            MAX_DYNAMIC_PRESSURE_PA,
+            "must lie within 0..1e6 Pa",
+        )?;
+        require_range(
+            "flight_path_angle",
+            self.flight_path_angle_rad,
+            -pi / 2.0,
+            pi / 2.0,
+            "must lie within -pi/2..pi/2 rad (-90..90 deg)",
+        )?;
+        require_range(
+            "pitch_rate",
+            self.pitch_rate_rad_s,
+            -MAX_PITCH_RATE_RAD_S,
+            MAX_PITCH_RATE_RAD_S,
+            "must lie within -100..100 rad/s",
+        )?;
+        require_range(
+            "delta_v",
+            self.delta_v_mps,
+            0.0,
+            MAX_DELTA_V_MPS,
+            "must lie within 0..1000 m/s (the thrusters push the cap forward)",
+        )?;
+        require_positive("air_density", self.air_density_kg_m3)?;
+        require_range(
+            "air_density",
+            self.air_density_kg_m3,
+            0.0,
+            10.0,
+            "must lie within 0..10 kg/m^3",
+        )?;
+        require_finite("gravity", self.gravity_mps2)?;
+        require_range(
+            "gravity",
+            self.gravity_mps2,
+            0.0,
+            100.0,
+            "must lie within 0..100 m/s^2",
+        )?;
+        Ok(())
+    }
+
+    /// Free-stream speed, m/s: V = sqrt(2 DYNPR / RHO).
+    pub fn airspeed_mps(&self) -> f64 {
+        (2.0 * self.dynamic_pressure_pa / self.air_density_kg_m3).sqrt()
+    }
+}
+
+/// Forces, moments and coefficients at one state (the seed's Table 3 quantities, SI).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Forces {
+    /// Angle of attack, rad: atan2(W1, U1).
+    pub alpha_rad: f64,
+    /// Dynamic pressure times reference area, N (AA).
+    pub q_area_n: f64,
+    pub coefficients: Coefficients,
+    /// Normal force along Z1, N (FN = -AA CN).
+    pub normal_n: f64,
+    /// Axial force along X1, N (FA = -AA CA).
+    pub axial_n: f64,
+    /// Pressure force along X1, N (FP = -DPR AREA).
+    pub pressure_n: f64,
+    /// Aerodynamic moment, N m (XM1 = AA CM REFD).
+    pub aero_moment_nm: f64,
+    /// Total pitching moment about the CG, N m (the seed's MOMENT = theta_ddot XI).
+    pub moment_nm: f64,
+    /// Axial separation from the mated position along the booster axis, m.
+    pub axial_separation_m: f64,
+    /// Separation ratio dX/D used for the aerodynamics.
+    pub separation_ratio: f64,
+    /// The pressure table was clamped at this state.
+    pub pressure_clamped: bool,
+}
+
+/// What the legacy step holds fixed through its Runge-Kutta stages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Held {
+    pub separation_ratio: f64,
+    pub pressure_n: f64,
+    pub axial_separation_m: f64,
+    pub pressure_clamped: bool,
+}
+
+/// The right-hand side of the equations of motion for one separation.
+#[derive(Debug, Clone)]
+pub struct Dynamics<'a> {
+    pub vehicle: &'a Vehicle,
+    pub pressure: &'a Table1,
+    pub mode: AeroMode,
+    /// Aerodynamics on (off only for the analytic tests).
+    pub aero_on: bool,
+    pub density_kg_m3: f64,
+    pub gravity_mps2: f64,
+    /// Booster velocity in the inertial axes, m/s (U1B, W1B).
+    pub booster_velocity: Vector2<f64>,
+    /// Attitude at separation, rad (TH11).
+    pub theta0_rad: f64,
+}
+
+impl Dynamics<'_> {
+    /// Initial state exactly as the seed transforms the inputs (section II.B; listing 57-90):
+    /// theta0 = ALPH + GAMMA, V = sqrt(2 DYNPR/RHO), U1I = V cos GAMMA, W1I = -V sin GAMMA,
+    /// U1 = U1I cos theta0 - W1I sin theta0 + DV, W1 = U1I sin theta0 + W1I cos theta0.
+    pub fn initial_state(c: &Conditions) -> (State, Vector2<f64>, f64) {
+        let theta0 = c.angle_of_attack_rad + c.flight_path_angle_rad;
+        let v = c.airspeed_mps();
+        let booster = Vector2::new(
+            v * c.flight_path_angle_rad.cos(),
+            -v * c.flight_path_angle_rad.sin(),
+        );
+        let body = inertial_to_body(theta0) * booster;
+        let mut y = StateVector::zeros();
+        y[idx::THETA] = theta0;
+        y[idx::THETA_DOT] = c.pitch_rate_rad_s;
+        y[idx::U1] = body.x + c.delta_v_mps;
+        y[idx::W1] = body.y;
+        (State { elapsed_s: 0.0, y }, booster, theta0)
+    }
+
+    /// Axial separation along the mated cap axis, m: X cos theta0 - Z sin theta0.
+    #[inline]
+    pub fn axial_separation_m(&self, y: &StateVector) -> f64 {
+        y[idx::X] * self.theta0_rad.cos() - y[idx::Z] * self.theta0_rad.sin()
+    }
+
+    /// The quantities the legacy step holds: dX/D and FP at the state's position.
+    #[inline]
+    pub fn held(&self, y: &StateVector) -> Held {
+        let axial = self.axial_separation_m(y);
+        let (dpr, clamp) = self.pressure.eval(axial);
+        Held {
+            separation_ratio: axial / self.vehicle.data.geometry.reference_diameter_m,
+            pressure_n: -dpr * self.vehicle.data.geometry.reference_area_m2,
+            axial_separation_m: axial,
+            pressure_clamped: clamp != Clamp::None,
+        }
+    }
+
+    /// Forces at a state, with dX/D and FP either from its position or held.
+    #[inline]
+    pub fn forces(&self, y: &StateVector, held: Option<&Held>) -> Forces {
+        let own;
+        let h = match held {
+            Some(h) => h,
+            None => {
+                own = self.held(y);
+                &own
+            }
+        };
+        let (u1, w1) = (y[idx::U1], y[idx::W1]);
+        let alpha = w1.atan2(u1);
+        let g = &self.vehicle.data.geometry;
+        let (q_area, coefficients) = if self.aero_on {
+            (
+                0.5 * self.density_kg_m3 * (u1 * u1 + w1 * w1) * g.reference_area_m2,
+                self.vehicle
+                    .aero
+                    .coefficients(alpha, h.separation_ratio, self.mode),
+            )
+        } else {
+            (0.0, Coefficients::default())
+        };
+        let normal = -q_area * coefficients.cn;
+        let axial = -q_area * coefficients.ca;
+        let aero_moment = q_area * coefficients.cm * g.reference_diameter_m;
+        let moment = self.vehicle.c1p_m() * normal + aero_moment;
+        Forces {
+            alpha_rad: alpha,
+            q_area_n: q_area,
+            coefficients,
+            normal_n: normal,
+            axial_n: axial,
+            pressure_n: if self.aero_on { h.pressure_n } else { 0.0 },
+            aero_moment_nm: aero_moment,
+            moment_nm: moment,
+            axial_separation_m: h.axial_separation_m,
+            separation_ratio: h.separation_ratio,
+            pressure_clamped: h.pressure_clamped,
+        }
+    }
+
+    /// Time derivative of the state (section II.B):
+    /// U1' = -W1 theta' - G sin theta + (FA + FP)/m,  W1' = U1 theta' + G cos theta + FN/m,
+    /// theta'' = (C1P FN + XM1)/XI,  X' = U1I - U1B,  Z' = W1I - W1B.
+    #[inline]
+    pub fn derivative(&self, y: &StateVector, held: Option<&Held>) -> StateVector {
+        let f = self.forces(y, held);
+        self.derivative_with(y, &f)
+    }
+
+    /// The derivative given precomputed forces.
+    #[inline]
+    pub fn derivative_with(&self, y: &StateVector, f: &Forces) -> StateVector {
+        let m = self.vehicle.mass_kg();
+        let (theta, theta_dot) = (y[idx::THETA], y[idx::THETA_DOT]);
+        let (u1, w1) = (y[idx::U1], y[idx::W1]);
+        let (s, c) = theta.sin_cos();
+        let g = self.gravity_mps2;
+        let rel = self.relative_velocity(y);
+        let mut d = StateVector::zeros();
+        d[idx::X] = rel.x;
+        d[idx::Z] = rel.y;
+        d[idx::THETA] = theta_dot;
+        d[idx::THETA_DOT] = f.moment_nm / self.vehicle.inertia_kg_m2();
+        d[idx::U1] = -w1 * theta_dot - g * s + (f.axial_n + f.pressure_n) / m;
+        d[idx::W1] = u1 * theta_dot + g * c + f.normal_n / m;
+        d
+    }
+
+    /// Cap CG velocity in the inertial axes, m/s (U1I, W1I).
+    #[inline]
+    pub fn inertial_velocity(&self, y: &StateVector) -> Vector2<f64> {
+        body_to_inertial(y[idx::THETA]) * Vector2::new(y[idx::U1], y[idx::W1])
+    }
+
+    /// Cap CG velocity relative to the booster, m/s (U, W).
+    #[inline]
+    pub fn relative_velocity(&self, y: &StateVector) -> Vector2<f64> {
+        self.inertial_velocity(y) - self.booster_velocity
+    }
+}
+
+/// Body -> inertial: U1I = U1 cos theta + W1 sin theta, W1I = -U1 sin theta + W1 cos theta.
+/// (A rotation by -theta in the X-Z plane, Z down.)
+#[inline]
+pub fn body_to_inertial(theta: f64) -> Rotation2<f64> {
+    Rotation2::new(-theta)
+}
+
+/// Inertial -> body, the inverse of [`body_to_inertial`].
+#[inline]
+pub fn inertial_to_body(theta: f64) -> Rotation2<f64> {
+    Rotation2::new(theta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotations_match_the_seed_formulas() {
+        let (u1, w1, th) = (3.0, -2.0, 0.7f64);
+        let v = body_to_inertial(th) * Vector2::new(u1, w1);
+        assert!((v.x - (u1 * th.cos() + w1 * th.sin())).abs() < 1e-14);
+        assert!((v.y - (-u1 * th.sin() + w1 * th.cos())).abs() < 1e-14);
+    }
+
+    #[test]
+    fn initial_state_has_the_input_angle_of_attack() {
+        let c = Conditions {
+            angle_of_attack_rad: 0.3,
+            dynamic_pressure_pa: 9576.0,
+            flight_path_angle_rad: -0.2,
+            pitch_rate_rad_s: 0.1,
+            delta_v_mps: 0.0,
+            air_density_kg_m3: 1.2,
+            gravity_mps2: 9.8,
+        };
+        let (s, booster, theta0) = Dynamics::initial_state(&c);
+        assert!((theta0 - 0.1).abs() < 1e-15);
+        assert!((s.y[idx::W1].atan2(s.y[idx::U1]) - 0.3).abs() < 1e-12);
+        assert!((booster.norm() - c.airspeed_mps()).abs() < 1e-9);
+        // Flight-path angle climbing positive: W1I = -V sin gamma > 0 for a descent.
+        assert!(booster.y > 0.0);
+    }
+}

@@ -1,0 +1,120 @@
+//! Integrators behind one interface. A Runge-Kutta method is data (a Butcher tableau) behind one
+//! step loop; `rk4` and `legacy` differ only in what they integrate with it.
+
+use super::dynamics::{idx, Dynamics, Held, StateVector};
+use serde::{Deserialize, Serialize};
+
+/// Which integrator advances the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Classical RK4 on the full state, positions included (the default).
+    #[default]
+    Rk4,
+    /// The original program's step (subroutine RUNGE as NOSECAP calls it): dX/D and FP held from
+    /// the start of the step, RK4 on theta, theta_dot, W1, U1, then X, Z advanced by Euler with
+    /// the end-of-step velocity.
+    Legacy,
+}
+
+impl Integrator {
+    /// The name used on the command line and in parameters.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Rk4 => "rk4",
+            Integrator::Legacy => "legacy",
+        }
+    }
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "rk4" => Ok(Integrator::Rk4),
+            "legacy" => Ok(Integrator::Legacy),
+            other => Err(format!(
+                "unknown integrator '{other}': expected 'rk4' or 'legacy'"
+            )),
+        }
+    }
+}
+
+/// An explicit Runge-Kutta method with `S` stages.
+#[derive(Debug, Clone, Copy)]
+pub struct ButcherTableau<const S: usize> {
+    /// Stage coefficients (strictly lower triangular).
+    pub a: [[f64; S]; S],
+    /// Weights.
+    pub b: [f64; S],
+}
+
+/// The classical fourth-order method (stages at t, t+h/2, t+h/2, t+h), as in subroutine RUNGE.
+pub const RK4: ButcherTableau<4> = ButcherTableau {
+    a: [
+        [0.0, 0.0, 0.0, 0.0],
+        [0.5, 0.0, 0.0, 0.0],
+        [0.0, 0.5, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ],
+    b: [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
+};
+
+/// One explicit Runge-Kutta step of size `h` for an autonomous system `f`.
+#[inline]
+pub fn rk_step<const S: usize>(
+    tableau: &ButcherTableau<S>,
+    y: &StateVector,
+    h: f64,
+    f: impl Fn(&StateVector) -> StateVector,
+) -> StateVector {
+    let mut k = [StateVector::zeros(); S];
+    for i in 0..S {
+        let mut yi = *y;
+        for (j, kj) in k.iter().enumerate().take(i) {
+            let a = tableau.a[i][j];
+            if a != 0.0 {
+                yi += kj * (a * h);
+            }
+        }
+        k[i] = f(&yi);
+    }
+    let mut out = *y;
+    for (ki, b) in k.iter().zip(tableau.b) {
+        out += ki * (b * h);
+    }
+    out
+}
+
+/// Advance `y` by `h` with the chosen integrator.
+#[inline]
+pub fn advance(
+    integrator: Integrator,
+    dynamics: &Dynamics<'_>,
+    y: &StateVector,
+    h: f64,
+) -> StateVector {
+    match integrator {
+        Integrator::Rk4 => rk_step(&RK4, y, h, |s| dynamics.derivative(s, None)),
+        Integrator::Legacy => legacy_step(dynamics, y, h),
+    }
+}
+
+/// The original program's step (reference page, section 5).
+fn legacy_step(dynamics: &Dynamics<'_>, y: &StateVector, h: f64) -> StateVector {
+    // (1) dX/D and FP from the position at the start of the step, held through the stages.
+    let held: Held = dynamics.held(y);
+    // (2) RK4 on theta, theta_dot, W1, U1 with the forces re-evaluated at every stage; the
+    // positions do not move inside the stages.
+    let mut out = rk_step(&RK4, y, h, |s| {
+        let mut d = dynamics.derivative(s, Some(&held));
+        d[idx::X] = 0.0;
+        d[idx::Z] = 0.0;
+        d
+    });
+    // (3) U, W from the new U1, W1, theta; (4) X, Z by Euler with the end-of-step velocity.
+    let rel = dynamics.relative_velocity(&out);
+    out[idx::X] = y[idx::X] + rel.x * h;
+    out[idx::Z] = y[idx::Z] + rel.y * h;
+    out
+}

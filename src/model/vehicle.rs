@@ -1,0 +1,196 @@
+//! The vehicle: mass properties, geometry, tracked points, the drogue-pack envelope and the
+//! aerodynamic tables, in SI, as read from a vehicle data file (`config/vehicles/*.toml`).
+
+use super::aero::{AeroData, AeroTables};
+use super::{require_finite, require_positive, require_range, ModelError};
+use serde::{Deserialize, Serialize};
+
+/// The built-in vehicle: the SRB nose cap of the seed's run 0464.
+pub const BUILTIN_SRB_NOSE_CAP: &str = include_str!("../../config/vehicles/srb_nose_cap.toml");
+
+/// Mass and pitch inertia.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MassProperties {
+    /// Cap mass, kg (the seed's WT/G).
+    pub mass_kg: f64,
+    /// Pitch moment of inertia about the CG, kg m^2 (XI).
+    pub pitch_inertia_kg_m2: f64,
+}
+
+/// Body geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Geometry {
+    /// Body length, m (XLENG).
+    pub length_m: f64,
+    /// Reference diameter, m (REFD): the moment reference length and the dX/D denominator.
+    pub reference_diameter_m: f64,
+    /// Reference area, m^2 (AREA): aerodynamic forces and the pressure force act on it.
+    pub reference_area_m2: f64,
+    /// CG station as a fraction of the length aft of the nose (CGP).
+    pub cg_fraction_from_nose: f64,
+    /// Centre-of-pressure station as a fraction of the length aft of the nose (CPP).
+    pub cp_fraction_from_nose: f64,
+    /// CG to the base plane, m (XCONE): points P and Q lie this far aft of the CG.
+    pub base_offset_m: f64,
+    /// Centre line to the base edge, m (ZCONE).
+    pub base_half_width_m: f64,
+}
+
+/// A point of the cap whose clearance from the pack is checked.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackedPoint {
+    /// Name published with a contact (`point_name`).
+    pub name: String,
+    /// Body x1 from the CG, m (XX1).
+    pub x1_m: f64,
+    /// Body z1 from the CG, m (ZZ1).
+    pub z1_m: f64,
+}
+
+/// The drogue-pack envelope, in the cap's initial (mated) body frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvelopeData {
+    /// Base corner of the pack side, body x1, m (XX2).
+    pub base_corner_x1_m: f64,
+    /// Base corner of the pack side, body z1, m (ZZ2).
+    pub base_corner_z1_m: f64,
+    /// Angle of the pack side to the cap axis, rad (PP), converging toward the axis forward.
+    pub side_angle_rad: f64,
+    /// Length of the pack side, m (FLEN).
+    pub side_length_m: f64,
+    /// Width of the pack's flat top across the axis, m (TLEN).
+    pub top_width_m: f64,
+    /// Clearance checks start after this elapsed time, s (DIST's first call).
+    pub check_after_s: f64,
+}
+
+/// A vehicle data file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleData {
+    /// Human-readable name.
+    pub name: String,
+    pub mass_properties: MassProperties,
+    pub geometry: Geometry,
+    pub tracked_points: Vec<TrackedPoint>,
+    pub envelope: EnvelopeData,
+    pub aero: AeroData,
+}
+
+/// A validated vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vehicle {
+    pub data: VehicleData,
+    pub aero: AeroTables,
+}
+
+impl Vehicle {
+    /// Validate vehicle data: every dimension finite and positive where it must be, tables sound.
+    pub fn new(data: VehicleData) -> Result<Self, ModelError> {
+        let m = &data.mass_properties;
+        require_positive("mass_properties.mass_kg", m.mass_kg)?;
+        require_positive("mass_properties.pitch_inertia_kg_m2", m.pitch_inertia_kg_m2)?;
+        let g = &data.geometry;
+        require_positive("geometry.length_m", g.length_m)?;
+        require_positive("geometry.reference_diameter_m", g.reference_diameter_m)?;
+        require_positive("geometry.reference_area_m2", g.reference_area_m2)?;
+        let frac = "must lie within 0..1 (a fraction of the body length aft of the nose)";
+        require_range(
+            "geometry.cg_fraction_from_nose",
+            g.cg_fraction_from_nose,
+            0.0,
+            1.0,
+            frac,
+        )?;
+        require_range(
+            "geometry.cp_fraction_from_nose",
+            g.cp_fraction_from_nose,
+            0.0,
+            1.0,
+            frac,
+        )?;
+        require_positive("geometry.base_offset_m", g.base_offset_m)?;
+        require_positive("geometry.base_half_width_m", g.base_half_width_m)?;
+        if data.tracked_points.is_empty() {
+            return Err(ModelError::InvalidTable {
+                table: "tracked_points".into(),
+                rule: "needs at least one point (the thruster-post corner)".into(),
+            });
+        }
+        for (i, p) in data.tracked_points.iter().enumerate() {
+            require_finite(&format!("tracked_points[{i}].x1_m"), p.x1_m)?;
+            require_finite(&format!("tracked_points[{i}].z1_m"), p.z1_m)?;
+        }
+        let e = &data.envelope;
+        require_finite("envelope.base_corner_x1_m", e.base_corner_x1_m)?;
+        require_positive("envelope.base_corner_z1_m", e.base_corner_z1_m)?;
+        require_range(
+            "envelope.side_angle_rad",
+            e.side_angle_rad,
+            0.0,
+            std::f64::consts::FRAC_PI_2 - 1e-6,
+            "must lie within 0..pi/2 rad",
+        )?;
+        require_positive("envelope.side_length_m", e.side_length_m)?;
+        require_positive("envelope.top_width_m", e.top_width_m)?;
+        require_range(
+            "envelope.check_after_s",
+            e.check_after_s,
+            0.0,
+            f64::MAX,
+            "must be a finite number, zero or more",
+        )?;
+        let aero = AeroTables::new(data.aero.clone())?;
+        Ok(Self { data, aero })
+    }
+
+    /// The built-in SRB nose cap.
+    pub fn srb_nose_cap() -> Self {
+        // The built-in file is part of the program and is checked by the test suite.
+        let data: VehicleData =
+            toml::from_str(BUILTIN_SRB_NOSE_CAP).expect("built-in vehicle file parses");
+        Self::new(data).expect("built-in vehicle file is valid")
+    }
+
+    /// Mass, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.data.mass_properties.mass_kg
+    }
+
+    /// Pitch inertia, kg m^2.
+    pub fn inertia_kg_m2(&self) -> f64 {
+        self.data.mass_properties.pitch_inertia_kg_m2
+    }
+
+    /// The seed's C1P = -L (CGP - CPP), m: the normal force's moment arm about the CG.
+    pub fn c1p_m(&self) -> f64 {
+        let g = &self.data.geometry;
+        -g.length_m * (g.cg_fraction_from_nose - g.cp_fraction_from_nose)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_vehicle_is_consistent_with_the_deck() {
+        let v = Vehicle::srb_nose_cap();
+        let g = &v.data.geometry;
+        // AREA = pi REFD^2 / 4 (the seed's own consistency, within its 4 digits).
+        let area = std::f64::consts::PI * g.reference_diameter_m.powi(2) / 4.0;
+        assert!((area / g.reference_area_m2 - 1.0).abs() < 1e-3);
+        // XCONE = (1 - CGP) XLENG.
+        assert!(((1.0 - g.cg_fraction_from_nose) * g.length_m - g.base_offset_m).abs() < 1e-9);
+        // ZCONE = REFD / 2 within the deck's 6 digits.
+        assert!((g.base_half_width_m - g.reference_diameter_m / 2.0).abs() < 1e-5);
+        // The pack's top width agrees with the side: 2 (ZZ2 - FLEN sin PP) = TLEN within 0.5 in.
+        let e = &v.data.envelope;
+        let top = 2.0 * (e.base_corner_z1_m - e.side_length_m * e.side_angle_rad.sin());
+        assert!((top - e.top_width_m).abs() < 0.0127, "{top}");
+    }
+}
