@@ -28,7 +28,7 @@ pub struct Envelope {
     base: Vector2<f64>,
     side_dir: Vector2<f64>,
     normal_out: Vector2<f64>,
-    /// Outline vertices, counter-clockwise in (x1, z1): base+, top+, top-, base-.
+    /// Outline vertices, counter-clockwise in (x1, z1): base-, top-, top+, base+.
     outline: [Vector2<f64>; 4],
     pub side_length_m: f64,
     pub check_after_s: f64,
@@ -41,9 +41,9 @@ impl Envelope {
         let top = base + Vector2::new(c, -s) * e.side_length_m;
         let outline = [
             Vector2::new(base.x, -base.y),
-            base,
-            top,
             Vector2::new(top.x, -top.y),
+            top,
+            base,
         ];
         Self {
             base,
@@ -55,7 +55,7 @@ impl Envelope {
         }
     }
 
-    /// The outline's vertices (base-, base+, top+, top-), mated body frame, m.
+    /// The outline's vertices (base-, top-, top+, base+), counter-clockwise, mated body frame, m.
     pub fn outline(&self) -> &[Vector2<f64>; 4] {
         &self.outline
     }

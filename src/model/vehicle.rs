@@ -186,8 +186,8 @@ mod tests {
         assert!((area / g.reference_area_m2 - 1.0).abs() < 1e-3);
         // XCONE = (1 - CGP) XLENG.
         assert!(((1.0 - g.cg_fraction_from_nose) * g.length_m - g.base_offset_m).abs() < 1e-9);
-        // ZCONE = REFD / 2 within the deck's 6 digits.
-        assert!((g.base_half_width_m - g.reference_diameter_m / 2.0).abs() < 1e-5);
+        // ZCONE = 34 in against REFD / 2 = 34.015 in.
+        assert!((g.base_half_width_m - g.reference_diameter_m / 2.0).abs() < 0.0005);
         // The pack's top width agrees with the side: 2 (ZZ2 - FLEN sin PP) = TLEN within 0.5 in.
         let e = &v.data.envelope;
         let top = 2.0 * (e.base_corner_z1_m - e.side_length_m * e.side_angle_rad.sin());

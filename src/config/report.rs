@@ -1,0 +1,216 @@
+//! The seed's printout: the input block, then per step the Table 3 mnemonics in British units,
+//! E15.6 as the Fortran FORMAT statements print them, and DISTIN between the steps where the
+//! envelope is crossed. A reader of the memorandum should recognise it.
+
+use crate::model::units::*;
+use crate::model::{Case, CrossingEvent, Sample};
+use std::fmt::Write;
+
+/// Fortran `E15.6`: `   0.123456E+02` (right-justified in 15 columns).
+pub fn e15_6(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{:>15}", if v.is_nan() { "NaN" } else { "Infinity" });
+    }
+    if v == 0.0 {
+        return format!("{:>15}", "0.000000E+00");
+    }
+    let mut exp = v.abs().log10().floor() as i32 + 1;
+    let mut mant = v.abs() / 10f64.powi(exp);
+    // Rounding to six digits may carry to 1.000000.
+    if (mant * 1e6).round() >= 1e6 {
+        mant /= 10.0;
+        exp += 1;
+    }
+    let sign = if v < 0.0 { "-" } else { "" };
+    let e_sign = if exp < 0 { '-' } else { '+' };
+    format!(
+        "{:>15}",
+        format!(
+            "{sign}0.{:06}E{e_sign}{:02}",
+            (mant * 1e6).round() as i64,
+            exp.abs()
+        )
+    )
+}
+
+/// Builds the printout of one run.
+pub struct LegacyReport {
+    out: String,
+    /// The seed's C1P, ft (a vehicle constant).
+    c1p_ft: f64,
+}
+
+impl LegacyReport {
+    /// Start with the input block (the deck's values, British units).
+    pub fn new(case: &Case) -> Self {
+        let mut out = String::new();
+        let v = &case.vehicle.data;
+        let g = &v.geometry;
+        let c = &case.conditions;
+        let line = |out: &mut String, vals: &[f64]| {
+            for x in vals {
+                out.push_str(&e15_6(*x));
+            }
+            out.push('\n');
+        };
+        let _ = writeln!(out, " NOSE CAP SEPARATION STUDIES   {}", case.name);
+        let a01: Vec<f64> = case.pressure.x.iter().map(|x| x / M_PER_IN).collect();
+        let dpr: Vec<f64> = case.pressure.y.iter().map(|y| y / PA_PER_PSI).collect();
+        for chunk in a01.chunks(6) {
+            line(&mut out, chunk);
+        }
+        for chunk in dpr.chunks(6) {
+            line(&mut out, chunk);
+        }
+        let grav = c.gravity_mps2 / M_PER_FT;
+        line(
+            &mut out,
+            &[
+                grav,
+                c.air_density_kg_m3 / KG_M3_PER_SLUG_FT3,
+                g.length_m / M_PER_IN,
+            ],
+        );
+        line(
+            &mut out,
+            &[g.cp_fraction_from_nose, g.reference_diameter_m / M_PER_IN],
+        );
+        line(
+            &mut out,
+            &[
+                v.mass_properties.pitch_inertia_kg_m2 / KG_M2_PER_SLUG_FT2,
+                c.angle_of_attack_rad.to_degrees(),
+                c.dynamic_pressure_pa / PA_PER_PSF,
+                c.flight_path_angle_rad.to_degrees(),
+                c.pitch_rate_rad_s.to_degrees(),
+                c.delta_v_mps / M_PER_FT,
+            ],
+        );
+        line(
+            &mut out,
+            &[
+                v.mass_properties.mass_kg / KG_PER_SLUG * grav,
+                g.cg_fraction_from_nose,
+                0.0,
+                0.0,
+                g.reference_area_m2 / (M_PER_FT * M_PER_FT),
+            ],
+        );
+        line(
+            &mut out,
+            &[g.base_offset_m / M_PER_FT, g.base_half_width_m / M_PER_FT],
+        );
+        let _ = writeln!(
+            out,
+            " INTEGRATOR {}   AERODYNAMICS {}",
+            case.options.integrator.name(),
+            match case.options.aero_mode {
+                crate::model::AeroMode::Proximity => "PROXIMITY (AFTERBODY PRESENT)",
+                crate::model::AeroMode::FreeFlight => "FREE FLIGHT (SLED, XCHK=1)",
+            }
+        );
+        Self {
+            out,
+            c1p_ft: case.vehicle.c1p_m() / M_PER_FT,
+        }
+    }
+
+    /// One step's block.
+    pub fn step(&mut self, s: &Sample, booster_w_mps: f64, step_s: f64) {
+        use crate::model::dynamics::idx;
+        let f = &s.forces;
+        let c1p_ft = self.c1p_ft;
+        let o = &mut self.out;
+        let ft = |m: f64| m / M_PER_FT;
+        let lb = |n: f64| n / N_PER_LBF;
+        let _ = writeln!(o, "\n\n TIME   {}", e15_6(s.elapsed_s));
+        let _ = writeln!(o, " ALPHA   {}", e15_6(f.alpha_rad.to_degrees()));
+        let _ = writeln!(
+            o,
+            " FN   {}  FA   {}",
+            e15_6(lb(f.normal_n)),
+            e15_6(lb(f.axial_n))
+        );
+        let _ = writeln!(o, " MOMENT   {}", e15_6(f.moment_nm / NM_PER_FT_LBF));
+        let _ = writeln!(
+            o,
+            " U    {}  W    {}  THD   {}  FLIGHT PATH ANGLE = {}",
+            e15_6(ft(s.relative_velocity.x)),
+            e15_6(ft(s.relative_velocity.y)),
+            e15_6(s.y[idx::THETA_DOT].to_degrees()),
+            e15_6(s.flight_path_angle_rad.to_degrees())
+        );
+        let _ = writeln!(o, " UEL   {}", e15_6(ft(s.relative_velocity.norm())));
+        let _ = writeln!(o, " XCM={}", e15_6(f.coefficients.cm));
+        let _ = writeln!(
+            o,
+            "  AA={} XM1={} C1P={}  U1={}  W1={}  CN={}",
+            e15_6(lb(f.q_area_n)),
+            e15_6(f.aero_moment_nm / NM_PER_FT_LBF),
+            e15_6(c1p_ft),
+            e15_6(ft(s.y[idx::U1])),
+            e15_6(ft(s.y[idx::W1])),
+            e15_6(f.coefficients.cn)
+        );
+        let _ = writeln!(
+            o,
+            " XCG  {}  ZCG  {}  TH1   {}  FP   {}",
+            e15_6(ft(s.y[idx::X])),
+            e15_6(ft(s.y[idx::Z])),
+            e15_6(s.y[idx::THETA].to_degrees()),
+            e15_6(lb(f.pressure_n))
+        );
+        let _ = writeln!(
+            o,
+            " XQ   {}  ZQ   {}",
+            e15_6(ft(s.point_q.x)),
+            e15_6(ft(s.point_q.y))
+        );
+        let _ = writeln!(
+            o,
+            " XP   {}  ZP   {}",
+            e15_6(ft(s.point_p.x)),
+            e15_6(ft(s.point_p.y))
+        );
+        let _ = writeln!(
+            o,
+            " W1B= {}          DELTT={}",
+            e15_6(ft(booster_w_mps)),
+            e15_6(step_s)
+        );
+    }
+
+    /// DISTIN, printed between the steps where the envelope is crossed (inches).
+    pub fn crossing(&mut self, e: &CrossingEvent) {
+        let _ = writeln!(
+            self.out,
+            "\n\n\n DISTIN   {}\n\n",
+            e15_6(e.distance_up_pack_m / M_PER_IN)
+        );
+    }
+
+    /// Append a free-text line (the closing summary).
+    pub fn line(&mut self, text: &str) {
+        self.out.push_str(text);
+        self.out.push('\n');
+    }
+
+    /// The printout.
+    pub fn finish(self) -> String {
+        self.out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::e15_6;
+
+    #[test]
+    fn e15_6_matches_fortran() {
+        assert_eq!(e15_6(12.345678), "   0.123457E+02");
+        assert_eq!(e15_6(-0.00390625), "  -0.390625E-02");
+        assert_eq!(e15_6(0.0), "   0.000000E+00");
+        assert_eq!(e15_6(999999.7), "   0.100000E+07");
+        assert_eq!(e15_6(1.0), "   0.100000E+01");
+    }
+}
