@@ -214,3 +214,147 @@ mod tests {
         assert_eq!(e15_6(1.0), "   0.100000E+01");
     }
 }
+
+/// The JSON summary of a run (the `simulate --format json` contract): `outcome`,
+/// `envelope_crossing` (null or {elapsed, distance_up_pack}), `contact` (null or {elapsed,
+/// distance_up_pack, point, point_name, relative_speed}), `min_clearance`, `final`
+/// {elapsed, x, z, theta, theta_dot}; SI, booster frame.
+pub fn summary_json(case: &Case, s: &crate::model::RunSummary) -> serde_json::Value {
+    use crate::model::dynamics::idx;
+    use serde_json::json;
+    let f = &s.final_sample;
+    let points = &case.vehicle.data.tracked_points;
+    json!({
+        "case": case.name,
+        "integrator": case.options.integrator.name(),
+        "aero_mode": case.options.aero_mode,
+        "step": case.options.step_s,
+        "duration": case.options.duration_s,
+        "delta_v": case.conditions.delta_v_mps,
+        "outcome": s.outcome,
+        "envelope_crossing": s.crossing.map(|c| json!({
+            "elapsed": c.elapsed_s,
+            "distance_up_pack": c.distance_up_pack_m,
+            "point_name": points[c.point_index].name,
+            "located": c.located,
+        })),
+        "contact": s.contact.map(|c| json!({
+            "elapsed": c.elapsed_s,
+            "distance_up_pack": c.distance_up_pack_m,
+            "point": {"x": c.point_booster.x, "y": 0.0, "z": c.point_booster.y},
+            "point_name": points[c.point_index].name,
+            "relative_speed": c.relative_speed_mps,
+            "located": c.located,
+        })),
+        "min_clearance": s.min_clearance_m,
+        "min_clearance_elapsed": s.min_clearance_elapsed_s,
+        "final": {
+            "elapsed": f.elapsed_s,
+            "x": f.booster.x_m,
+            "z": f.booster.z_m,
+            "theta": f.booster.theta_rad,
+            "theta_dot": f.y[idx::THETA_DOT],
+        },
+        "clamped": s.clamps,
+    })
+}
+
+/// One line: outcome, DISTIN and minimum clearance, in the seed's units and SI.
+pub fn summary_line(case: &Case, s: &crate::model::RunSummary) -> String {
+    let distin = match s.crossing {
+        Some(c) => format!(
+            "DISTIN {:.4} in ({:.4} m) at t = {:.6} s",
+            c.distance_up_pack_m / M_PER_IN,
+            c.distance_up_pack_m,
+            c.elapsed_s
+        ),
+        None => "no envelope crossing".to_string(),
+    };
+    let clamps = s.clamps;
+    let clamp_note = if clamps.alpha + clamps.separation_ratio + clamps.pressure > 0 {
+        format!(
+            "; clamped table look-ups: alpha {}, dX/D {}, pressure {}",
+            clamps.alpha, clamps.separation_ratio, clamps.pressure
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        " {}: {} ({} side length {:.1} in); minimum clearance {:.4} m at t = {:.6} s{}",
+        case.name,
+        match s.outcome {
+            crate::model::Outcome::Cleared => "CLEARED",
+            crate::model::Outcome::Contact => "CONTACT",
+        },
+        distin,
+        case.vehicle.data.envelope.side_length_m / M_PER_IN,
+        s.min_clearance_m,
+        s.min_clearance_elapsed_s,
+        clamp_note
+    )
+}
+
+/// Columns of the CSV time history (SI; positions and velocities in the booster frame).
+pub const CSV_COLUMNS: &[&str] = &[
+    "elapsed_s",
+    "x_m",
+    "z_m",
+    "theta_rad",
+    "theta_dot_rad_s",
+    "vx_mps",
+    "vz_mps",
+    "alpha_rad",
+    "cn",
+    "ca",
+    "cm",
+    "normal_force_n",
+    "axial_force_n",
+    "pressure_force_n",
+    "moment_nm",
+    "separation_ratio",
+    "axial_separation_m",
+    "clearance_m",
+    "corner_along_m",
+    "corner_across_m",
+    "u1_mps",
+    "w1_mps",
+];
+
+/// The CSV time history.
+pub fn csv(samples: &[Sample]) -> String {
+    use crate::model::dynamics::idx;
+    let mut out = CSV_COLUMNS.join(",");
+    out.push('\n');
+    for s in samples {
+        let f = &s.forces;
+        let b = &s.booster;
+        let row = [
+            s.elapsed_s,
+            b.x_m,
+            b.z_m,
+            b.theta_rad,
+            s.y[idx::THETA_DOT],
+            b.vx_mps,
+            b.vz_mps,
+            f.alpha_rad,
+            f.coefficients.cn,
+            f.coefficients.ca,
+            f.coefficients.cm,
+            f.normal_n,
+            f.axial_n,
+            f.pressure_n,
+            f.moment_nm,
+            f.separation_ratio,
+            f.axial_separation_m,
+            s.clearance_m,
+            s.corner.along_m,
+            s.corner.across_m,
+            s.y[idx::U1],
+            s.y[idx::W1],
+        ];
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:.12e}")).collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
