@@ -1,0 +1,255 @@
+//! The DDS participant from the ROS 2 environment, as rcl and the DDS rmws read it:
+//! `ROS_DOMAIN_ID` (ros2-client's `Context::new()` always uses domain 0),
+//! `ROS_AUTOMATIC_DISCOVERY_RANGE` (`OFF`, `LOCALHOST`, `SUBNET`, `SYSTEM_DEFAULT`),
+//! the deprecated `ROS_LOCALHOST_ONLY=1`, and `ROS_STATIC_PEERS`.
+//!
+//! Mapping onto RustDDS 0.15.1:
+//! - `SUBNET` / `SYSTEM_DEFAULT`: every interface, multicast discovery, plus RustDDS's own
+//!   localhost unicast discovery peers.
+//! - `LOCALHOST`: only the loopback interface (`with_only_networks([127.0.0.1])`): multicast is
+//!   joined and sent on `lo` only, only `127.0.0.1` locators are announced, and discovery also
+//!   goes to the localhost unicast peers. Nothing is sent to another host.
+//! - `OFF`: no interface and no localhost peers: the participant discovers no one.
+//! - `ROS_STATIC_PEERS`: RustDDS 0.15.1 has no unicast initial-peer list, so peers on this host
+//!   (`localhost`, `127.x.x.x`, `::1`) are reached anyway and any other peer is reported and
+//!   left out.
+
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::Context;
+use std::net::{IpAddr, Ipv4Addr};
+
+/// Largest domain id whose RTPS ports fit in 16 bits (7400 + 250 d + 11 + 2 * 119).
+pub const MAX_DOMAIN_ID: u16 = 232;
+
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscoveryRange {
+    Off,
+    Localhost,
+    Subnet,
+    SystemDefault,
+}
+
+impl DiscoveryRange {
+    pub fn name(self) -> &'static str {
+        match self {
+            DiscoveryRange::Off => "OFF",
+            DiscoveryRange::Localhost => "LOCALHOST",
+            DiscoveryRange::Subnet => "SUBNET",
+            DiscoveryRange::SystemDefault => "SYSTEM_DEFAULT",
+        }
+    }
+}
+
+/// The DDS settings of the environment.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DdsEnv {
+    pub domain_id: u16,
+    pub range: DiscoveryRange,
+    /// `ROS_STATIC_PEERS` entries on this host (reached without configuration).
+    pub local_peers: Vec<String>,
+    /// `ROS_STATIC_PEERS` entries on other hosts (not supported by RustDDS 0.15.1).
+    pub remote_peers: Vec<String>,
+    /// Notes to log (deprecations, ignored settings).
+    pub notes: Vec<String>,
+}
+
+/// An environment variable with a value the ROS 2 tools would refuse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("environment variable {var}='{value}': {rule}")]
+pub struct EnvError {
+    pub var: &'static str,
+    pub value: String,
+    pub rule: String,
+}
+
+fn is_local_peer(peer: &str) -> bool {
+    if peer.eq_ignore_ascii_case("localhost") {
+        return true;
+    }
+    let host = peer.trim_start_matches('[').trim_end_matches(']');
+    host.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
+}
+
+impl DdsEnv {
+    /// Read the process environment.
+    pub fn from_env() -> Result<Self, EnvError> {
+        Self::from_lookup(|k| std::env::var(k).ok())
+    }
+
+    /// Read settings through `get` (a variable's value, or `None` when unset).
+    pub fn from_lookup(get: impl Fn(&str) -> Option<String>) -> Result<Self, EnvError> {
+        let mut notes = Vec::new();
+        let domain_id = match get("ROS_DOMAIN_ID").map(|v| v.trim().to_string()) {
+            None => 0,
+            Some(v) if v.is_empty() => 0,
+            Some(v) => match v.parse::<u32>() {
+                Ok(d) if d <= MAX_DOMAIN_ID as u32 => d as u16,
+                Ok(_) => {
+                    return Err(EnvError {
+                        var: "ROS_DOMAIN_ID",
+                        value: v,
+                        rule: format!(
+                            "must be at most {MAX_DOMAIN_ID} (the RTPS port numbers of larger \
+                             domains do not fit; 0..101 is the safe range)"
+                        ),
+                    })
+                }
+                Err(_) => {
+                    return Err(EnvError {
+                        var: "ROS_DOMAIN_ID",
+                        value: v,
+                        rule: "must be a whole number from 0 to 232".into(),
+                    })
+                }
+            },
+        };
+        let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1");
+        let mut range = match get("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref().map(str::trim) {
+            None | Some("") => DiscoveryRange::Subnet,
+            Some("OFF") => DiscoveryRange::Off,
+            Some("LOCALHOST") => DiscoveryRange::Localhost,
+            Some("SUBNET") => DiscoveryRange::Subnet,
+            Some("SYSTEM_DEFAULT") => DiscoveryRange::SystemDefault,
+            Some(other) => {
+                return Err(EnvError {
+                    var: "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                    value: other.to_string(),
+                    rule: "must be OFF, LOCALHOST, SUBNET or SYSTEM_DEFAULT".into(),
+                })
+            }
+        };
+        let peers: Vec<String> = get("ROS_STATIC_PEERS")
+            .unwrap_or_default()
+            .split(';')
+            .map(|p| p.trim().to_string())
+            .filter(|p| !p.is_empty())
+            .collect();
+        let (mut local_peers, mut remote_peers): (Vec<_>, Vec<_>) =
+            peers.into_iter().partition(|p| is_local_peer(p));
+        if localhost_only {
+            notes.push(
+                "ROS_LOCALHOST_ONLY is deprecated (use ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST); \
+                 discovery is limited to this host and ROS_STATIC_PEERS is ignored"
+                    .into(),
+            );
+            range = DiscoveryRange::Localhost;
+            local_peers.clear();
+            remote_peers.clear();
+        }
+        if !remote_peers.is_empty() {
+            notes.push(format!(
+                "ROS_STATIC_PEERS entries {remote_peers:?} are not used: RustDDS 0.15.1 has no \
+                 unicast initial-peer list (peers on other hosts are found by multicast with \
+                 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET)"
+            ));
+        }
+        Ok(Self {
+            domain_id,
+            range,
+            local_peers,
+            remote_peers,
+            notes,
+        })
+    }
+
+    /// Settings for loopback-only operation on `domain_id` (tests, the demo).
+    pub fn localhost(domain_id: u16) -> Self {
+        Self {
+            domain_id,
+            range: DiscoveryRange::Localhost,
+            local_peers: Vec::new(),
+            remote_peers: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
+
+    /// A RustDDS participant builder configured for these settings.
+    pub fn participant_builder(&self) -> DomainParticipantBuilder {
+        let b = DomainParticipantBuilder::new(self.domain_id);
+        match self.range {
+            DiscoveryRange::Subnet | DiscoveryRange::SystemDefault => b,
+            DiscoveryRange::Localhost => b
+                .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
+                .same_host_loopback(true),
+            DiscoveryRange::Off => b
+                .with_only_networks(Vec::<IpAddr>::new())
+                .same_host_loopback(false),
+        }
+    }
+
+    /// A ros2-client context on a participant built for these settings.
+    pub fn context(&self) -> Result<Context, ros2_client::CreateError> {
+        let dp = self.participant_builder().build()?;
+        Context::from_domain_participant(dp)
+    }
+
+    /// One line describing the settings (for the startup log).
+    pub fn describe(&self) -> String {
+        format!(
+            "ROS_DOMAIN_ID={} ROS_AUTOMATIC_DISCOVERY_RANGE={}",
+            self.domain_id,
+            self.range.name()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    fn env(pairs: &[(&str, &str)]) -> Result<DdsEnv, EnvError> {
+        let m: HashMap<String, String> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        DdsEnv::from_lookup(|k| m.get(k).cloned())
+    }
+
+    #[test]
+    fn defaults_and_domain_id() {
+        let e = env(&[]).unwrap();
+        assert_eq!((e.domain_id, e.range), (0, DiscoveryRange::Subnet));
+        assert_eq!(env(&[("ROS_DOMAIN_ID", "42")]).unwrap().domain_id, 42);
+        assert_eq!(env(&[("ROS_DOMAIN_ID", "")]).unwrap().domain_id, 0);
+        let e = env(&[("ROS_DOMAIN_ID", "233")]).unwrap_err();
+        assert!(e.to_string().contains("ROS_DOMAIN_ID='233'"), "{e}");
+        let e = env(&[("ROS_DOMAIN_ID", "x1")]).unwrap_err();
+        assert!(e.to_string().contains("whole number"), "{e}");
+    }
+
+    #[test]
+    fn discovery_range_and_localhost_only() {
+        for (v, r) in [
+            ("OFF", DiscoveryRange::Off),
+            ("LOCALHOST", DiscoveryRange::Localhost),
+            ("SUBNET", DiscoveryRange::Subnet),
+            ("SYSTEM_DEFAULT", DiscoveryRange::SystemDefault),
+        ] {
+            assert_eq!(
+                env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", v)]).unwrap().range,
+                r
+            );
+        }
+        let e = env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "lan")]).unwrap_err();
+        assert!(e.to_string().contains("OFF, LOCALHOST"), "{e}");
+        let e = env(&[
+            ("ROS_LOCALHOST_ONLY", "1"),
+            ("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET"),
+            ("ROS_STATIC_PEERS", "192.0.2.7"),
+        ])
+        .unwrap();
+        assert_eq!(e.range, DiscoveryRange::Localhost);
+        assert!(e.remote_peers.is_empty());
+        assert!(e.notes[0].contains("deprecated"));
+    }
+
+    #[test]
+    fn static_peers_split_local_and_remote() {
+        let e = env(&[("ROS_STATIC_PEERS", "localhost; 127.0.0.2;[::1];192.0.2.7;")]).unwrap();
+        assert_eq!(e.local_peers, ["localhost", "127.0.0.2", "[::1]"]);
+        assert_eq!(e.remote_peers, ["192.0.2.7"]);
+        assert!(e.notes.iter().any(|n| n.contains("192.0.2.7")));
+    }
+}

@@ -1,0 +1,404 @@
+//! The node's parameters: names, types, defaults, descriptions and validation rules, and their
+//! conversion from ROS parameter values (command line, params files, `ros2 param set`).
+//!
+//! | name | type | default | rule |
+//! |---|---|---|---|
+//! | `time_scale` | double | 1.0 | 0 = as fast as possible, 1 = real time, N = N times faster; 0..1e6 |
+//! | `step` | double | 0.00390625 (2^-8 s) | integration step, s; 1e-9..1 |
+//! | `duration` | double | 0.16 | default run length, s (a command may give its own); > 0 |
+//! | `integrator` | string | `rk4` | `rk4` or `legacy` |
+//! | `vehicle` | string | `""` | vehicle file path; empty (or `builtin`) = the built-in SRB nose cap |
+//! | `frame_id` | string | `booster` | frame of `cap_pose`, parent of `/tf` |
+//! | `child_frame_id` | string | `nose_cap` | the cap's tf frame |
+//! | `publish_every` | integer | 1 | publish every Nth step (the last step and events always); >= 1 |
+//! | `use_sim_time` | bool | false | follow `/clock` (rosgraph_msgs/msg/Clock) |
+//!
+//! Changes made while a separation runs apply from the next separation.
+
+use crate::model::separation::{DEFAULT_DURATION_S, DEFAULT_STEP_S};
+use crate::model::{Integrator, RunOptions, Vehicle};
+use ros2_client::ParameterValue;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Largest accepted `time_scale`.
+pub const MAX_TIME_SCALE: f64 = 1.0e6;
+
+/// The node's settings, validated.
+#[derive(Debug, Clone)]
+pub struct NodeParams {
+    pub time_scale: f64,
+    pub step_s: f64,
+    pub duration_s: f64,
+    pub integrator: Integrator,
+    /// The `vehicle` parameter as given.
+    pub vehicle_path: String,
+    pub vehicle: Arc<Vehicle>,
+    pub frame_id: String,
+    pub child_frame_id: String,
+    pub publish_every: u32,
+    pub use_sim_time: bool,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        Self {
+            time_scale: 1.0,
+            step_s: DEFAULT_STEP_S,
+            duration_s: DEFAULT_DURATION_S,
+            integrator: Integrator::Rk4,
+            vehicle_path: String::new(),
+            vehicle: crate::config::builtin_vehicle(),
+            frame_id: "booster".into(),
+            child_frame_id: "nose_cap".into(),
+            publish_every: 1,
+            use_sim_time: false,
+        }
+    }
+}
+
+/// One parameter's declaration.
+pub struct ParamSpec {
+    pub name: &'static str,
+    pub description: &'static str,
+}
+
+/// Every declared parameter.
+pub const SPECS: [ParamSpec; 9] = [
+    ParamSpec {
+        name: "time_scale",
+        description: "pacing: 0 = as fast as possible, 1 = real time, N = N times real time",
+    },
+    ParamSpec {
+        name: "step",
+        description: "integration step, s (default 2^-8)",
+    },
+    ParamSpec {
+        name: "duration",
+        description: "run length, s, when a command gives 0",
+    },
+    ParamSpec {
+        name: "integrator",
+        description: "rk4 or legacy",
+    },
+    ParamSpec {
+        name: "vehicle",
+        description: "vehicle file; empty = the built-in SRB nose cap",
+    },
+    ParamSpec {
+        name: "frame_id",
+        description: "booster frame (cap_pose frame, /tf parent)",
+    },
+    ParamSpec {
+        name: "child_frame_id",
+        description: "nose-cap frame (/tf child)",
+    },
+    ParamSpec {
+        name: "publish_every",
+        description: "publish every Nth step (events and the last step always)",
+    },
+    ParamSpec {
+        name: "use_sim_time",
+        description: "follow /clock",
+    },
+];
+
+/// A parameter value that breaks its rule. The message names the parameter, the value and the
+/// rule, and where the value came from when known.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter '{name}' = {value}: {rule}")]
+pub struct ParamError {
+    pub name: String,
+    pub value: String,
+    pub rule: String,
+}
+
+fn show(v: &ParameterValue) -> String {
+    match v {
+        ParameterValue::String(s) => format!("'{s}'"),
+        ParameterValue::Double(d) => format!("{d}"),
+        ParameterValue::Integer(i) => format!("{i}"),
+        ParameterValue::Boolean(b) => format!("{b}"),
+        other => format!("{other:?}"),
+    }
+}
+
+fn perr(name: &str, v: &ParameterValue, rule: impl Into<String>) -> ParamError {
+    ParamError {
+        name: name.to_string(),
+        value: show(v),
+        rule: rule.into(),
+    }
+}
+
+/// How strictly types are matched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Typing {
+    /// Command line and params files: an integer is accepted for a double (`-p time_scale:=0`).
+    Lenient,
+    /// `ros2 param set`: the declared type only (as rclcpp).
+    Strict,
+}
+
+fn as_f64(name: &str, v: &ParameterValue, typing: Typing) -> Result<f64, ParamError> {
+    match (v, typing) {
+        (ParameterValue::Double(d), _) => Ok(*d),
+        (ParameterValue::Integer(i), Typing::Lenient) => Ok(*i as f64),
+        _ => Err(perr(name, v, "must be a double (e.g. 1.0)")),
+    }
+}
+
+fn as_str<'a>(name: &str, v: &'a ParameterValue) -> Result<&'a str, ParamError> {
+    match v {
+        ParameterValue::String(s) => Ok(s),
+        _ => Err(perr(name, v, "must be a string")),
+    }
+}
+
+fn frame_rule(name: &str, v: &ParameterValue) -> Result<String, ParamError> {
+    let s = as_str(name, v)?;
+    if s.is_empty() {
+        return Err(perr(name, v, "a tf frame id must not be empty"));
+    }
+    if s.starts_with('/') {
+        return Err(perr(
+            name,
+            v,
+            "a tf2 frame id must not start with '/' (tf2 rejects it)",
+        ));
+    }
+    if s.chars().any(|c| c.is_whitespace() || c.is_control()) {
+        return Err(perr(name, v, "a tf frame id must not contain whitespace"));
+    }
+    Ok(s.to_string())
+}
+
+impl NodeParams {
+    /// The declared parameters and their current values, as ROS parameter values.
+    pub fn to_values(&self) -> Vec<(&'static str, ParameterValue)> {
+        vec![
+            ("time_scale", ParameterValue::Double(self.time_scale)),
+            ("step", ParameterValue::Double(self.step_s)),
+            ("duration", ParameterValue::Double(self.duration_s)),
+            (
+                "integrator",
+                ParameterValue::String(self.integrator.name().into()),
+            ),
+            ("vehicle", ParameterValue::String(self.vehicle_path.clone())),
+            ("frame_id", ParameterValue::String(self.frame_id.clone())),
+            (
+                "child_frame_id",
+                ParameterValue::String(self.child_frame_id.clone()),
+            ),
+            (
+                "publish_every",
+                ParameterValue::Integer(self.publish_every as i64),
+            ),
+            ("use_sim_time", ParameterValue::Boolean(self.use_sim_time)),
+        ]
+    }
+
+    /// Apply one value, checking its rule (and the rules that tie it to other parameters).
+    /// On error `self` is unchanged.
+    pub fn set(&mut self, name: &str, v: &ParameterValue, typing: Typing) -> Result<(), ParamError> {
+        match name {
+            "time_scale" => {
+                let x = as_f64(name, v, typing)?;
+                if !(x.is_finite() && (0.0..=MAX_TIME_SCALE).contains(&x)) {
+                    return Err(perr(
+                        name,
+                        v,
+                        "must lie within 0..1e6 (0 = as fast as possible, 1 = real time)",
+                    ));
+                }
+                self.time_scale = x;
+            }
+            "step" | "duration" => {
+                let x = as_f64(name, v, typing)?;
+                let mut o = RunOptions {
+                    integrator: self.integrator,
+                    step_s: self.step_s,
+                    duration_s: self.duration_s,
+                    ..RunOptions::default()
+                };
+                if name == "step" {
+                    o.step_s = x;
+                } else {
+                    o.duration_s = x;
+                }
+                o.total_steps().map_err(|e| {
+                    perr(
+                        name,
+                        v,
+                        e.to_string()
+                            .split_once(": ")
+                            .map(|(_, r)| r.to_string())
+                            .unwrap_or_else(|| e.to_string()),
+                    )
+                })?;
+                self.step_s = o.step_s;
+                self.duration_s = o.duration_s;
+            }
+            "integrator" => {
+                let s = as_str(name, v)?;
+                self.integrator = s.parse::<Integrator>().map_err(|e| perr(name, v, e))?;
+            }
+            "vehicle" => {
+                let s = as_str(name, v)?;
+                let vehicle = crate::config::load_vehicle(std::path::Path::new(s))
+                    .map_err(|e| perr(name, v, format!("cannot load the vehicle: {e}")))?;
+                self.vehicle = vehicle;
+                self.vehicle_path = s.to_string();
+            }
+            "frame_id" => {
+                let s = frame_rule(name, v)?;
+                if s == self.child_frame_id {
+                    return Err(perr(name, v, "must differ from child_frame_id"));
+                }
+                self.frame_id = s;
+            }
+            "child_frame_id" => {
+                let s = frame_rule(name, v)?;
+                if s == self.frame_id {
+                    return Err(perr(name, v, "must differ from frame_id"));
+                }
+                self.child_frame_id = s;
+            }
+            "publish_every" => match v {
+                ParameterValue::Integer(i) if (1..=1_000_000).contains(i) => {
+                    self.publish_every = *i as u32
+                }
+                ParameterValue::Integer(_) => {
+                    return Err(perr(name, v, "must lie within 1..1000000"))
+                }
+                _ => return Err(perr(name, v, "must be an integer (e.g. 1)")),
+            },
+            "use_sim_time" => match v {
+                ParameterValue::Boolean(b) => self.use_sim_time = *b,
+                _ => return Err(perr(name, v, "must be a bool (true or false)")),
+            },
+            other => {
+                return Err(ParamError {
+                    name: other.to_string(),
+                    value: show(v),
+                    rule: format!(
+                        "is not a parameter of this node (known: {})",
+                        SPECS.map(|s| s.name).join(", ")
+                    ),
+                })
+            }
+        }
+        Ok(())
+    }
+
+    /// Check a value without applying it.
+    pub fn check(&self, name: &str, v: &ParameterValue, typing: Typing) -> Result<(), ParamError> {
+        self.clone().set(name, v, typing)
+    }
+
+    /// Defaults with `overrides` applied (command line and params files). Names the node does
+    /// not declare are returned separately (rclcpp ignores them unless it allows undeclared
+    /// parameters).
+    pub fn from_overrides(
+        overrides: &BTreeMap<String, ParameterValue>,
+    ) -> Result<(Self, Vec<String>), ParamError> {
+        let mut p = Self::default();
+        let mut unknown = Vec::new();
+        // Frames are applied together so that their cross rule sees both final values.
+        let mut deferred = Vec::new();
+        for (name, v) in overrides {
+            if !SPECS.iter().any(|s| s.name == name) {
+                unknown.push(name.clone());
+                continue;
+            }
+            if name == "frame_id" || name == "child_frame_id" {
+                deferred.push((name, v));
+                continue;
+            }
+            p.set(name, v, Typing::Lenient)?;
+        }
+        if !deferred.is_empty() {
+            for (name, v) in &deferred {
+                let s = frame_rule(name, v)?;
+                if name.as_str() == "frame_id" {
+                    p.frame_id = s;
+                } else {
+                    p.child_frame_id = s;
+                }
+            }
+            if p.frame_id == p.child_frame_id {
+                return Err(ParamError {
+                    name: "child_frame_id".into(),
+                    value: format!("'{}'", p.child_frame_id),
+                    rule: "must differ from frame_id".into(),
+                });
+            }
+        }
+        Ok((p, unknown))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ParameterValue as V;
+
+    #[test]
+    fn defaults_are_the_seed_run() {
+        let p = NodeParams::default();
+        assert_eq!(p.step_s, 0.00390625);
+        assert_eq!(p.duration_s, 0.16);
+        assert_eq!(p.integrator, Integrator::Rk4);
+        assert_eq!((p.frame_id.as_str(), p.child_frame_id.as_str()), ("booster", "nose_cap"));
+        assert_eq!(p.to_values().len(), SPECS.len());
+    }
+
+    #[test]
+    fn overrides_apply_with_lenient_numbers() {
+        let m: BTreeMap<String, V> = [
+            ("time_scale".to_string(), V::Integer(0)),
+            ("integrator".to_string(), V::String("legacy".into())),
+            ("frame_id".to_string(), V::String("nose_cap".into())),
+            ("child_frame_id".to_string(), V::String("cap".into())),
+            ("other_node_thing".to_string(), V::Integer(3)),
+        ]
+        .into_iter()
+        .collect();
+        let (p, unknown) = NodeParams::from_overrides(&m).unwrap();
+        assert_eq!(p.time_scale, 0.0);
+        assert_eq!(p.integrator, Integrator::Legacy);
+        assert_eq!(p.frame_id, "nose_cap");
+        assert_eq!(unknown, ["other_node_thing"]);
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_the_rule() {
+        let p = NodeParams::default();
+        for (name, v, why) in [
+            ("time_scale", V::Double(-1.0), "0..1e6"),
+            ("time_scale", V::Double(f64::NAN), "0..1e6"),
+            ("time_scale", V::String("fast".into()), "must be a double"),
+            ("step", V::Double(0.0), "1e-9..1"),
+            ("step", V::Double(2.0), "1e-9..1"),
+            ("duration", V::Double(-0.1), "greater than zero"),
+            ("duration", V::Double(1e6), "10 000 000 steps"),
+            ("integrator", V::String("euler".into()), "'rk4' or 'legacy'"),
+            ("vehicle", V::String("/no/such.toml".into()), "cannot load"),
+            ("frame_id", V::String("".into()), "empty"),
+            ("frame_id", V::String("/booster".into()), "'/'"),
+            ("frame_id", V::String("nose_cap".into()), "differ"),
+            ("child_frame_id", V::String("booster".into()), "differ"),
+            ("publish_every", V::Integer(0), "1..1000000"),
+            ("publish_every", V::Double(1.0), "integer"),
+            ("use_sim_time", V::Integer(1), "bool"),
+            ("nope", V::Integer(1), "not a parameter"),
+        ] {
+            let e = p.check(name, &v, Typing::Lenient).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("parameter '{name}' = ")), "{e}");
+            assert!(e.contains(why), "{name}: {e}");
+        }
+        // Strict typing (the parameter services) refuses an integer for a double.
+        assert!(p.check("time_scale", &V::Integer(2), Typing::Strict).is_err());
+        assert!(p.check("time_scale", &V::Integer(2), Typing::Lenient).is_ok());
+    }
+}
