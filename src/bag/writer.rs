@@ -1,0 +1,497 @@
+//! Writing a bag as ROS 2 Jazzy's `ros2 bag record` does: a directory `NAME/` holding
+//! `metadata.yaml` (version 9) and `NAME_0.mcap`, the MCAP as `rosbag2_storage_mcap` writes it
+//! (profile `ros2`, `ros2msg` schemas, `cdr` channels with `offered_qos_profiles` and
+//! `topic_type_hash` metadata, a `rosbag2` metadata record at open and at close, log time =
+//! receive time, publish time = send time, chunked and indexed, zstd optional).
+//!
+//! Crash behaviour: chunks are closed and handed to the operating system every
+//! [`WriterOptions::chunk_size_bytes`] of message data and, when set, every
+//! [`WriterOptions::flush_interval`], so a killed writer leaves whole chunks on disk (see
+//! [`super::recover`]). A write error (disk full) is reported once with its cause; the writer
+//! then refuses further messages and leaves what was already flushed untouched.
+
+use super::metadata::{BagMetadata, TopicInformation, TopicMetadata};
+use super::qos::{profiles_to_string, QosProfile};
+use super::{mcap_error_text, BagError, TopicSpec};
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// No compression (rosbag2's default).
+    #[default]
+    None,
+    /// zstd chunks (rosbag2's `zstd_fast` preset).
+    Zstd,
+}
+
+/// How a bag is written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WriterOptions {
+    pub compression: Compression,
+    /// Uncompressed message bytes per chunk (rosbag2's MCAP default is 768 KiB).
+    pub chunk_size_bytes: u64,
+    /// Close the open chunk when this long has passed since the last one (live recording).
+    pub flush_interval: Option<Duration>,
+    /// `custom_data` of `metadata.yaml`.
+    pub custom_data: BTreeMap<String, String>,
+}
+
+impl Default for WriterOptions {
+    fn default() -> Self {
+        Self {
+            compression: Compression::None,
+            chunk_size_bytes: 768 * 1024,
+            flush_interval: None,
+            custom_data: BTreeMap::new(),
+        }
+    }
+}
+
+/// A topic added to a writer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TopicId(usize);
+
+struct TopicState {
+    spec: TopicSpec,
+    channel_id: u16,
+    count: u64,
+}
+
+/// What a finished bag holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagSummary {
+    /// The bag directory.
+    pub dir: PathBuf,
+    /// The MCAP file.
+    pub file: PathBuf,
+    pub message_count: u64,
+    /// Message count per topic, in the order the topics were added.
+    pub topics: Vec<(String, u64)>,
+    /// Earliest and latest log time, ns (None without messages).
+    pub time_range_ns: Option<(u64, u64)>,
+}
+
+/// A bag being written.
+pub struct BagWriter {
+    dir: PathBuf,
+    file: PathBuf,
+    mcap: Option<mcap::Writer<BufWriter<File>>>,
+    options: WriterOptions,
+    topics: Vec<TopicState>,
+    by_name: HashMap<String, usize>,
+    range: Option<(u64, u64)>,
+    chunk_bytes: u64,
+    last_flush: Instant,
+    failed: Option<String>,
+    metadata: BagMetadata,
+}
+
+impl std::fmt::Debug for BagWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BagWriter")
+            .field("file", &self.file)
+            .field("topics", &self.topics.len())
+            .field("failed", &self.failed)
+            .finish()
+    }
+}
+
+/// `NAME_0.mcap` for bag directory `NAME` (the pattern `ros2 bag reindex` accepts).
+pub fn storage_file_name(dir: &Path) -> String {
+    let base = dir
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "bag".into());
+    format!("{base}_0.mcap")
+}
+
+impl BagWriter {
+    /// Create bag directory `dir` (which must not exist, as with `ros2 bag record -o`).
+    pub fn create(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
+        if dir.exists() {
+            return Err(BagError::invalid(
+                dir,
+                "already exists; a bag is written into a new directory (remove it or choose another -o)",
+            ));
+        }
+        std::fs::create_dir_all(dir).map_err(|e| BagError::io(dir, e))?;
+        let name = storage_file_name(dir);
+        let file = dir.join(&name);
+        let f = File::options()
+            .write(true)
+            .create_new(true)
+            .open(&file)
+            .map_err(|e| BagError::io(&file, e))?;
+        let mut opts = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(format!("nosecap-{}", env!("CARGO_PKG_VERSION")))
+            .chunk_size(None)
+            .compression(match options.compression {
+                Compression::None => None,
+                Compression::Zstd => Some(mcap::Compression::Zstd),
+            });
+        if options.compression == Compression::Zstd {
+            opts = opts.compression_threads(0).compression_level(1);
+        }
+        let mcap = opts
+            .create(BufWriter::with_capacity(256 * 1024, f))
+            .map_err(|e| BagError::WriteFailed {
+                path: file.clone(),
+                message: mcap_error_text(&e),
+            })?;
+        let mut metadata = BagMetadata::new_mcap(&name);
+        metadata.custom_data = options.custom_data.clone();
+        let mut w = Self {
+            dir: dir.to_path_buf(),
+            file,
+            mcap: Some(mcap),
+            options,
+            topics: Vec::new(),
+            by_name: HashMap::new(),
+            range: None,
+            chunk_bytes: 0,
+            last_flush: Instant::now(),
+            failed: None,
+            metadata,
+        };
+        // rosbag2's SequentialWriter stores the metadata once at open and again at close.
+        w.write_metadata_record()?;
+        Ok(w)
+    }
+
+    /// The bag directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The MCAP file.
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
+
+    /// Topics added so far.
+    pub fn topics(&self) -> impl Iterator<Item = &TopicSpec> {
+        self.topics.iter().map(|t| &t.spec)
+    }
+
+    /// The id of a topic already added.
+    pub fn topic_id(&self, name: &str) -> Option<TopicId> {
+        self.by_name.get(name).map(|&i| TopicId(i))
+    }
+
+    fn fail(&mut self, message: String) -> BagError {
+        if self.failed.is_none() {
+            self.failed = Some(message.clone());
+        }
+        BagError::WriteFailed {
+            path: self.file.clone(),
+            message,
+        }
+    }
+
+    fn check_ok(&self) -> Result<(), BagError> {
+        match &self.failed {
+            Some(m) => Err(BagError::WriteFailed {
+                path: self.file.clone(),
+                message: format!("an earlier write failed: {m}"),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    fn mcap(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>, BagError> {
+        self.check_ok()?;
+        match self.mcap.as_mut() {
+            Some(m) => Ok(m),
+            None => Err(BagError::invalid(&self.file, "the bag is already closed")),
+        }
+    }
+
+    /// Add a topic. Adding the same topic again returns its id; the same name with another
+    /// type is refused.
+    pub fn add_topic(&mut self, spec: TopicSpec) -> Result<TopicId, BagError> {
+        if let Some(&i) = self.by_name.get(&spec.name) {
+            let have = &self.topics[i].spec;
+            if have.type_name != spec.type_name {
+                return Err(BagError::invalid(
+                    &self.file,
+                    format!(
+                        "topic {} is already recorded with type {}, not {}",
+                        spec.name, have.type_name, spec.type_name
+                    ),
+                ));
+            }
+            return Ok(TopicId(i));
+        }
+        if spec.name.is_empty() || !spec.name.starts_with('/') {
+            return Err(BagError::invalid(
+                &self.file,
+                format!("topic name `{}` must be fully qualified (start with /)", spec.name),
+            ));
+        }
+        let mcap = self.mcap()?;
+        let schema_id = if spec.schema_encoding.is_empty() {
+            0
+        } else {
+            mcap.add_schema(
+                &spec.type_name,
+                &spec.schema_encoding,
+                spec.schema_text.as_bytes(),
+            )
+            .map_err(|e| mcap_error_text(&e))
+            .map_err(|m| self.fail(m))?
+        };
+        let mut meta = BTreeMap::new();
+        meta.insert(
+            "offered_qos_profiles".to_string(),
+            profiles_to_string(&spec.qos, super::metadata::METADATA_VERSION),
+        );
+        meta.insert("topic_type_hash".to_string(), spec.type_hash.clone());
+        let mcap = self.mcap()?;
+        let channel_id = mcap
+            .add_channel(schema_id, &spec.name, "cdr", &meta)
+            .map_err(|e| mcap_error_text(&e))
+            .map_err(|m| self.fail(m))?;
+        let i = self.topics.len();
+        self.by_name.insert(spec.name.clone(), i);
+        self.topics.push(TopicState {
+            spec,
+            channel_id,
+            count: 0,
+        });
+        Ok(TopicId(i))
+    }
+
+    /// Write one message: `log_time_ns` the receive time, `publish_time_ns` the send time, `data`
+    /// the CDR bytes (with their 4-byte encapsulation header).
+    pub fn write(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+        data: &[u8],
+    ) -> Result<(), BagError> {
+        let Some(state) = self.topics.get(topic.0) else {
+            return Err(BagError::invalid(&self.file, "unknown topic id"));
+        };
+        let header = mcap::records::MessageHeader {
+            channel_id: state.channel_id,
+            sequence: (state.count & 0xFFFF_FFFF) as u32,
+            log_time: log_time_ns,
+            publish_time: publish_time_ns,
+        };
+        let mcap = self.mcap()?;
+        if let Err(e) = mcap.write_to_known_channel(&header, data) {
+            return Err(self.fail(mcap_error_text(&e)));
+        }
+        self.topics[topic.0].count += 1;
+        self.range = Some(match self.range {
+            None => (log_time_ns, log_time_ns),
+            Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
+        });
+        self.chunk_bytes += 31 + data.len() as u64;
+        let due = self.chunk_bytes >= self.options.chunk_size_bytes
+            || self
+                .options
+                .flush_interval
+                .is_some_and(|d| self.last_flush.elapsed() >= d);
+        if due {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Close the open chunk and hand everything written to the operating system.
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        self.last_flush = Instant::now();
+        if self.chunk_bytes == 0 {
+            return self.check_ok();
+        }
+        self.chunk_bytes = 0;
+        let mcap = self.mcap()?;
+        if let Err(e) = mcap.flush() {
+            return Err(self.fail(mcap_error_text(&e)));
+        }
+        Ok(())
+    }
+
+    fn update_metadata(&mut self) {
+        let m = &mut self.metadata;
+        let count: u64 = self.topics.iter().map(|t| t.count).sum();
+        m.message_count = count;
+        m.topics = self
+            .topics
+            .iter()
+            .map(|t| TopicInformation {
+                topic: TopicMetadata {
+                    name: t.spec.name.clone(),
+                    type_name: t.spec.type_name.clone(),
+                    serialization_format: "cdr".into(),
+                    offered_qos_profiles: t.spec.qos.clone(),
+                    type_description_hash: t.spec.type_hash.clone(),
+                },
+                message_count: t.count,
+            })
+            .collect();
+        if let Some((a, b)) = self.range {
+            m.starting_time_ns = a;
+            m.duration_ns = b - a;
+            m.files[0].starting_time_ns = a;
+            m.files[0].duration_ns = b - a;
+        }
+        m.files[0].message_count = count;
+    }
+
+    fn write_metadata_record(&mut self) -> Result<(), BagError> {
+        self.update_metadata();
+        let record = mcap::records::Metadata {
+            name: "rosbag2".into(),
+            metadata: BTreeMap::from([(
+                "serialized_metadata".to_string(),
+                self.metadata.to_serialized(),
+            )]),
+        };
+        let mcap = self.mcap()?;
+        if let Err(e) = mcap.write_metadata(&record) {
+            return Err(self.fail(mcap_error_text(&e)));
+        }
+        self.chunk_bytes = 0;
+        Ok(())
+    }
+
+    /// Finish the bag: the closing `rosbag2` metadata record, the MCAP summary and footer, and
+    /// `metadata.yaml`.
+    pub fn finish(mut self) -> Result<BagSummary, BagError> {
+        self.finish_inner()
+    }
+
+    fn finish_inner(&mut self) -> Result<BagSummary, BagError> {
+        self.write_metadata_record()?;
+        let mut mcap = self.mcap.take().ok_or_else(|| {
+            BagError::invalid(&self.file, "the bag is already closed")
+        })?;
+        if let Err(e) = mcap.finish() {
+            let m = mcap_error_text(&e);
+            // Drop would try to finish again; the stream is already failed, so that is a no-op.
+            drop(mcap);
+            return Err(self.fail(m));
+        }
+        let buf = mcap.into_inner();
+        let file = buf
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .map_err(|e| self.fail(e.to_string()))?;
+        file.sync_all().map_err(|e| self.fail(e.to_string()))?;
+        let text = self.metadata.to_file_text();
+        let path = self.dir.join("metadata.yaml");
+        let tmp = self.dir.join(".metadata.yaml.tmp");
+        std::fs::write(&tmp, text).map_err(|e| self.fail(format!("metadata.yaml: {e}")))?;
+        std::fs::rename(&tmp, &path).map_err(|e| self.fail(format!("metadata.yaml: {e}")))?;
+        Ok(BagSummary {
+            dir: self.dir.clone(),
+            file: self.file.clone(),
+            message_count: self.metadata.message_count,
+            topics: self
+                .topics
+                .iter()
+                .map(|t| (t.spec.name.clone(), t.count))
+                .collect(),
+            time_range_ns: self.range,
+        })
+    }
+}
+
+impl Drop for BagWriter {
+    fn drop(&mut self) {
+        // A writer dropped without finish() (an error path) still leaves a complete bag when
+        // it can; a failed one is left as it is, for `nosecap bag recover`.
+        if self.mcap.is_some() && self.failed.is_none() {
+            if let Err(e) = self.finish_inner() {
+                tracing::warn!("closing bag on drop: {e}");
+            }
+        }
+    }
+}
+
+/// A message type as the recorder needs it: its name, schema text and hash.
+pub trait MessageType {
+    /// `pkg/msg/Type`.
+    fn type_name(&self) -> &str;
+    /// The `ros2msg` schema text with every nested definition.
+    fn schema_text(&self) -> &str;
+    /// `RIHS01_<hex>`.
+    fn type_hash(&self) -> &str;
+}
+
+/// A live recorder (`nosecap node --record DIR`): topics are added the first time a message
+/// is written on them. A clean [`Recorder::close`] leaves a complete bag; a killed process
+/// leaves whole chunks up to the last flush (every second by default).
+#[derive(Debug)]
+pub struct Recorder {
+    writer: BagWriter,
+}
+
+impl Recorder {
+    /// Start recording into new bag directory `dir`, flushing at least every second.
+    pub fn open(dir: &Path) -> Result<Self, BagError> {
+        Self::open_with(
+            dir,
+            WriterOptions {
+                flush_interval: Some(Duration::from_secs(1)),
+                ..WriterOptions::default()
+            },
+        )
+    }
+
+    /// Start recording with explicit options.
+    pub fn open_with(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
+        Ok(Self {
+            writer: BagWriter::create(dir, options)?,
+        })
+    }
+
+    /// Record one message. `receive_time_ns`/`publish_time_ns` are ns since the epoch (or sim
+    /// time), `cdr` the serialized message with its encapsulation header.
+    pub fn write(
+        &mut self,
+        topic: &str,
+        ty: &dyn MessageType,
+        qos: &QosProfile,
+        receive_time_ns: u64,
+        publish_time_ns: u64,
+        cdr: &[u8],
+    ) -> Result<(), BagError> {
+        let id = match self.writer.topic_id(topic) {
+            Some(id) => id,
+            None => self.writer.add_topic(TopicSpec {
+                name: topic.to_string(),
+                type_name: ty.type_name().to_string(),
+                schema_encoding: "ros2msg".into(),
+                schema_text: ty.schema_text().to_string(),
+                type_hash: ty.type_hash().to_string(),
+                qos: vec![*qos],
+            })?,
+        };
+        self.writer.write(id, receive_time_ns, publish_time_ns, cdr)
+    }
+
+    /// Hand the open chunk to the operating system (call from a timer when traffic is sparse).
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        self.writer.flush()
+    }
+
+    /// Finish the bag.
+    pub fn close(self) -> Result<BagSummary, BagError> {
+        self.writer.finish()
+    }
+
+    /// The bag directory.
+    pub fn dir(&self) -> &Path {
+        self.writer.dir()
+    }
+}
