@@ -7,12 +7,16 @@
 //! - [`dds`]: the DDS participant from `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, ...
 //! - [`qos`]: the QoS of every topic.
 //! - [`log`]: console (rcutils format) and `/rosout` logging.
-//! - `engine` (the behaviour) and the node loop follow.
 
 pub mod args;
 pub mod dds;
+pub mod engine;
 pub mod log;
 pub mod names;
+pub mod node;
 pub mod params;
 pub mod params_file;
 pub mod qos;
+pub mod time;
+
+pub use node::{run, NodeError, NodeSetup};

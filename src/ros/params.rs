@@ -372,6 +372,22 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_params_file_gives_the_defaults() {
+        let text = include_str!("../../config/nosecap.params.yaml");
+        let o = crate::ros::params_file::parse_params_text(text, "config/nosecap.params.yaml")
+            .unwrap();
+        let m = o.for_node("/any/nosecap");
+        assert_eq!(m.len(), SPECS.len(), "every parameter is documented there");
+        let (p, unknown) = NodeParams::from_overrides(&m).unwrap();
+        assert!(unknown.is_empty());
+        let d = NodeParams::default();
+        assert_eq!(
+            format!("{:?}", p.to_values()),
+            format!("{:?}", d.to_values())
+        );
+    }
+
+    #[test]
     fn bad_values_are_refused_with_the_rule() {
         let p = NodeParams::default();
         for (name, v, why) in [

@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>nosecap</name>
+  <version>0.1.0</version>
+  <description>
+    The NASA MSFC NOSECAP model of the Space Shuttle SRB nose-cap separation as a ROS 2 node
+    (ros2-client / RustDDS, no rcl needed). Build with colcon-ros-cargo next to nosecap_msgs
+    (msg/): `colcon build --packages-select nosecap_msgs nosecap`.
+  </description>
+  <maintainer email="nosecap@example.invalid">nosecap maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <buildtool_depend>cargo</buildtool_depend>
+
+  <!-- The message types, so that ros2 topic echo / ros2 bag know them. -->
+  <exec_depend>nosecap_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+
+  <export>
+    <build_type>ament_cargo</build_type>
+  </export>
+</package>

@@ -1,0 +1,509 @@
+//! The node's behaviour without DDS or time: commands in, messages out.
+//!
+//! A command latches the latest booster state as the initial conditions and starts a
+//! [`Separation`]; each [`Engine::step`] advances it one step and returns the messages of that
+//! sample (built by [`crate::msgs::outputs`]); the run ends in `CLEARED` or `CONTACT`. A command
+//! with no booster state yet, a non-finite or out-of-range field, or a command while a
+//! separation runs is `REJECTED` with a detail saying why; a repeated id is ignored.
+
+use super::params::NodeParams;
+use crate::model::separation::MAX_STEPS;
+use crate::model::tables::Table1;
+use crate::model::{atmosphere, AeroMode, Case, Conditions, RunOptions, Separation};
+use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
+use crate::msgs::outputs::{self, FrameIds, OutputBuilder, StepMessages, DEFAULT_TRAIL_POINTS};
+use std::collections::{HashSet, VecDeque};
+use std::sync::Arc;
+
+/// How many recent command ids are remembered to ignore repeats.
+pub const REMEMBERED_IDS: usize = 4096;
+
+/// What to publish after one step (or at the start, for step 0).
+#[derive(Debug, Clone)]
+pub struct StepEmit {
+    pub command_id: u32,
+    /// Steps taken (0: the initial sample).
+    pub step: u64,
+    /// Elapsed time of the sample, s.
+    pub elapsed_s: f64,
+    /// The run's last step (the status is CLEARED or CONTACT).
+    pub finished: bool,
+    /// Whether the per-step streams (pose, state, tf, markers, status) are due at this step
+    /// (`publish_every`; the first, last and event steps always are).
+    pub publish: bool,
+    /// The messages of this sample.
+    pub messages: StepMessages,
+}
+
+/// What became of a command.
+#[derive(Debug, Clone)]
+pub enum CommandOutcome {
+    /// Started: publish the initial emit.
+    Accepted(Box<StepEmit>),
+    /// Refused: publish this `REJECTED` status.
+    Rejected(ClearanceStatus),
+    /// An id seen before: ignored (log it).
+    Repeated(u32),
+}
+
+/// A separation in progress.
+struct Run {
+    command_id: u32,
+    sep: Separation,
+    publish_every: u32,
+    builder: OutputBuilder,
+}
+
+/// Ids seen recently, bounded.
+#[derive(Default)]
+struct RecentIds {
+    order: VecDeque<u32>,
+    set: HashSet<u32>,
+}
+
+impl RecentIds {
+    /// Remember `id`; false when it was already known.
+    fn insert(&mut self, id: u32) -> bool {
+        if !self.set.insert(id) {
+            return false;
+        }
+        self.order.push_back(id);
+        if self.order.len() > REMEMBERED_IDS {
+            if let Some(old) = self.order.pop_front() {
+                self.set.remove(&old);
+            }
+        }
+        true
+    }
+}
+
+/// The node's state.
+pub struct Engine {
+    booster: Option<BoosterState>,
+    run: Option<Run>,
+    ids: RecentIds,
+    pressure: Arc<Table1>,
+    last_status: ClearanceStatus,
+}
+
+impl Default for Engine {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{field} = {v}: must be a finite number"))
+    }
+}
+
+/// Initial conditions from a booster state and a command; the error says which field broke
+/// which rule.
+pub fn conditions(b: &BoosterState, c: &SeparationCommand) -> Result<Conditions, String> {
+    let bs = |f: &str| format!("booster_state.{f}");
+    finite(&bs("altitude"), b.altitude)?;
+    let density = finite(&bs("air_density"), b.air_density)?;
+    let gravity = finite(&bs("gravity"), b.gravity)?;
+    if density < 0.0 {
+        return Err(format!(
+            "{} = {density}: must be 0 (from altitude) or a positive density in kg/m^3",
+            bs("air_density")
+        ));
+    }
+    if gravity < 0.0 {
+        return Err(format!(
+            "{} = {gravity}: must be 0 (from altitude) or a positive gravity in m/s^2",
+            bs("gravity")
+        ));
+    }
+    let from_altitude = |e: crate::model::ModelError| format!("booster_state.{e}");
+    let density = if density == 0.0 {
+        atmosphere::standard_air(b.altitude)
+            .map_err(from_altitude)?
+            .density_kg_m3
+    } else {
+        density
+    };
+    let gravity = if gravity == 0.0 {
+        atmosphere::gravity(b.altitude).map_err(from_altitude)?
+    } else {
+        gravity
+    };
+    let cond = Conditions {
+        angle_of_attack_rad: b.angle_of_attack,
+        dynamic_pressure_pa: b.dynamic_pressure,
+        flight_path_angle_rad: b.flight_path_angle,
+        pitch_rate_rad_s: b.pitch_rate,
+        delta_v_mps: c.delta_v,
+        air_density_kg_m3: density,
+        gravity_mps2: gravity,
+    };
+    cond.validate().map_err(|e| {
+        let s = e.to_string();
+        if s.starts_with("delta_v") {
+            format!("separation_command.{s}")
+        } else {
+            format!("booster_state.{s}")
+        }
+    })?;
+    Ok(cond)
+}
+
+/// The run options of a command under the node's parameters.
+pub fn run_options(p: &NodeParams, c: &SeparationCommand) -> Result<RunOptions, String> {
+    let duration = finite("separation_command.duration", c.duration)?;
+    if duration < 0.0 {
+        return Err(format!(
+            "separation_command.duration = {duration}: must be 0 (the node's default, {} s) or \
+             a positive run length in s",
+            p.duration_s
+        ));
+    }
+    let o = RunOptions {
+        integrator: p.integrator,
+        step_s: p.step_s,
+        duration_s: if duration == 0.0 {
+            p.duration_s
+        } else {
+            duration
+        },
+        aero_mode: if c.free_flight {
+            AeroMode::FreeFlight
+        } else {
+            AeroMode::Proximity
+        },
+        aero_on: true,
+    };
+    o.total_steps().map_err(|e| {
+        format!(
+            "separation_command.{e} (at most {MAX_STEPS} steps of {} s)",
+            p.step_s
+        )
+    })?;
+    Ok(o)
+}
+
+impl Engine {
+    /// An idle engine (no booster state, no run).
+    pub fn new() -> Self {
+        Self {
+            booster: None,
+            run: None,
+            ids: RecentIds::default(),
+            pressure: Arc::new(Table1::zero()),
+            last_status: outputs::status(ClearanceStatus::IDLE, 0, "", Time::default(), ""),
+        }
+    }
+
+    /// Latch the latest booster state.
+    pub fn booster_state(&mut self, b: BoosterState) {
+        self.booster = Some(b);
+    }
+
+    /// The latest booster state.
+    pub fn latest_booster_state(&self) -> Option<&BoosterState> {
+        self.booster.as_ref()
+    }
+
+    /// Whether a separation is running.
+    pub fn is_running(&self) -> bool {
+        self.run.is_some()
+    }
+
+    /// The id of the running command.
+    pub fn running_id(&self) -> Option<u32> {
+        self.run.as_ref().map(|r| r.command_id)
+    }
+
+    /// The last status published (what a late joiner sees).
+    pub fn last_status(&self) -> &ClearanceStatus {
+        &self.last_status
+    }
+
+    /// The case a command would run: the same inputs [`Case::run`] takes.
+    pub fn case_for(
+        &self,
+        p: &NodeParams,
+        b: &BoosterState,
+        c: &SeparationCommand,
+    ) -> Result<Case, String> {
+        Ok(Case {
+            name: format!("command {}", c.id),
+            vehicle: p.vehicle.clone(),
+            pressure: self.pressure.clone(),
+            conditions: conditions(b, c)?,
+            options: run_options(p, c)?,
+        })
+    }
+
+    /// Handle a command under parameters `p`; outputs are stamped `stamp`.
+    pub fn command(&mut self, p: &NodeParams, c: &SeparationCommand, stamp: Time) -> CommandOutcome {
+        if !self.ids.insert(c.id) {
+            return CommandOutcome::Repeated(c.id);
+        }
+        let detail = if let Some(r) = &self.run {
+            Err(format!(
+                "busy: separation {} is running; wait for its CLEARED or CONTACT status",
+                r.command_id
+            ))
+        } else if let Some(b) = &self.booster {
+            self.case_for(p, b, c)
+                .and_then(|case| case.start().map_err(|e| e.to_string()))
+        } else {
+            Err("no booster_state received yet: publish nosecap_msgs/msg/BoosterState before \
+                 a separation command"
+                .to_string())
+        };
+        let sep = match detail {
+            Ok(sep) => sep,
+            Err(detail) => {
+                let s = outputs::status(ClearanceStatus::REJECTED, c.id, detail, stamp, &p.frame_id);
+                self.last_status = s.clone();
+                return CommandOutcome::Rejected(s);
+            }
+        };
+        let frames = FrameIds {
+            booster: p.frame_id.clone(),
+            nose_cap: p.child_frame_id.clone(),
+        };
+        let mut builder = OutputBuilder::new(c.id, frames, DEFAULT_TRAIL_POINTS);
+        let messages = builder.initial(&sep, stamp);
+        self.last_status = messages.clearance_status.clone();
+        self.run = Some(Run {
+            command_id: c.id,
+            sep,
+            publish_every: p.publish_every.max(1),
+            builder,
+        });
+        CommandOutcome::Accepted(Box::new(StepEmit {
+            command_id: c.id,
+            step: 0,
+            elapsed_s: 0.0,
+            finished: false,
+            publish: true,
+            messages,
+        }))
+    }
+
+    /// The step the running separation takes next (1 for the first), and its step size, s.
+    pub fn next_step(&self) -> Option<(u64, f64)> {
+        self.run
+            .as_ref()
+            .map(|r| (r.sep.current().step + 1, r.sep.case().options.step_s))
+    }
+
+    /// Advance the running separation one step, stamping its outputs `stamp`. `None` when
+    /// nothing runs. A model error ends the run with a `REJECTED` status naming it.
+    pub fn step(&mut self, stamp: Time) -> Option<Result<StepEmit, ClearanceStatus>> {
+        let run = self.run.as_mut()?;
+        let out = match run.sep.step() {
+            Ok(Some(out)) => out,
+            Ok(None) => {
+                // Cannot happen: the run is dropped on its last step.
+                self.run = None;
+                return None;
+            }
+            Err(e) => {
+                let s = outputs::status(
+                    ClearanceStatus::REJECTED,
+                    run.command_id,
+                    format!("the integration stopped: {e}"),
+                    stamp,
+                    &run.builder.frames().booster.clone(),
+                );
+                self.run = None;
+                self.last_status = s.clone();
+                return Some(Err(s));
+            }
+        };
+        let messages = run.builder.step(&run.sep, &out, stamp);
+        let publish = out.finished
+            || out.contact.is_some()
+            || out.crossing.is_some()
+            || out.sample.step % u64::from(run.publish_every) == 0;
+        let emit = StepEmit {
+            command_id: run.command_id,
+            step: out.sample.step,
+            elapsed_s: out.sample.elapsed_s,
+            finished: out.finished,
+            publish,
+            messages,
+        };
+        if publish {
+            self.last_status = emit.messages.clearance_status.clone();
+        }
+        if out.finished {
+            self.run = None;
+        }
+        Some(Ok(emit))
+    }
+
+    /// The run in progress: its stepper (read-only).
+    pub fn separation(&self) -> Option<&Separation> {
+        self.run.as_ref().map(|r| &r.sep)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Outcome;
+
+    /// Run 0464 as a booster state and command (200 lb/ft^2, 80 deg, DV 76 ft/s, sea-level
+    /// density 0.002378 slug/ft^3 and 32.2 ft/s^2 gravity, in SI).
+    pub(crate) fn run0464(free_flight: bool) -> (BoosterState, SeparationCommand) {
+        (
+            BoosterState {
+                altitude: 0.0,
+                dynamic_pressure: 9576.052,
+                angle_of_attack: 80f64.to_radians(),
+                flight_path_angle: 0.0,
+                pitch_rate: 0.0,
+                air_density: 1.225_570_8,
+                gravity: 9.814_56,
+                ..Default::default()
+            },
+            SeparationCommand {
+                id: 7,
+                delta_v: 23.1648,
+                free_flight,
+                duration: 0.0,
+                ..Default::default()
+            },
+        )
+    }
+
+    fn drive(e: &mut Engine) -> Vec<StepEmit> {
+        let mut v = Vec::new();
+        while let Some(r) = e.step(Time::default()) {
+            v.push(r.unwrap());
+        }
+        v
+    }
+
+    #[test]
+    fn a_run_matches_the_batch_runner_and_ends_in_its_outcome() {
+        for free_flight in [false, true] {
+            let p = NodeParams::default();
+            let mut e = Engine::new();
+            let (b, c) = run0464(free_flight);
+            e.booster_state(b.clone());
+            let case = e.case_for(&p, &b, &c).unwrap();
+            let summary = case.run().unwrap();
+            let CommandOutcome::Accepted(first) = e.command(&p, &c, Time::default()) else {
+                panic!("not accepted")
+            };
+            assert_eq!(first.messages.clearance_status.phase, ClearanceStatus::SEPARATING);
+            assert_eq!(first.step, 0);
+            let emits = drive(&mut e);
+            assert_eq!(emits.len() as u64, case.options.total_steps().unwrap());
+            let last = emits.last().unwrap();
+            let want = match summary.outcome {
+                Outcome::Cleared => ClearanceStatus::CLEARED,
+                Outcome::Contact => ClearanceStatus::CONTACT,
+            };
+            let st = &last.messages.clearance_status;
+            assert_eq!(st.phase, want);
+            assert_eq!(st.min_clearance, summary.min_clearance_m);
+            assert_eq!(st.elapsed, summary.final_sample.elapsed_s);
+            assert_eq!(last.messages.cap_pose.pose.position.x, summary.final_sample.booster.x_m);
+            let contacts: Vec<_> = emits
+                .iter()
+                .filter_map(|x| x.messages.contact_event.clone())
+                .collect();
+            assert_eq!(contacts.len(), usize::from(summary.contact.is_some()));
+            if let (Some(k), Some(m)) = (contacts.first(), summary.contact) {
+                assert_eq!(k.elapsed, m.elapsed_s);
+                assert_eq!(k.distance_up_pack, m.distance_up_pack_m);
+            }
+            assert!(emits[..emits.len() - 1].iter().all(|x| {
+                x.messages.clearance_status.phase == ClearanceStatus::SEPARATING
+                    && x.command_id == 7
+                    && x.messages.cap_state.command_id == 7
+            }));
+            assert!(!e.is_running());
+        }
+    }
+
+    #[test]
+    fn rejections_say_why_and_repeats_are_ignored() {
+        let p = NodeParams::default();
+        let mut e = Engine::new();
+        let (b, c) = run0464(false);
+        let t = Time::default();
+        let detail = |o: CommandOutcome| match o {
+            CommandOutcome::Rejected(s) => {
+                assert_eq!(s.phase, ClearanceStatus::REJECTED);
+                s.detail
+            }
+            other => panic!("{other:?}"),
+        };
+        assert!(detail(e.command(&p, &c, t)).contains("no booster_state"));
+        assert!(matches!(e.command(&p, &c, t), CommandOutcome::Repeated(7)));
+        let with = |id: u32| SeparationCommand { id, ..c.clone() };
+        let mut bad = b.clone();
+        bad.dynamic_pressure = f64::NAN;
+        e.booster_state(bad);
+        assert!(detail(e.command(&p, &with(8), t)).contains("booster_state.dynamic_pressure = NaN"));
+        let mut bad = b.clone();
+        bad.angle_of_attack = 4.0;
+        e.booster_state(bad);
+        assert!(detail(e.command(&p, &with(9), t)).contains("booster_state.angle_of_attack = 4"));
+        let mut bad = b.clone();
+        bad.air_density = 0.0;
+        bad.altitude = 1e6;
+        e.booster_state(bad);
+        assert!(detail(e.command(&p, &with(10), t)).contains("booster_state.altitude = 1000000"));
+        let mut bad = b.clone();
+        bad.gravity = -1.0;
+        e.booster_state(bad);
+        assert!(detail(e.command(&p, &with(15), t)).contains("booster_state.gravity = -1"));
+        e.booster_state(b.clone());
+        for (cmd, why) in [
+            (SeparationCommand { id: 11, delta_v: f64::INFINITY, ..c.clone() }, "separation_command.delta_v = inf"),
+            (SeparationCommand { id: 12, delta_v: -1.0, ..c.clone() }, "separation_command.delta_v = -1"),
+            (SeparationCommand { id: 13, duration: -1.0, ..c.clone() }, "separation_command.duration = -1"),
+            (SeparationCommand { id: 14, duration: 1e9, ..c.clone() }, "10 000 000 steps"),
+        ] {
+            let d = detail(e.command(&p, &cmd, t));
+            assert!(d.contains(why), "{d}");
+        }
+        assert!(matches!(e.command(&p, &with(20), t), CommandOutcome::Accepted(_)));
+        assert!(detail(e.command(&p, &with(21), t)).contains("busy: separation 20"));
+        assert!(matches!(e.command(&p, &with(20), t), CommandOutcome::Repeated(20)));
+    }
+
+    #[test]
+    fn density_and_gravity_from_altitude_when_zero() {
+        let (mut b, c) = run0464(false);
+        b.air_density = 0.0;
+        b.gravity = 0.0;
+        b.altitude = 5000.0;
+        let cond = conditions(&b, &c).unwrap();
+        assert_eq!(
+            cond.air_density_kg_m3,
+            atmosphere::standard_air(5000.0).unwrap().density_kg_m3
+        );
+        assert_eq!(cond.gravity_mps2, atmosphere::gravity(5000.0).unwrap());
+    }
+
+    #[test]
+    fn publish_every_thins_the_streams_but_keeps_the_last_step() {
+        let p = NodeParams {
+            publish_every: 10,
+            ..NodeParams::default()
+        };
+        let mut e = Engine::new();
+        let (b, c) = run0464(true);
+        e.booster_state(b);
+        assert!(matches!(e.command(&p, &c, Time::default()), CommandOutcome::Accepted(_)));
+        let emits = drive(&mut e);
+        let published: Vec<u64> = emits.iter().filter(|x| x.publish).map(|x| x.step).collect();
+        assert!(published.contains(&10) && published.contains(&40) && published.contains(&41));
+        assert!(!published.contains(&1));
+    }
+}

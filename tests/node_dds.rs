@@ -1,0 +1,95 @@
+//! The node over real DDS on loopback: a ros2-client peer publishes booster state and commands
+//! and checks what the node publishes against the batch runner (`Case::run`) on the same inputs.
+
+#[path = "node_support.rs"]
+mod support;
+
+use nosecap::config::builtin_case;
+use nosecap::msgs::geometry_msgs::PoseStamped;
+use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, ContactEvent, SeparationCommand};
+use nosecap::model::Outcome;
+use ros2_client::qos::Durability;
+use std::time::Duration;
+use support::*;
+
+const T: Duration = Duration::from_secs(30);
+
+fn final_phase(s: &[ClearanceStatus], id: u32) -> bool {
+    s.iter().any(|m| {
+        m.command_id == id
+            && matches!(
+                m.phase,
+                ClearanceStatus::CLEARED | ClearanceStatus::CONTACT | ClearanceStatus::REJECTED
+            )
+    })
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn clearing_and_contact_runs_match_the_batch_runner() {
+    if !dds_allowed("clearing_and_contact_runs_match_the_batch_runner") {
+        return;
+    }
+    let domain = 41;
+    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=1.0"]));
+    let mut peer = Peer::new(domain, "tester");
+    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
+    let commands =
+        peer.publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let status = peer
+        .subscription::<ClearanceStatus>("/clearance_status", reliable(100, Durability::TransientLocal));
+    let poses = peer.subscription::<PoseStamped>("/cap_pose", reliable(100, Durability::Volatile));
+    let contacts = peer
+        .subscription::<ContactEvent>("/contact_event", reliable(10, Durability::TransientLocal));
+    peer.wait_matched(&commands, "separation_command").await;
+    peer.wait_matched(&booster, "booster_state").await;
+    peer.wait_publisher(&status, "clearance_status").await;
+    peer.wait_publisher(&poses, "cap_pose").await;
+
+    // The node announced IDLE (transient local) at start.
+    let first = collect_until(&status, T, |s| !s.is_empty()).await;
+    assert_eq!(first[0].phase, ClearanceStatus::IDLE, "{first:?}");
+
+    send_booster(&booster, &run0464_booster()).await;
+
+    // Sled (no afterbody): clears.
+    let sled = builtin_case("run0464_sled").unwrap();
+    let want = sled.run().unwrap();
+    assert_eq!(want.outcome, Outcome::Cleared);
+    commands.publish(command(1, 23.1648, true)).unwrap();
+    let st = collect_until(&status, T, |s| final_phase(s, 1)).await;
+    let pose = collect_until(&poses, T, |p| p.len() >= 42).await;
+    let run: Vec<_> = st.iter().filter(|m| m.command_id == 1).collect();
+    assert!(run.iter().take(run.len() - 1).all(|m| m.phase == ClearanceStatus::SEPARATING));
+    let last = run.last().unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CLEARED, "{last:?}");
+    assert_eq!(last.elapsed, want.final_sample.elapsed_s);
+    assert_eq!(last.min_clearance, want.min_clearance_m);
+    assert_eq!(last.header.frame_id, "booster");
+    // Real time: every step's pose arrives, in order, and the last is the batch runner's.
+    assert_eq!(pose.len(), 42, "steps 0..=41");
+    let p = pose.last().unwrap();
+    assert_eq!(p.pose.position.x, want.final_sample.booster.x_m);
+    assert_eq!(p.pose.position.z, want.final_sample.booster.z_m);
+    let stamps: Vec<i64> = pose.iter().map(|p| p.header.stamp.to_nanos()).collect();
+    assert!(stamps.windows(2).all(|w| w[1] - w[0] == 3_906_250), "{stamps:?}");
+
+    // Afterbody present: contact.
+    let prox = builtin_case("run0464_proximity").unwrap();
+    let want = prox.run().unwrap();
+    let want_contact = want.contact.expect("run 0464 with the afterbody makes contact");
+    commands.publish(command(2, 23.1648, false)).unwrap();
+    let st = collect_until(&status, T, |s| final_phase(s, 2)).await;
+    let last = st.iter().rev().find(|m| m.command_id == 2).unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CONTACT, "{last:?}");
+    assert_eq!(last.min_clearance, want.min_clearance_m);
+    let c = collect_until(&contacts, T, |c| c.iter().any(|c| c.command_id == 2)).await;
+    let c = c.iter().find(|c| c.command_id == 2).unwrap();
+    assert_eq!(c.elapsed, want_contact.elapsed_s);
+    assert_eq!(c.distance_up_pack, want_contact.distance_up_pack_m);
+    assert_eq!(c.point.x, want_contact.point_booster.x);
+    assert_eq!(c.point.z, want_contact.point_booster.y);
+    assert_eq!(c.relative_speed, want_contact.relative_speed_mps);
+    assert_eq!(c.point_name, "thruster_post_corner");
+
+    node.stop().await;
+}
