@@ -168,6 +168,13 @@ pub fn normalize_type_name(name: &str) -> Result<String, DynamicError> {
     let (pkg, ty) = match parts.as_slice() {
         [pkg, ty] => (*pkg, *ty),
         [pkg, "msg", ty] => (*pkg, *ty),
+        [_, kind @ ("srv" | "action"), _] => {
+            return Err(DynamicError::Parse {
+                type_name: name.to_string(),
+                line: 0,
+                message: format!("a {kind} type is not a message type (`pkg/msg/Type`)"),
+            })
+        }
         _ => {
             return Err(DynamicError::Parse {
                 type_name: name.to_string(),
@@ -240,6 +247,13 @@ pub fn parse_msg(full_name: &str, text: &str) -> Result<MsgDef, DynamicError> {
         let line = raw.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
+        }
+        if line == "---" {
+            return Err(err(
+                "`---` separates a service's request and response: a service definition is not \
+                 a message definition"
+                    .into(),
+            ));
         }
         let (ty_str, rest) = match line.find(char::is_whitespace) {
             Some(i) => (&line[..i], line[i..].trim_start()),
