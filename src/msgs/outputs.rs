@@ -254,7 +254,7 @@ impl Trail {
     pub fn push(&mut self, p: Point) {
         let index = self.seen;
         self.seen += 1;
-        if index % self.stride != 0 {
+        if !index.is_multiple_of(self.stride) {
             return;
         }
         if self.points.len() >= self.capacity {
@@ -265,7 +265,7 @@ impl Trail {
                 i % 2 == 1
             });
             self.stride *= 2;
-            if index % self.stride != 0 {
+            if !index.is_multiple_of(self.stride) {
                 return;
             }
         }
