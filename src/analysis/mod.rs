@@ -1,1 +1,71 @@
-//! (module under construction)
+//! Many runs of the one model, and pictures of them: the answer to the seed's design question,
+//! "what velocity increment had to be imparted to the nose cap so that it would separate
+//! without contacting the chute packs".
+//!
+//! - [`params`]: the case inputs a sweep varies or a dispersion draws, by name and unit.
+//! - [`search`]: the minimum DV that clears the pack with a margin, by a checked bisection.
+//! - [`sweep`]: a grid over case inputs, one minimum DV per grid point, in parallel.
+//! - [`dispersion`]: Monte Carlo over stated input uncertainties, with seeded per-parameter
+//!   streams, shards that merge, and the failed runs written out as case files.
+//! - [`stats`]: the Clopper-Pearson interval and the order-statistics success statement.
+//! - [`plot`]: the seed's Figure 3, clearance versus time, the minimum-DV map and the
+//!   dispersion scatter, as SVG or PNG.
+//!
+//! Every run here is [`crate::model::Case::run`] or the [`crate::model::Separation`] stepper:
+//! nothing in this module knows an equation of motion.
+
+pub mod dispersion;
+pub mod params;
+pub mod plot;
+pub mod search;
+pub mod stats;
+pub mod sweep;
+
+use crate::model::ModelError;
+
+/// What a sweep, a dispersion or a plot can refuse or fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    /// Bad input: a name, a range, a spec file, an option value.
+    #[error("{0}")]
+    Input(String),
+    /// The model refused a case or failed in a run.
+    #[error("{context}: {source}")]
+    Model {
+        context: String,
+        #[source]
+        source: ModelError,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn.
+    #[error("plot {path}: {message}")]
+    Plot { path: String, message: String },
+    /// A check of the campaign's own bookkeeping failed (a value applied differs from the one
+    /// drawn, shards that do not fit together).
+    #[error("{0}")]
+    Check(String),
+}
+
+impl AnalysisError {
+    pub(crate) fn input(message: impl Into<String>) -> Self {
+        AnalysisError::Input(message.into())
+    }
+
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        AnalysisError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
+    /// Whether this is bad input (exit status 2 at the command line).
+    pub fn is_input(&self) -> bool {
+        matches!(self, AnalysisError::Input(_))
+    }
+}

@@ -1,14 +1,231 @@
-//! `nosecap dispersion`.
+//! `nosecap dispersion`: Monte Carlo over stated input uncertainties (see
+//! `nosecap::analysis::dispersion`), with shards that merge into the unsharded answer.
+
+use super::case_args::CaseArgs;
+use super::sweep::{cli_error, emit, pool, progress};
+use super::InputError;
+use crate::analysis::dispersion::{self, Campaign, Shard, Spec, Tally};
+use crate::analysis::plot::{self, ScatterPoint};
+use crate::analysis::stats;
+use crate::model::Outcome;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// One object: runs, contacts, p_contact, p_contact_interval, success, ...
+    Json,
+    /// A few lines for a person.
+    Text,
+}
 
 /// Arguments of `nosecap dispersion`.
 #[derive(Debug, clap::Args)]
+#[command(after_long_help = "\
+Each run draws every parameter of the spec from its own seeded stream (ChaCha20, one stream per \
+parameter, one block per run index), so a campaign gives the same answer on any number of \
+threads and in any sharding. p_contact_interval is the two-sided Clopper-Pearson interval at the \
+spec's confidence (default 95 %); success is the one-sided order-statistics statement at \
+success_confidence (default 90 %): with no contact in N runs, (1 - C)^(1/N), e.g. 1,705 runs \
+show 99.865 % success at 90 % confidence.
+
+Sharded campaign (any scheduler), then the merge:
+  nosecap dispersion --runs 10000 --seed 7 --shard 1/2 -o part1.json
+  nosecap dispersion --runs 10000 --seed 7 --shard 2/2 -o part2.json
+  nosecap dispersion --merge part1.json part2.json")]
 pub struct Args {
-    /// Arguments not yet defined.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Dispersion spec (TOML; default: the built-in config/dispersions/default.toml).
+    #[arg(long, value_name = "FILE")]
+    pub spec: Option<PathBuf>,
+    /// Runs in the campaign.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub runs: u64,
+    /// Seed of the random streams.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (default: all cores). The results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "json")]
+    pub format: Format,
+    /// Log every run's drawn and applied inputs and its outcome, one JSON object a line.
+    #[arg(long, value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// Write each run with contact as a case file DIR/run-NNNNNN.toml (plus its vehicle file)
+    /// that `nosecap simulate --case` re-runs alone.
+    #[arg(long, value_name = "DIR")]
+    pub failed_dir: Option<PathBuf>,
+    /// Run shard i of n only (1 <= i <= n): runs [(i-1) N/n, i N/n).
+    #[arg(long, value_name = "i/n")]
+    pub shard: Option<String>,
+    /// Merge shard results (JSON outputs of --shard runs) into the campaign's answer.
+    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["shard", "log", "failed_dir", "plot"])]
+    pub merge: Vec<PathBuf>,
+    /// Draw the scatter of minimum clearance against a drawn input, contacts marked (.svg/.png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// The drawn input on the scatter's horizontal axis (default: delta_v_mps if dispersed,
+    /// else the first parameter of the spec).
+    #[arg(long, value_name = "NAME")]
+    pub plot_x: Option<String>,
+    /// Write the result to FILE instead of standard output.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+fn render(tally: &Tally, format: Format) -> anyhow::Result<String> {
+    Ok(match format {
+        Format::Json => {
+            let mut t = serde_json::to_string_pretty(&tally.to_json())?;
+            t.push('\n');
+            t
+        }
+        Format::Text => {
+            let v = tally.to_json();
+            let (lo, hi) = (
+                v["p_contact_interval"][0].as_f64().unwrap_or(0.0),
+                v["p_contact_interval"][1].as_f64().unwrap_or(1.0),
+            );
+            let mut t = format!(
+                "{}: {} runs (seed {}), {} with contact: p_contact = {} ({} % \
+                 Clopper-Pearson interval {:.6} .. {:.6})\n{}\n",
+                tally.case,
+                tally.runs,
+                tally.seed,
+                tally.contacts,
+                v["p_contact"],
+                stats::percent(v["p_contact_interval_confidence"].as_f64().unwrap_or(0.95)),
+                lo,
+                hi,
+                v["success"]["statement"].as_str().unwrap_or("")
+            );
+            if let Some(m) = tally.min_clearance {
+                t.push_str(&format!(
+                    "smallest minimum clearance {:.4} m (run {})\n",
+                    m.value, m.run
+                ));
+            }
+            for f in &tally.failed_cases {
+                t.push_str(&format!("failed case: {f}\n"));
+            }
+            t
+        }
+    })
 }
 
 /// Run `nosecap dispersion`.
-pub fn run(_args: Args) -> anyhow::Result<u8> {
-    anyhow::bail!("nosecap dispersion is not available yet")
+pub fn run(args: Args) -> anyhow::Result<u8> {
+    if !args.merge.is_empty() {
+        let mut parts = Vec::new();
+        for p in &args.merge {
+            let name = p.display().to_string();
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| InputError(format!("{name}: cannot read: {e}")))?;
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .map_err(|e| InputError(format!("{name}: not JSON: {e}")))?;
+            parts.push((name.clone(), Tally::from_json(&name, &v).map_err(cli_error)?));
+        }
+        let merged = Tally::merge(&parts).map_err(cli_error)?;
+        emit(args.output.as_deref(), &render(&merged, args.format)?)?;
+        return Ok(0);
+    }
+    let base = args.case.load()?;
+    let spec = match &args.spec {
+        Some(p) => Spec::load(p),
+        None => Ok(Spec::builtin()),
+    }
+    .map_err(cli_error)?;
+    let x_index = match &args.plot_x {
+        Some(name) => Some(
+            spec.parameters
+                .iter()
+                .position(|(p, _)| p.name == *name)
+                .ok_or_else(|| {
+                    InputError(format!(
+                        "--plot-x {name}: not a parameter of the spec (they are: {})",
+                        spec.parameters
+                            .iter()
+                            .map(|(p, _)| p.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ))
+                })?,
+        ),
+        None => None,
+    };
+    if let Some(p) = &args.plot {
+        plot::format_of(p).map_err(cli_error)?;
+        if spec.parameters.is_empty() {
+            return Err(InputError("--plot: the spec disperses nothing".into()).into());
+        }
+    }
+    let campaign = Campaign::new(&base, spec, args.seed, args.runs).map_err(cli_error)?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(|s| Shard::parse(s, args.runs))
+        .transpose()
+        .map_err(cli_error)?;
+    let range = shard.map(|s| s.range()).unwrap_or(0..args.runs);
+    let pool = pool(args.threads)?;
+    let pb = progress(range.end - range.start, "runs");
+    let records = pool.install(|| campaign.run_range(range.clone(), &|| pb.inc(1)));
+    pb.finish_and_clear();
+    let records = records.map_err(cli_error)?;
+    let mut tally = campaign.tally(&records, shard);
+    if let Some(dir) = &args.failed_dir {
+        for rec in records
+            .iter()
+            .filter(|r| r.summary.outcome == Outcome::Contact)
+        {
+            let path = dispersion::write_failed_case(&campaign, rec, dir).map_err(cli_error)?;
+            tally.failed_cases.push(path.display().to_string());
+        }
+    }
+    if let Some(path) = &args.log {
+        let file = std::fs::File::create(path)
+            .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))?;
+        let mut w = std::io::BufWriter::new(file);
+        for rec in &records {
+            serde_json::to_writer(&mut w, &campaign.log_line(rec))?;
+            w.write_all(b"\n")?;
+        }
+        w.flush()?;
+    }
+    emit(args.output.as_deref(), &render(&tally, args.format)?)?;
+    if let Some(path) = &args.plot {
+        let xi = x_index.unwrap_or_else(|| {
+            campaign
+                .spec
+                .parameters
+                .iter()
+                .position(|(p, _)| p.quantity == crate::analysis::params::Quantity::DeltaV)
+                .unwrap_or(0)
+        });
+        let points: Vec<ScatterPoint> = records
+            .iter()
+            .map(|r| ScatterPoint {
+                x: r.drawn[xi],
+                min_clearance_m: r.summary.min_clearance_m,
+                contact: r.summary.outcome == Outcome::Contact,
+            })
+            .collect();
+        let v = tally.to_json();
+        let title = format!(
+            "{}: {} runs, {} contacts, p_contact {:.4} [{:.4}, {:.4}]",
+            tally.case,
+            tally.runs,
+            tally.contacts,
+            v["p_contact"].as_f64().unwrap_or(0.0),
+            v["p_contact_interval"][0].as_f64().unwrap_or(0.0),
+            v["p_contact_interval"][1].as_f64().unwrap_or(1.0),
+        );
+        plot::dispersion_figure(&points, &campaign.spec.parameters[xi].0.name, &title, path)
+            .map_err(cli_error)?;
+    }
+    Ok(0)
 }

@@ -1,0 +1,838 @@
+//! Monte Carlo dispersion: many runs of one case with its inputs drawn from stated
+//! uncertainties, the probability of contact with its Clopper-Pearson interval, and the
+//! order-statistics success statement.
+//!
+//! Reproducibility: each parameter has its own ChaCha20 stream (stream number: the first 8
+//! bytes of SHA-256 of its canonical name), keyed by the seed, and run `r` draws from word
+//! `r * 2^32` of that stream. A run's inputs therefore depend on (seed, parameter, run index)
+//! alone: not on the number of threads, on sharding, or on the other parameters.
+//!
+//! Sharding: shard `i/n` (1-based) takes runs `[(i-1) N / n, i N / n)`; [`Tally`] holds only
+//! quantities that merge exactly (counts, run lists, extremes with their run index), so merged
+//! shards equal the unsharded campaign field for field.
+//!
+//! Every run's applied inputs are read back from the case actually run
+//! ([`Param::applied`]) and checked against the drawn values; a run that fails is written out
+//! as a case file (and its vehicle file) that `nosecap simulate --case FILE` re-runs alone with
+//! the same result, bit for bit.
+
+use super::params::{self, Param, Quantity};
+use super::stats;
+use super::AnalysisError;
+use crate::config::case::{AtmosphereFile, CaseFile, ConditionsFile, PressureFile, RunFile};
+use crate::model::{Case, Outcome, RunSummary};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Map, Value};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// The built-in spec (`config/dispersions/default.toml`).
+pub const DEFAULT_SPEC: &str = include_str!("../../config/dispersions/default.toml");
+
+/// Largest relative difference accepted between a drawn and an applied value.
+pub const APPLIED_TOLERANCE: f64 = 1e-9;
+
+/// How one parameter is distributed around its nominal value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "distribution", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Distribution {
+    /// Normal with 1-sigma `sigma`, redrawn beyond +-`truncate_sigma` sigma.
+    Normal {
+        sigma: f64,
+        #[serde(default = "default_truncate")]
+        truncate_sigma: f64,
+        #[serde(default)]
+        relative: bool,
+    },
+    /// Uniform within +-`half_width`.
+    Uniform {
+        half_width: f64,
+        #[serde(default)]
+        relative: bool,
+    },
+}
+
+fn default_truncate() -> f64 {
+    3.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpecFile {
+    #[serde(default = "default_confidence")]
+    confidence: f64,
+    #[serde(default = "default_success_confidence")]
+    success_confidence: f64,
+    #[serde(default)]
+    parameters: BTreeMap<String, Distribution>,
+}
+
+fn default_confidence() -> f64 {
+    0.95
+}
+
+fn default_success_confidence() -> f64 {
+    0.90
+}
+
+/// A validated dispersion spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// Two-sided confidence of the interval on the contact probability.
+    pub confidence: f64,
+    /// One-sided confidence of the success statement.
+    pub success_confidence: f64,
+    /// The dispersed parameters, sorted by name.
+    pub parameters: Vec<(Param, Distribution)>,
+}
+
+impl Spec {
+    /// Parse a spec; `path` names it in errors.
+    pub fn parse(path: &str, text: &str) -> Result<Self, AnalysisError> {
+        let file: SpecFile = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| {
+                    format!(
+                        "line {}: ",
+                        text[..s.start.min(text.len())].lines().count().max(1)
+                    )
+                })
+                .unwrap_or_default();
+            AnalysisError::input(format!("{path}: {line}{}", e.message()))
+        })?;
+        let bad = |msg: String| AnalysisError::input(format!("{path}: {msg}"));
+        for (key, v) in [
+            ("confidence", file.confidence),
+            ("success_confidence", file.success_confidence),
+        ] {
+            if !(v > 0.0 && v < 1.0) {
+                return Err(bad(format!("{key} = {v}: must lie strictly between 0 and 1")));
+            }
+        }
+        let mut parameters: Vec<(Param, Distribution)> = Vec::new();
+        for (name, dist) in file.parameters {
+            let param =
+                Param::parse(&name).map_err(|e| bad(format!("parameters.{name}: {e}")))?;
+            match param.quantity {
+                Quantity::Altitude => {
+                    return Err(bad(format!(
+                        "parameters.{name}: a case holds density and gravity, not an altitude: \
+                         disperse air_density_kg_m3 and gravity_mps2"
+                    )))
+                }
+                Quantity::FreeFlight => {
+                    return Err(bad(format!(
+                        "parameters.{name}: the aerodynamic mode is not a continuous input: \
+                         run one campaign per mode (--free-flight / --proximity)"
+                    )))
+                }
+                _ => {}
+            }
+            if let Some((other, _)) = parameters.iter().find(|(p, _)| p.quantity == param.quantity)
+            {
+                return Err(bad(format!(
+                    "parameters.{name} and parameters.{} are the same input",
+                    other.name
+                )));
+            }
+            let check = |field: &str, v: f64, positive: bool| {
+                let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
+                if ok {
+                    Ok(())
+                } else {
+                    Err(bad(format!(
+                        "parameters.{name}.{field} = {v}: must be a finite number {}",
+                        if positive {
+                            "greater than zero"
+                        } else {
+                            "zero or more"
+                        }
+                    )))
+                }
+            };
+            match &dist {
+                Distribution::Normal {
+                    sigma,
+                    truncate_sigma,
+                    ..
+                } => {
+                    check("sigma", *sigma, false)?;
+                    check("truncate_sigma", *truncate_sigma, true)?;
+                    if *truncate_sigma < 0.5 {
+                        return Err(bad(format!(
+                            "parameters.{name}.truncate_sigma = {truncate_sigma}: must be at \
+                             least 0.5 (draws beyond it are drawn again)"
+                        )));
+                    }
+                }
+                Distribution::Uniform { half_width, .. } => {
+                    check("half_width", *half_width, false)?
+                }
+            }
+            parameters.push((param, dist));
+        }
+        Ok(Self {
+            confidence: file.confidence,
+            success_confidence: file.success_confidence,
+            parameters,
+        })
+    }
+
+    /// The built-in spec.
+    pub fn builtin() -> Self {
+        // The built-in file is part of the program and is checked by the test suite.
+        Self::parse("config/dispersions/default.toml", DEFAULT_SPEC)
+            .expect("built-in dispersion spec is valid")
+    }
+
+    /// Load a spec file.
+    pub fn load(path: &Path) -> Result<Self, AnalysisError> {
+        let text = std::fs::read_to_string(path).map_err(|e| AnalysisError::io(path, e))?;
+        Self::parse(&path.display().to_string(), &text)
+    }
+
+    /// The spec as JSON (as written in outputs, and compared when shards merge).
+    pub fn to_json(&self) -> Value {
+        let mut params = Map::new();
+        for (p, d) in &self.parameters {
+            params.insert(p.name.clone(), json!(d));
+        }
+        json!({
+            "confidence": self.confidence,
+            "success_confidence": self.success_confidence,
+            "parameters": params,
+        })
+    }
+}
+
+/// The stream number of a parameter: the first 8 bytes of SHA-256 of its canonical name.
+pub fn stream_id(quantity: Quantity) -> u64 {
+    let digest = Sha256::digest(format!("nosecap dispersion: {}", quantity.canonical()));
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&digest[..8]);
+    u64::from_le_bytes(b)
+}
+
+/// The generator for one parameter of one run.
+pub fn stream(seed: u64, quantity: Quantity, run: u64) -> ChaCha20Rng {
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    rng.set_stream(stream_id(quantity));
+    rng.set_word_pos(u128::from(run) << 32);
+    rng
+}
+
+/// Draw one value: `nominal` plus a deviation from `dist`.
+pub fn draw(
+    seed: u64,
+    quantity: Quantity,
+    dist: &Distribution,
+    nominal: f64,
+    run: u64,
+) -> Result<f64, AnalysisError> {
+    let mut rng = stream(seed, quantity, run);
+    match *dist {
+        Distribution::Normal {
+            sigma,
+            truncate_sigma,
+            relative,
+        } => {
+            let s = if relative { sigma * nominal.abs() } else { sigma };
+            for _ in 0..10_000 {
+                let z: f64 = rng.sample(rand_distr::StandardNormal);
+                if z.abs() <= truncate_sigma {
+                    return Ok(nominal + s * z);
+                }
+            }
+            Err(AnalysisError::Check(format!(
+                "{}: no draw within {truncate_sigma} sigma in 10000 tries",
+                quantity.canonical()
+            )))
+        }
+        Distribution::Uniform {
+            half_width,
+            relative,
+        } => {
+            let h = if relative {
+                half_width * nominal.abs()
+            } else {
+                half_width
+            };
+            let u: f64 = rng.random_range(-1.0..=1.0);
+            Ok(nominal + h * u)
+        }
+    }
+}
+
+/// An angle in radians moved to the nearest value that survives a trip through degrees
+/// (`r.to_degrees().to_radians() == r`), so that a case file written in degrees re-runs with the
+/// very same bits.
+fn settle_angle(r: f64) -> f64 {
+    let mut r = r;
+    for _ in 0..8 {
+        let n = r.to_degrees().to_radians();
+        if n == r {
+            break;
+        }
+        r = n;
+    }
+    r
+}
+
+fn settle(case: &mut Case) {
+    let c = &mut case.conditions;
+    c.angle_of_attack_rad = settle_angle(c.angle_of_attack_rad);
+    c.flight_path_angle_rad = settle_angle(c.flight_path_angle_rad);
+    c.pitch_rate_rad_s = settle_angle(c.pitch_rate_rad_s);
+}
+
+/// One run of a campaign.
+#[derive(Debug, Clone)]
+pub struct RunRecord {
+    pub run: u64,
+    /// Drawn values, in spec order, in each name's unit.
+    pub drawn: Vec<f64>,
+    /// The same, read back from the case that was run.
+    pub applied: Vec<f64>,
+    /// The case that was run.
+    pub case: Case,
+    pub summary: RunSummary,
+}
+
+/// A campaign: a base case, a spec, a seed and a number of runs.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    /// The base case (angles settled, see [`settle_angle`]).
+    pub base: Case,
+    pub spec: Spec,
+    pub seed: u64,
+    pub runs: u64,
+    nominals: Vec<f64>,
+    case_digest: String,
+}
+
+impl Campaign {
+    pub fn new(base: &Case, spec: Spec, seed: u64, runs: u64) -> Result<Self, AnalysisError> {
+        if runs == 0 {
+            return Err(AnalysisError::input("--runs must be at least 1"));
+        }
+        let mut base = base.clone();
+        settle(&mut base);
+        let nominals = spec
+            .parameters
+            .iter()
+            .map(|(p, _)| {
+                p.nominal(&base).ok_or_else(|| {
+                    AnalysisError::input(format!("{}: the case has no nominal value", p.name))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        let case_digest = hex(&Sha256::digest(format!("{base:?}")));
+        Ok(Self {
+            base,
+            spec,
+            seed,
+            runs,
+            nominals,
+            case_digest,
+        })
+    }
+
+    /// The drawn values of run `run`, in spec order.
+    pub fn draws(&self, run: u64) -> Result<Vec<f64>, AnalysisError> {
+        self.spec
+            .parameters
+            .iter()
+            .zip(&self.nominals)
+            .map(|((p, d), nominal)| draw(self.seed, p.quantity, d, *nominal, run))
+            .collect()
+    }
+
+    /// The case of run `run` and its drawn values; the applied values are checked.
+    pub fn case_for(&self, run: u64) -> Result<(Case, Vec<f64>, Vec<f64>), AnalysisError> {
+        let drawn = self.draws(run)?;
+        let values: Vec<(Param, f64)> = self
+            .spec
+            .parameters
+            .iter()
+            .zip(&drawn)
+            .map(|((p, _), v)| (p.clone(), *v))
+            .collect();
+        let mut case = params::apply(&self.base, &values)
+            .map_err(|e| AnalysisError::input(format!("run {run}: {e}")))?;
+        settle(&mut case);
+        case.name = format!("{} dispersion seed {} run {run}", self.base.name, self.seed);
+        let applied: Vec<f64> = values
+            .iter()
+            .map(|(p, v)| p.applied(&case, &self.base, *v))
+            .collect();
+        for ((p, d), a) in values.iter().zip(&applied) {
+            if !(relative_difference(*d, *a) <= APPLIED_TOLERANCE) {
+                return Err(AnalysisError::Check(format!(
+                    "run {run}: {} was drawn as {d} but {a} was applied",
+                    p.name
+                )));
+            }
+        }
+        Ok((case, drawn, applied))
+    }
+
+    /// Run one run.
+    pub fn run_one(&self, run: u64) -> Result<RunRecord, AnalysisError> {
+        let (case, drawn, applied) = self.case_for(run)?;
+        let summary = case.run().map_err(|source| AnalysisError::Model {
+            context: format!("run {run} ({})", self.describe(&drawn)),
+            source,
+        })?;
+        Ok(RunRecord {
+            run,
+            drawn,
+            applied,
+            case,
+            summary,
+        })
+    }
+
+    /// Run a range of runs on the current rayon pool, in run order; `on_run` after each.
+    pub fn run_range(
+        &self,
+        range: Range<u64>,
+        on_run: &(dyn Fn() + Sync),
+    ) -> Result<Vec<RunRecord>, AnalysisError> {
+        if range.end > self.runs || range.start > range.end {
+            return Err(AnalysisError::input(format!(
+                "runs {}..{} lie outside the campaign's 0..{}",
+                range.start, range.end, self.runs
+            )));
+        }
+        range
+            .into_par_iter()
+            .map(|r| {
+                let rec = self.run_one(r);
+                on_run();
+                rec
+            })
+            .collect()
+    }
+
+    fn describe(&self, drawn: &[f64]) -> String {
+        self.spec
+            .parameters
+            .iter()
+            .zip(drawn)
+            .map(|((p, _), v)| format!("{} = {v}", p.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// A run's inputs and outcome as one JSON line of the log.
+    pub fn log_line(&self, rec: &RunRecord) -> Value {
+        let named = |vals: &[f64]| {
+            let mut m = Map::new();
+            for ((p, _), v) in self.spec.parameters.iter().zip(vals) {
+                m.insert(p.name.clone(), json!(v));
+            }
+            Value::Object(m)
+        };
+        json!({
+            "run": rec.run,
+            "seed": self.seed,
+            "drawn": named(&rec.drawn),
+            "applied": named(&rec.applied),
+            "outcome": rec.summary.outcome,
+            "min_clearance": rec.summary.min_clearance_m,
+            "result": crate::config::report::summary_json(&rec.case, &rec.summary),
+        })
+    }
+
+    /// Tally records (a whole campaign, or one shard's range).
+    pub fn tally(&self, records: &[RunRecord], shard: Option<Shard>) -> Tally {
+        let mut t = Tally {
+            case: self.base.name.clone(),
+            case_digest: self.case_digest.clone(),
+            seed: self.seed,
+            spec: self.spec.to_json(),
+            campaign_runs: self.runs,
+            shard,
+            runs: records.len() as u64,
+            contacts: 0,
+            contact_runs: Vec::new(),
+            min_clearance: None,
+            max_clearance: None,
+            max_applied_difference: 0.0,
+            failed_cases: Vec::new(),
+        };
+        for r in records {
+            if r.summary.outcome == Outcome::Contact {
+                t.contacts += 1;
+                t.contact_runs.push(r.run);
+            }
+            let c = r.summary.min_clearance_m;
+            if t.min_clearance.is_none_or(|m| c < m.value) {
+                t.min_clearance = Some(Extreme {
+                    value: c,
+                    run: r.run,
+                });
+            }
+            if t.max_clearance.is_none_or(|m| c > m.value) {
+                t.max_clearance = Some(Extreme {
+                    value: c,
+                    run: r.run,
+                });
+            }
+            for (d, a) in r.drawn.iter().zip(&r.applied) {
+                t.max_applied_difference = t.max_applied_difference.max(relative_difference(*d, *a));
+            }
+        }
+        t
+    }
+}
+
+fn relative_difference(drawn: f64, applied: f64) -> f64 {
+    (applied - drawn).abs() / drawn.abs().max(1.0)
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// One shard of a campaign: `index` of `count`, 1-based.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+    /// First run of the shard.
+    pub first_run: u64,
+    /// One past the last run.
+    pub end_run: u64,
+}
+
+impl Shard {
+    /// Parse `i/n` (1 <= i <= n) and place it in a campaign of `runs` runs.
+    pub fn parse(text: &str, runs: u64) -> Result<Self, AnalysisError> {
+        let bad = |why: &str| {
+            AnalysisError::input(format!(
+                "--shard '{text}': {why} (expected i/n with 1 <= i <= n, e.g. 1/4)"
+            ))
+        };
+        let (i, n) = text.split_once('/').ok_or_else(|| bad("no '/'"))?;
+        let i: u64 = i.trim().parse().map_err(|_| bad("i is not a whole number"))?;
+        let n: u64 = n.trim().parse().map_err(|_| bad("n is not a whole number"))?;
+        if n == 0 || i == 0 || i > n {
+            return Err(bad(if i == 0 {
+                "shards count from 1"
+            } else {
+                "i must lie within 1..n"
+            }));
+        }
+        let at = |k: u64| (u128::from(k) * u128::from(runs) / u128::from(n)) as u64;
+        Ok(Self {
+            index: i,
+            count: n,
+            first_run: at(i - 1),
+            end_run: at(i),
+        })
+    }
+
+    pub fn range(&self) -> Range<u64> {
+        self.first_run..self.end_run
+    }
+}
+
+/// A clearance extreme and the run it came from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Extreme {
+    /// Minimum clearance over the run, m.
+    pub value: f64,
+    pub run: u64,
+}
+
+/// What a campaign (or a shard of one) found: only quantities that merge exactly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Tally {
+    pub case: String,
+    /// SHA-256 of the base case (vehicle, tables, conditions, options).
+    pub case_digest: String,
+    pub seed: u64,
+    pub spec: Value,
+    /// Runs in the whole campaign.
+    pub campaign_runs: u64,
+    /// The shard, or null for a whole (or merged) campaign.
+    pub shard: Option<Shard>,
+    /// Runs tallied here.
+    pub runs: u64,
+    pub contacts: u64,
+    /// Indices of the runs with contact, ascending.
+    pub contact_runs: Vec<u64>,
+    /// Smallest minimum clearance of any run, m (the lowest run index on a tie).
+    pub min_clearance: Option<Extreme>,
+    /// Largest minimum clearance of any run, m.
+    pub max_clearance: Option<Extreme>,
+    /// Largest relative difference between a drawn and an applied value.
+    pub max_applied_difference: f64,
+    /// Case files written for the runs with contact.
+    pub failed_cases: Vec<String>,
+}
+
+impl Tally {
+    fn confidences(&self) -> (f64, f64) {
+        let get = |k: &str, d: f64| self.spec.get(k).and_then(Value::as_f64).unwrap_or(d);
+        (
+            get("confidence", default_confidence()),
+            get("success_confidence", default_success_confidence()),
+        )
+    }
+
+    /// The output object: the tally plus `p_contact`, `p_contact_interval` [lower, upper]
+    /// (Clopper-Pearson, two-sided, at the spec's `confidence`), and `success` (the
+    /// order-statistics statement at `success_confidence`).
+    pub fn to_json(&self) -> Value {
+        let (conf, success_conf) = self.confidences();
+        let mut v = serde_json::to_value(self).unwrap_or(Value::Null);
+        let p = if self.runs == 0 {
+            0.0
+        } else {
+            self.contacts as f64 / self.runs as f64
+        };
+        let (lo, hi) = stats::clopper_pearson(self.contacts, self.runs, conf);
+        let success = stats::success_statement(self.contacts, self.runs, success_conf);
+        if let Value::Object(m) = &mut v {
+            m.insert("p_contact".into(), json!(p));
+            m.insert("p_contact_interval".into(), json!([lo, hi]));
+            m.insert("p_contact_interval_method".into(), json!("clopper-pearson"));
+            m.insert("p_contact_interval_confidence".into(), json!(conf));
+            m.insert("success".into(), json!(success));
+        }
+        v
+    }
+
+    /// Read a tally back from [`Tally::to_json`] output; `path` names it in errors.
+    pub fn from_json(path: &str, v: &Value) -> Result<Self, AnalysisError> {
+        serde_json::from_value(v.clone()).map_err(|e| {
+            AnalysisError::input(format!("{path}: not a dispersion result: {e}"))
+        })
+    }
+
+    /// Merge shard tallies into the tally of the whole campaign. The parts must come from the
+    /// same campaign (case, spec, seed, number of runs) and cover every run exactly once.
+    pub fn merge(parts: &[(String, Tally)]) -> Result<Tally, AnalysisError> {
+        let Some((first_name, first)) = parts.first() else {
+            return Err(AnalysisError::input("nothing to merge"));
+        };
+        let mut sorted: Vec<&(String, Tally)> = parts.iter().collect();
+        for (name, t) in &sorted {
+            for (what, same) in [
+                ("case", t.case_digest == first.case_digest),
+                ("seed", t.seed == first.seed),
+                ("spec", t.spec == first.spec),
+                ("number of runs", t.campaign_runs == first.campaign_runs),
+            ] {
+                if !same {
+                    return Err(AnalysisError::input(format!(
+                        "{name} and {first_name} come from different campaigns (their {what} \
+                         differs)"
+                    )));
+                }
+            }
+        }
+        let range = |t: &Tally| {
+            t.shard
+                .map(|s| (s.first_run, s.end_run))
+                .unwrap_or((0, t.campaign_runs))
+        };
+        sorted.sort_by_key(|(_, t)| range(t));
+        let mut next = 0;
+        for (name, t) in &sorted {
+            let (a, b) = range(t);
+            if a != next {
+                return Err(AnalysisError::input(if a < next {
+                    format!("{name} overlaps another part (runs {a}..{b})")
+                } else {
+                    format!("runs {next}..{a} are missing from the parts")
+                }));
+            }
+            if t.runs != b - a {
+                return Err(AnalysisError::input(format!(
+                    "{name}: tallies {} runs but its shard holds {}",
+                    t.runs,
+                    b - a
+                )));
+            }
+            next = b;
+        }
+        if next != first.campaign_runs {
+            return Err(AnalysisError::input(format!(
+                "runs {next}..{} are missing from the parts",
+                first.campaign_runs
+            )));
+        }
+        let mut m = Tally {
+            shard: None,
+            runs: 0,
+            contacts: 0,
+            contact_runs: Vec::new(),
+            min_clearance: None,
+            max_clearance: None,
+            max_applied_difference: 0.0,
+            failed_cases: Vec::new(),
+            ..first.clone()
+        };
+        for (_, t) in sorted {
+            m.runs += t.runs;
+            m.contacts += t.contacts;
+            m.contact_runs.extend(&t.contact_runs);
+            m.failed_cases.extend(t.failed_cases.iter().cloned());
+            m.max_applied_difference = m.max_applied_difference.max(t.max_applied_difference);
+            // Parts come in run order, so strict comparisons keep the lowest run on a tie.
+            if let Some(e) = t.min_clearance {
+                if m.min_clearance.is_none_or(|x| e.value < x.value) {
+                    m.min_clearance = Some(e);
+                }
+            }
+            if let Some(e) = t.max_clearance {
+                if m.max_clearance.is_none_or(|x| e.value > x.value) {
+                    m.max_clearance = Some(e);
+                }
+            }
+        }
+        Ok(m)
+    }
+}
+
+/// Write `case` as a case file `DIR/STEM.toml` with its vehicle `DIR/STEM.vehicle.toml`, so that
+/// `nosecap simulate --case DIR/STEM.toml` runs exactly this case. `header` lines become
+/// comments at the top. Returns the case file's path.
+pub fn write_case_file(
+    case: &Case,
+    dir: &Path,
+    stem: &str,
+    header: &[String],
+) -> Result<PathBuf, AnalysisError> {
+    std::fs::create_dir_all(dir).map_err(|e| AnalysisError::io(dir, e))?;
+    let vehicle_name = format!("{stem}.vehicle.toml");
+    let c = &case.conditions;
+    let file = CaseFile {
+        name: case.name.clone(),
+        vehicle: vehicle_name.clone(),
+        aero_mode: case.options.aero_mode,
+        conditions: ConditionsFile {
+            angle_of_attack_deg: c.angle_of_attack_rad.to_degrees(),
+            dynamic_pressure_pa: c.dynamic_pressure_pa,
+            flight_path_angle_deg: c.flight_path_angle_rad.to_degrees(),
+            pitch_rate_deg_s: c.pitch_rate_rad_s.to_degrees(),
+            delta_v_mps: c.delta_v_mps,
+        },
+        atmosphere: AtmosphereFile {
+            altitude_m: None,
+            air_density_kg_m3: Some(c.air_density_kg_m3),
+            gravity_mps2: Some(c.gravity_mps2),
+        },
+        pressure: Some(PressureFile {
+            separation_m: case.pressure.x.clone(),
+            pressure_difference_pa: case.pressure.y.clone(),
+        }),
+        run: RunFile {
+            integrator: case.options.integrator,
+            step_s: case.options.step_s,
+            duration_s: case.options.duration_s,
+        },
+    };
+    let ser = |e: toml::ser::Error| AnalysisError::Check(format!("writing a case file: {e}"));
+    let mut text: String = header.iter().map(|l| format!("# {l}\n")).collect();
+    text.push_str(&toml::to_string(&file).map_err(ser)?);
+    let vehicle_text = format!(
+        "# The vehicle of {}.toml (SI, as the model ran it).\n{}",
+        stem,
+        toml::to_string(&case.vehicle.data).map_err(ser)?
+    );
+    let path = dir.join(format!("{stem}.toml"));
+    let vpath = dir.join(vehicle_name);
+    std::fs::write(&vpath, vehicle_text).map_err(|e| AnalysisError::io(&vpath, e))?;
+    std::fs::write(&path, text).map_err(|e| AnalysisError::io(&path, e))?;
+    Ok(path)
+}
+
+/// Write the case file of a run with contact into `dir` (`run-NNNNNN.toml`).
+pub fn write_failed_case(
+    campaign: &Campaign,
+    rec: &RunRecord,
+    dir: &Path,
+) -> Result<PathBuf, AnalysisError> {
+    let mut header = vec![
+        format!(
+            "Dispersion run {} of seed {} ({} runs): {:?}, minimum clearance {} m.",
+            rec.run, campaign.seed, campaign.runs, rec.summary.outcome, rec.summary.min_clearance_m
+        ),
+        format!(
+            "Re-run alone: nosecap simulate --case {}",
+            dir.join(format!("run-{:06}.toml", rec.run)).display()
+        ),
+        "Drawn inputs:".to_string(),
+    ];
+    for ((p, _), v) in campaign.spec.parameters.iter().zip(&rec.drawn) {
+        header.push(format!("  {} = {v}", p.name));
+    }
+    write_case_file(&rec.case, dir, &format!("run-{:06}", rec.run), &header)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_spec_parses_and_bad_specs_name_the_key() {
+        let s = Spec::builtin();
+        assert_eq!(s.parameters.len(), 10);
+        assert_eq!(s.confidence, 0.95);
+        for (text, want) in [
+            ("[parameters.mass_kg]\ndistribution = \"normal\"\nsigma = -1\n", "sigma = -1"),
+            ("[parameters.wingspan]\ndistribution = \"normal\"\nsigma = 1\n", "wingspan"),
+            ("[parameters.mass_kg]\ndistribution = \"cauchy\"\n", "cauchy"),
+            ("confidence = 1.5\n", "confidence = 1.5"),
+            ("[parameters.altitude_m]\ndistribution = \"uniform\"\nhalf_width = 1\n", "altitude"),
+            (
+                "[parameters.mass]\ndistribution = \"normal\"\nsigma = 1\n[parameters.mass_kg]\ndistribution = \"normal\"\nsigma = 1\n",
+                "same input",
+            ),
+        ] {
+            let e = Spec::parse("s.toml", text).unwrap_err().to_string();
+            assert!(e.starts_with("s.toml: ") && e.contains(want), "{want}: {e}");
+        }
+    }
+
+    #[test]
+    fn shards_partition_the_runs() {
+        let runs = 10;
+        let mut next = 0;
+        for i in 1..=3 {
+            let s = Shard::parse(&format!("{i}/3"), runs).unwrap();
+            assert_eq!(s.first_run, next);
+            next = s.end_run;
+        }
+        assert_eq!(next, runs);
+        assert!(Shard::parse("0/3", runs)
+            .unwrap_err()
+            .to_string()
+            .contains("count from 1"));
+        assert!(Shard::parse("4/3", 10).is_err());
+    }
+
+    #[test]
+    fn streams_are_independent_of_each_other() {
+        let d = Distribution::Normal {
+            sigma: 1.0,
+            truncate_sigma: 3.0,
+            relative: false,
+        };
+        let a = draw(7, Quantity::Mass, &d, 0.0, 3).unwrap();
+        assert_eq!(a, draw(7, Quantity::Mass, &d, 0.0, 3).unwrap());
+        assert_ne!(a, draw(7, Quantity::Mass, &d, 0.0, 4).unwrap());
+        assert_ne!(a, draw(7, Quantity::PitchInertia, &d, 0.0, 3).unwrap());
+        assert_ne!(a, draw(8, Quantity::Mass, &d, 0.0, 3).unwrap());
+    }
+}
