@@ -69,11 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         }
     };
     if let Some(path) = &args.plot {
-        return Err(InputError(format!(
-            "--plot {}: plotting is not available in this build",
-            path.display()
-        ))
-        .into());
+        crate::analysis::plot::trajectory_figure(&case, &samples, &summary, path)?;
     }
     let mut stdout = std::io::stdout().lock();
     // A closed pipe (e.g. `| head`) is not an error worth a message.
