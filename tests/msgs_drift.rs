@@ -241,6 +241,11 @@ fn check<T: RosMessage + PartialEq + std::fmt::Debug>() -> (String, Vec<u8>, ser
         other => panic!("{name}: {other:?}"),
     };
     assert_eq!(dyn_names, msg_names, "{name}");
+    // The `ros2 topic echo` style YAML reads back (with a YAML parser) as the same values.
+    let yaml = dynamic::to_yaml(&dynamic_value);
+    let parsed: serde_json::Value =
+        serde_yaml_ng::from_str(&yaml).unwrap_or_else(|e| panic!("{name}: {e}\n{yaml}"));
+    assert_eq!(parsed, expected, "{name}: YAML\n{yaml}");
     (name.to_string(), bytes, expected)
 }
 

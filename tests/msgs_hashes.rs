@@ -58,6 +58,14 @@ fn check_rosbag2_bag(name: &str) -> Checked {
         }
         let (set, root) = dynamic::TypeSet::from_schema(&schema.name, text)
             .unwrap_or_else(|e| panic!("{name} {}: {e}", channel.topic));
+        // Rebuilding the schema from its parts gives rosbag2's text back, byte for byte: the
+        // form TypeInfo::schema_text uses for nosecap's own bags.
+        assert_eq!(
+            set.schema_text(&root).unwrap(),
+            text,
+            "{name}: {} schema",
+            channel.topic
+        );
         if let Some(expected) = channel.metadata.get("topic_type_hash") {
             if !expected.is_empty() {
                 let got = dynamic::rihs01(&set, &root).unwrap();
@@ -93,6 +101,31 @@ fn check_rosbag2_bag(name: &str) -> Checked {
         checked.hashes, checked.messages, checked.skipped_services
     );
     checked
+}
+
+#[test]
+fn peer_rosbag2_embedded_builtin_definitions_equal_ours() {
+    // The Time definition rosbag2 embedded (from a ROS 2 installation) is our
+    // src/msgs/defs/builtin_interfaces/msg/Time.msg, byte for byte.
+    let bytes = fixture("rosbag2_only_topics.mcap");
+    let summary = mcap::read::Summary::read(&bytes).unwrap().unwrap();
+    let log = summary
+        .channels
+        .values()
+        .find(|c| {
+            c.schema
+                .as_ref()
+                .is_some_and(|s| s.name == "rcl_interfaces/msg/Log")
+        })
+        .expect("a rosout channel");
+    let text = std::str::from_utf8(&log.schema.as_ref().unwrap().data).unwrap();
+    let (set, _) = dynamic::TypeSet::from_schema("rcl_interfaces/msg/Log", text).unwrap();
+    let theirs = &set.get("builtin_interfaces/msg/Time").unwrap().text;
+    let (_, ours) = msgs::DEFINITIONS
+        .iter()
+        .find(|(n, _)| *n == "builtin_interfaces/msg/Time")
+        .unwrap();
+    assert_eq!(theirs, ours);
 }
 
 #[test]

@@ -25,7 +25,7 @@ pub use standard::{
 };
 
 use serde::{de::DeserializeOwned, Serialize};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::sync::LazyLock;
 
 /// The encapsulation header of little-endian plain CDR (what nosecap writes).
@@ -185,54 +185,10 @@ pub fn dds_type_name(ros_name: &str) -> String {
     format!("{}::dds_::{ty}_", parts.join("::"))
 }
 
-/// The schema text rosbag2 records for `root` (see [`TypeInfo::schema_text`]).
-fn schema_text(
-    set: &dynamic::TypeSet,
-    texts: &BTreeMap<&str, &str>,
-    root: &str,
-) -> Result<String, dynamic::DynamicError> {
-    fn append(
-        set: &dynamic::TypeSet,
-        texts: &BTreeMap<&str, &str>,
-        name: &str,
-        seen: &mut BTreeSet<String>,
-        out: &mut String,
-        depth: usize,
-    ) -> Result<(), dynamic::DynamicError> {
-        let def = set
-            .get(name)
-            .ok_or_else(|| dynamic::DynamicError::Missing {
-                type_name: name.to_string(),
-                missing: name.to_string(),
-            })?;
-        out.push_str(texts.get(def.name.as_str()).copied().unwrap_or(""));
-        if depth > 32 {
-            return Ok(());
-        }
-        for dep in def.written_dependencies() {
-            if seen.insert(dep.clone()) {
-                out.push('\n');
-                out.push_str(dynamic::SCHEMA_SEPARATOR);
-                out.push_str("\nMSG: ");
-                out.push_str(&dep);
-                out.push('\n');
-                let full = dynamic::normalize_type_name(&dep)?;
-                append(set, texts, &full, seen, out, depth + 1)?;
-            }
-        }
-        Ok(())
-    }
-    let mut out = String::new();
-    append(set, texts, root, &mut BTreeSet::new(), &mut out, 0)?;
-    Ok(out)
-}
-
 fn build_registry() -> Result<Registry, dynamic::DynamicError> {
     let mut set = dynamic::TypeSet::new();
-    let mut texts = BTreeMap::new();
     for (name, text) in DEFINITIONS {
         set.add_msg(name, text)?;
-        texts.insert(*name, *text);
     }
     let mut infos = BTreeMap::new();
     for (name, _) in DEFINITIONS {
@@ -241,7 +197,7 @@ fn build_registry() -> Result<Registry, dynamic::DynamicError> {
             TypeInfo {
                 name,
                 dds_name: dds_type_name(name),
-                schema_text: schema_text(&set, &texts, name)?,
+                schema_text: set.schema_text(name)?,
                 hash: dynamic::rihs01(&set, name)?,
             },
         );

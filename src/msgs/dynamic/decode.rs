@@ -363,6 +363,11 @@ fn python_float32(v: f32) -> String {
 /// Quote a string as PyYAML's `yaml.dump` would for a scalar (plain when unambiguous, else
 /// single-quoted).
 fn yaml_string(s: &str) -> String {
+    if s.chars().any(|c| c.is_control()) {
+        // Double-quoted with escapes, as PyYAML does for line breaks and control characters
+        // (a JSON string is a valid YAML double-quoted scalar).
+        return serde_json::to_string(s).unwrap_or_else(|_| "''".into());
+    }
     let needs_quotes = s.is_empty()
         || s != s.trim()
         || s.contains(": ")
@@ -476,6 +481,48 @@ mod tests {
             assert_eq!(python_float(v), s, "{v}");
         }
         assert_eq!(python_float32(0.1), "0.10000000149011612");
+    }
+
+    #[test]
+    fn yaml_strings_read_back_unchanged() {
+        for s in [
+            "",
+            "booster",
+            "true",
+            "No",
+            "null",
+            "~",
+            "1.5",
+            "-3",
+            ".inf",
+            "a: b",
+            "#x",
+            "x #y",
+            "it's",
+            " lead",
+            "trail ",
+            "- item",
+            "[a]",
+            "{b}",
+            "a\tb",
+            "line\nbreak",
+            "*ref",
+            "&anchor",
+            "!tag",
+            "%",
+            "@",
+            "`",
+            "e\u{301}",
+            "0x1F",
+            "1e3",
+            "key:",
+        ] {
+            let v = Value::Struct(vec![("s".into(), Value::String(s.into()))]);
+            let yaml = to_yaml(&v);
+            let back: std::collections::BTreeMap<String, String> =
+                serde_yaml_ng::from_str(&yaml).unwrap_or_else(|e| panic!("{s:?}: {e}: {yaml}"));
+            assert_eq!(back["s"], s, "{yaml}");
+        }
     }
 
     #[test]

@@ -142,6 +142,8 @@ pub struct MsgDef {
     pub name: String,
     pub fields: Vec<Field>,
     pub constants: Vec<Constant>,
+    /// The definition text it was parsed from, unchanged.
+    pub text: String,
 }
 
 impl MsgDef {
@@ -236,6 +238,7 @@ pub fn parse_msg(full_name: &str, text: &str) -> Result<MsgDef, DynamicError> {
         name: name.clone(),
         fields: Vec::new(),
         constants: Vec::new(),
+        text: text.to_string(),
     };
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
@@ -413,37 +416,87 @@ impl TypeSet {
         Ok(&self.defs[&name])
     }
 
-    /// Parse an MCAP `ros2msg` schema (root text, then `=`*80 / `MSG: pkg/Type` sections) whose
-    /// root type is `root_name`. Returns the set and the root's full name.
+    /// Parse an MCAP `ros2msg` schema (root text, then for each dependency
+    /// `"\n" + "="*80 + "\nMSG: pkg/Type\n" + text`) whose root type is `root_name`. Returns the
+    /// set and the root's full name; each definition keeps its text exactly, so
+    /// [`TypeSet::schema_text`] gives the schema back.
     pub fn from_schema(root_name: &str, text: &str) -> Result<(Self, String), DynamicError> {
         let mut set = TypeSet::new();
         let root = normalize_type_name(root_name)?;
-        let mut current_name = root.clone();
-        let mut current = String::new();
-        let mut lines = text.lines().peekable();
-        while let Some(line) = lines.next() {
-            if line.trim() == SCHEMA_SEPARATOR {
-                let header = lines.next().unwrap_or("").trim();
-                let Some(dep) = header.strip_prefix("MSG:") else {
-                    return Err(DynamicError::Parse {
-                        type_name: root.clone(),
-                        line: 0,
-                        message: format!(
-                            "schema section starts with `{header}` instead of `MSG: pkg/Type` \
-                             (only ros2msg schemas are understood)"
-                        ),
-                    });
-                };
-                set.add_msg(&current_name, &current)?;
-                current_name = normalize_type_name(dep.trim())?;
-                current.clear();
-            } else {
-                current.push_str(line);
-                current.push('\n');
-            }
+        let delimiter = format!("\n{SCHEMA_SEPARATOR}\n");
+        // A schema whose root text is empty starts with the separator line itself.
+        let text = if text.starts_with(&delimiter[1..]) {
+            format!("\n{text}")
+        } else {
+            text.to_string()
+        };
+        let mut sections = text.split(delimiter.as_str());
+        set.add_msg(&root, sections.next().unwrap_or(""))?;
+        for section in sections {
+            let (header, body) = section.split_once('\n').unwrap_or((section, ""));
+            let Some(dep) = header.trim().strip_prefix("MSG:") else {
+                return Err(DynamicError::Parse {
+                    type_name: root.clone(),
+                    line: 0,
+                    message: format!(
+                        "schema section starts with `{}` instead of `MSG: pkg/Type` (only \
+                         ros2msg schemas are understood)",
+                        header.trim()
+                    ),
+                });
+            };
+            let name = normalize_type_name(dep.trim())?;
+            set.add_msg(&name, body)?;
         }
-        set.add_msg(&current_name, &current)?;
         Ok((set, root))
+    }
+
+    /// The `ros2msg` schema of `root` as rosbag2_storage_mcap writes it: the root's text, then
+    /// depth first, each dependency once in sorted order of its name as written,
+    /// `"\n" + "="*80 + "\nMSG: " + name + "\n"` and its text.
+    pub fn schema_text(&self, root: &str) -> Result<String, DynamicError> {
+        fn append(
+            set: &TypeSet,
+            def: &MsgDef,
+            seen: &mut std::collections::BTreeSet<String>,
+            out: &mut String,
+            depth: usize,
+        ) -> Result<(), DynamicError> {
+            if depth > 32 {
+                return Err(DynamicError::Parse {
+                    type_name: def.name.clone(),
+                    line: 0,
+                    message: "definitions nest deeper than 32 levels (recursive?)".into(),
+                });
+            }
+            out.push_str(&def.text);
+            for dep in def.written_dependencies() {
+                if seen.insert(dep.clone()) {
+                    out.push('\n');
+                    out.push_str(SCHEMA_SEPARATOR);
+                    out.push_str("\nMSG: ");
+                    out.push_str(&dep);
+                    out.push('\n');
+                    let full = normalize_type_name(&dep)?;
+                    let d = set.resolve(&def.name, &full)?;
+                    append(set, d, seen, out, depth + 1)?;
+                }
+            }
+            Ok(())
+        }
+        let def = self.get(root).ok_or_else(|| DynamicError::Missing {
+            type_name: root.to_string(),
+            missing: root.to_string(),
+        })?;
+        let mut out = String::new();
+        append(
+            self,
+            def,
+            &mut std::collections::BTreeSet::new(),
+            &mut out,
+            0,
+        )?;
+        Ok(out)
     }
 
     /// The definition of `name` (`pkg/msg/Type` or `pkg/Type`).
