@@ -34,9 +34,11 @@ fn write_bag(dir: &Path, n: u64, options: WriterOptions) -> bag::BagSummary {
     let b = w.add_topic(spec_b).unwrap();
     for i in 0..n {
         let t = 1_000_000_000 + i * 1_000_000;
-        w.write(a, t + 10, t, &cdr_string(&format!("hello {i}"))).unwrap();
+        w.write(a, t + 10, t, &cdr_string(&format!("hello {i}")))
+            .unwrap();
         if i % 10 == 0 {
-            w.write(b, t + 20, t + 5, &cdr_string(&format!("status {i}"))).unwrap();
+            w.write(b, t + 20, t + 5, &cdr_string(&format!("status {i}")))
+                .unwrap();
         }
     }
     w.finish().unwrap()
@@ -46,11 +48,21 @@ fn write_bag(dir: &Path, n: u64, options: WriterOptions) -> bag::BagSummary {
 fn round_trip_through_our_reader() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("rt");
-    let s = write_bag(&dir, 1000, WriterOptions { chunk_size_bytes: 4096, ..Default::default() });
+    let s = write_bag(
+        &dir,
+        1000,
+        WriterOptions {
+            chunk_size_bytes: 4096,
+            ..Default::default()
+        },
+    );
     assert_eq!(s.message_count, 1100);
     assert!(dir.join("rt_0.mcap").exists());
     let text = std::fs::read_to_string(dir.join("metadata.yaml")).unwrap();
-    assert!(text.contains("  version: 9\n  storage_identifier: mcap\n"), "{text}");
+    assert!(
+        text.contains("  version: 9\n  storage_identifier: mcap\n"),
+        "{text}"
+    );
     assert!(text.contains("    - rt_0.mcap\n"), "{text}");
     assert!(text.contains("ros_distro: jazzy"), "{text}");
 
@@ -59,7 +71,10 @@ fn round_trip_through_our_reader() {
         assert_eq!(r.topics().len(), 2);
         let chatter = r.require_topic("/chatter").unwrap();
         assert_eq!(r.topics()[chatter].message_count, 1000);
-        assert_eq!(r.topics()[chatter].qos, vec![QosProfile::default_reliable()]);
+        assert_eq!(
+            r.topics()[chatter].qos,
+            vec![QosProfile::default_reliable()]
+        );
         let status = r.topic("/status").unwrap();
         assert_eq!(r.topics()[status].qos, vec![QosProfile::transient_local(1)]);
         let mut last = 0;
@@ -83,7 +98,15 @@ fn round_trip_through_our_reader() {
 fn zstd_bag_reads_back() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("z");
-    write_bag(&dir, 500, WriterOptions { compression: bag::writer::Compression::Zstd, chunk_size_bytes: 2048, ..Default::default() });
+    write_bag(
+        &dir,
+        500,
+        WriterOptions {
+            compression: bag::writer::Compression::Zstd,
+            chunk_size_bytes: 2048,
+            ..Default::default()
+        },
+    );
     let mut r = BagReader::open(&dir).unwrap();
     assert_eq!(r.messages().filter(|m| m.is_ok()).count(), 550);
 }
@@ -92,14 +115,34 @@ fn zstd_bag_reads_back() {
 fn opens_in_the_mcap_crate_with_summary_and_index() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("idx");
-    write_bag(&dir, 300, WriterOptions { chunk_size_bytes: 1024, ..Default::default() });
+    write_bag(
+        &dir,
+        300,
+        WriterOptions {
+            chunk_size_bytes: 1024,
+            ..Default::default()
+        },
+    );
     let bytes = std::fs::read(dir.join("idx_0.mcap")).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary section");
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("summary section");
     let stats = summary.stats.as_ref().unwrap();
     assert_eq!(stats.message_count, 330);
     assert_eq!(stats.channel_count, 2);
-    assert!(summary.chunk_indexes.len() > 5, "chunked: {}", summary.chunk_indexes.len());
-    assert_eq!(summary.metadata_indexes.iter().filter(|m| m.name == "rosbag2").count(), 2);
+    assert!(
+        summary.chunk_indexes.len() > 5,
+        "chunked: {}",
+        summary.chunk_indexes.len()
+    );
+    assert_eq!(
+        summary
+            .metadata_indexes
+            .iter()
+            .filter(|m| m.name == "rosbag2")
+            .count(),
+        2
+    );
     // Every message through the chunk indexes.
     let mut n = 0;
     for ci in &summary.chunk_indexes {
@@ -122,10 +165,17 @@ fn opens_in_the_mcap_crate_with_summary_and_index() {
         }
     }
     assert_eq!(header.unwrap().profile, "ros2");
-    let ch = summary.channels.values().find(|c| c.topic == "/chatter").unwrap();
+    let ch = summary
+        .channels
+        .values()
+        .find(|c| c.topic == "/chatter")
+        .unwrap();
     assert_eq!(ch.message_encoding, "cdr");
     let schema = ch.schema.as_ref().unwrap();
-    assert_eq!((schema.name.as_str(), schema.encoding.as_str()), ("std_msgs/msg/String", "ros2msg"));
+    assert_eq!(
+        (schema.name.as_str(), schema.encoding.as_str()),
+        ("std_msgs/msg/String", "ros2msg")
+    );
     assert!(ch.metadata["offered_qos_profiles"].starts_with("- history: keep_last\n  depth: 10\n"));
     assert!(ch.metadata["topic_type_hash"].starts_with("RIHS01_"));
     let meta = mcap::read::metadata(&bytes, summary.metadata_indexes.last().unwrap()).unwrap();
@@ -157,7 +207,14 @@ pub fn rosbags_read(bag: &Path, extra: &[&str]) -> serde_json::Value {
 fn rosbags_reads_directory_and_bare_mcap() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("peer");
-    write_bag(&dir, 200, WriterOptions { chunk_size_bytes: 2048, ..Default::default() });
+    write_bag(
+        &dir,
+        200,
+        WriterOptions {
+            chunk_size_bytes: 2048,
+            ..Default::default()
+        },
+    );
     for path in [dir.clone(), dir.join("peer_0.mcap")] {
         let v = rosbags_read(&path, &[]);
         let chatter = &v["topics"]["/chatter"];
@@ -165,7 +222,10 @@ fn rosbags_reads_directory_and_bare_mcap() {
         assert_eq!(chatter["count"], 200);
         assert_eq!(v["topics"]["/status"]["count"], 20);
         assert_eq!(chatter["qos"][0]["reliability"], "reliable");
-        assert_eq!(v["topics"]["/status"]["qos"][0]["durability"], "transient_local");
+        assert_eq!(
+            v["topics"]["/status"]["qos"][0]["durability"],
+            "transient_local"
+        );
         let msgs = v["messages"]["/chatter"].as_array().unwrap();
         assert_eq!(msgs[0]["msg"]["data"], "hello 0");
         assert_eq!(msgs[199]["msg"]["data"], "hello 199");
@@ -186,7 +246,11 @@ fn rosbags_refuses_a_wrong_hash() {
     w.write(a, 1, 1, &cdr_string("x")).unwrap();
     w.finish().unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let out = std::process::Command::new("python3").arg(&script).arg(&dir).output().unwrap();
+    let out = std::process::Command::new("python3")
+        .arg(&script)
+        .arg(&dir)
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("hash mismatch"));
 }

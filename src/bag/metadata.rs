@@ -111,23 +111,23 @@ impl BagMetadata {
                 } else {
                     Yaml::str(profiles_to_string(&t.topic.offered_qos_profiles, v))
                 };
-                Yaml::map(vec![
+                let mut tm = vec![
+                    ("name", Yaml::str(&t.topic.name)),
+                    ("type", Yaml::str(&t.topic.type_name)),
                     (
-                        "topic_metadata",
-                        Yaml::map(vec![
-                            ("name", Yaml::str(&t.topic.name)),
-                            ("type", Yaml::str(&t.topic.type_name)),
-                            (
-                                "serialization_format",
-                                Yaml::str(&t.topic.serialization_format),
-                            ),
-                            ("offered_qos_profiles", qos),
-                            (
-                                "type_description_hash",
-                                Yaml::str(&t.topic.type_description_hash),
-                            ),
-                        ]),
+                        "serialization_format",
+                        Yaml::str(&t.topic.serialization_format),
                     ),
+                    ("offered_qos_profiles", qos),
+                ];
+                if v >= 7 {
+                    tm.push((
+                        "type_description_hash",
+                        Yaml::str(&t.topic.type_description_hash),
+                    ));
+                }
+                Yaml::map(vec![
+                    ("topic_metadata", Yaml::map(tm)),
                     ("message_count", Yaml::int(t.message_count as i128)),
                 ])
             })
@@ -154,7 +154,8 @@ impl BagMetadata {
                     .collect(),
             )
         };
-        Yaml::map(vec![
+        // Key order of rosbag2_storage's encoder; the fields a version introduced only from it.
+        let mut node = vec![
             ("version", Yaml::int(v as i128)),
             ("storage_identifier", Yaml::str(&self.storage_identifier)),
             ("duration", dur(self.duration_ns)),
@@ -167,10 +168,17 @@ impl BagMetadata {
                 "relative_file_paths",
                 Yaml::Seq(self.relative_file_paths.iter().map(Yaml::str).collect()),
             ),
-            ("files", Yaml::Seq(files)),
-            ("custom_data", custom),
-            ("ros_distro", Yaml::str(&self.ros_distro)),
-        ])
+        ];
+        if v >= 5 {
+            node.push(("files", Yaml::Seq(files)));
+        }
+        if v >= 6 {
+            node.push(("custom_data", custom));
+        }
+        if v >= 8 {
+            node.push(("ros_distro", Yaml::str(&self.ros_distro)));
+        }
+        Yaml::map(node)
     }
 
     /// The text of `metadata.yaml`.
@@ -390,9 +398,15 @@ mod tests {
         let text = m.to_file_text();
         assert!(text.starts_with("rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n  duration:\n    nanoseconds: 160000000\n"), "{text}");
         assert!(text.contains("        offered_qos_profiles:\n          - history: keep_last\n            depth: 10\n"), "{text}");
-        assert!(text.ends_with("  custom_data: ~\n  ros_distro: jazzy"), "{text}");
+        assert!(
+            text.ends_with("  custom_data: ~\n  ros_distro: jazzy"),
+            "{text}"
+        );
         assert_eq!(BagMetadata::parse_file_text(&text).unwrap(), m);
-        assert_eq!(BagMetadata::parse_serialized(&m.to_serialized()).unwrap(), m);
+        assert_eq!(
+            BagMetadata::parse_serialized(&m.to_serialized()).unwrap(),
+            m
+        );
     }
 
     #[test]

@@ -8,10 +8,13 @@
 //! `ros2msg` schema text with every nested definition, the RIHS01 hash, the offered QoS), and
 //! messages are CDR bytes. Message types, CDR and hashes come from [`crate::msgs`].
 
+pub mod humble;
 pub mod metadata;
 pub mod qos;
 pub mod reader;
 pub mod recover;
+pub mod replay;
+pub mod scenario;
 pub mod writer;
 pub(crate) mod yaml;
 
@@ -39,6 +42,37 @@ pub struct TopicSpec {
     pub type_hash: String,
     /// Offered QoS profiles (usually one: the publisher's).
     pub qos: Vec<QosProfile>,
+}
+
+impl TopicSpec {
+    /// The spec of topic `name` carrying message type `M`, offered with `qos`.
+    pub fn of<M: crate::msgs::RosMessage>(name: &str, qos: QosProfile) -> Self {
+        Self::from_type_info(name, M::type_info(), qos)
+    }
+
+    /// The spec of topic `name` carrying the type `info` describes.
+    pub fn from_type_info(name: &str, info: &crate::msgs::TypeInfo, qos: QosProfile) -> Self {
+        Self {
+            name: name.to_string(),
+            type_name: info.name.to_string(),
+            schema_encoding: "ros2msg".into(),
+            schema_text: info.schema_text.clone(),
+            type_hash: info.hash.clone(),
+            qos: vec![qos],
+        }
+    }
+}
+
+impl writer::MessageType for crate::msgs::TypeInfo {
+    fn type_name(&self) -> &str {
+        self.name
+    }
+    fn schema_text(&self) -> &str {
+        &self.schema_text
+    }
+    fn type_hash(&self) -> &str {
+        &self.hash
+    }
 }
 
 /// Errors of reading and writing bags. Each names the file and what is wrong with it.

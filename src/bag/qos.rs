@@ -213,6 +213,44 @@ impl QosProfile {
     }
 }
 
+/// The profile a Jazzy rmw reports for a DDS endpoint with these policies (what `ros2 bag
+/// record` stores): history and depth, reliability and durability from `dds`; deadline,
+/// lifespan and liveliness lease infinite unless set.
+pub fn from_dds(dds: &ros2_client::qos::QosProfile) -> QosProfile {
+    use ros2_client::qos::{Durability as D, History as H, Liveliness as L, Reliability as R};
+    let to_dur = |d: Option<std::time::Duration>| match d {
+        Some(d) if d.as_secs() < QosDuration::INFINITE.sec => QosDuration {
+            sec: d.as_secs(),
+            nsec: u64::from(d.subsec_nanos()),
+        },
+        _ => QosDuration::INFINITE,
+    };
+    let (history, depth) = match dds.history {
+        H::KeepLast { depth } => (History::KeepLast, depth.min(u32::MAX as usize) as u32),
+        H::KeepAll => (History::KeepAll, 0),
+    };
+    QosProfile {
+        history,
+        depth,
+        reliability: match dds.reliability {
+            R::Reliable { .. } => Reliability::Reliable,
+            R::BestEffort => Reliability::BestEffort,
+        },
+        durability: match dds.durability {
+            D::Volatile => Durability::Volatile,
+            D::TransientLocal => Durability::TransientLocal,
+        },
+        deadline: to_dur(dds.deadline),
+        lifespan: to_dur(dds.lifespan),
+        liveliness: match dds.liveliness {
+            L::Automatic => Liveliness::Automatic,
+            L::ManualByTopic => Liveliness::ManualByTopic,
+        },
+        liveliness_lease_duration: to_dur(dds.liveliness_lease),
+        avoid_ros_namespace_conventions: false,
+    }
+}
+
 /// The profiles as a YAML sequence node (metadata version 9 nests it in `metadata.yaml`).
 pub(crate) fn profiles_to_yaml(profiles: &[QosProfile], version: u32) -> Yaml {
     Yaml::Seq(profiles.iter().map(|p| p.to_yaml(version)).collect())
@@ -225,7 +263,10 @@ pub fn profiles_to_string(profiles: &[QosProfile], version: u32) -> String {
 }
 
 /// Parse `offered_qos_profiles` from a string (any version) or a YAML sequence (version 9).
-pub fn parse_profiles(value: &serde_yaml_ng::Value, what: &str) -> Result<Vec<QosProfile>, BagError> {
+pub fn parse_profiles(
+    value: &serde_yaml_ng::Value,
+    what: &str,
+) -> Result<Vec<QosProfile>, BagError> {
     use serde_yaml_ng::Value;
     match value {
         Value::Null => Ok(Vec::new()),
@@ -350,7 +391,10 @@ fn parse_one(v: &serde_yaml_ng::Value, what: &str) -> Result<QosProfile, BagErro
         avoid_ros_namespace_conventions: field("avoid_ros_namespace_conventions")?
             .as_bool()
             .ok_or_else(|| {
-                BagError::metadata(what, "QoS `avoid_ros_namespace_conventions` must be a boolean")
+                BagError::metadata(
+                    what,
+                    "QoS `avoid_ros_namespace_conventions` must be a boolean",
+                )
             })?,
     })
 }

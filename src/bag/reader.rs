@@ -182,7 +182,10 @@ impl BagReader {
                 if let Some(missing) = files.iter().find(|f| !f.exists()) {
                     return Err(BagError::invalid(
                         &path.join("metadata.yaml"),
-                        format!("names storage file {} which does not exist", missing.display()),
+                        format!(
+                            "names storage file {} which does not exist",
+                            missing.display()
+                        ),
                     ));
                 }
                 (Some(m), files)
@@ -232,7 +235,10 @@ impl BagReader {
             if i == 0 {
                 reader.kind = kind;
             } else if kind != reader.kind {
-                return Err(BagError::invalid(f, "storage files of one bag mix MCAP and sqlite3"));
+                return Err(BagError::invalid(
+                    f,
+                    "storage files of one bag mix MCAP and sqlite3",
+                ));
             }
             let storage = match kind {
                 StorageKind::Mcap => Storage::Mcap(reader.open_mcap(f)?),
@@ -286,7 +292,8 @@ impl BagReader {
         if size < 16 || {
             file.seek(SeekFrom::Start(size - 8))
                 .map_err(|e| BagError::io(path, e))?;
-            file.read_exact(&mut tail).map_err(|e| BagError::io(path, e))?;
+            file.read_exact(&mut tail)
+                .map_err(|e| BagError::io(path, e))?;
             tail != MCAP_MAGIC
         } {
             return Err(BagError::Truncated {
@@ -295,10 +302,14 @@ impl BagReader {
         }
         file.seek(SeekFrom::Start(0))
             .map_err(|e| BagError::io(path, e))?;
-        let mut sr = SummaryReader::new_with_options(SummaryReaderOptions::default().with_file_size(size));
+        let mut sr =
+            SummaryReader::new_with_options(SummaryReaderOptions::default().with_file_size(size));
         while let Some(ev) = sr.next_event() {
             let ev = ev.map_err(|e| {
-                BagError::format(path, format!("corrupt MCAP summary: {}", mcap_error_text(&e)))
+                BagError::format(
+                    path,
+                    format!("corrupt MCAP summary: {}", mcap_error_text(&e)),
+                )
             })?;
             match ev {
                 SummaryReadEvent::ReadRequest(n) => {
@@ -321,7 +332,8 @@ impl BagReader {
         let mut head = vec![0u8; 4096.min(size as usize)];
         file.seek(SeekFrom::Start(0))
             .map_err(|e| BagError::io(path, e))?;
-        file.read_exact(&mut head).map_err(|e| BagError::io(path, e))?;
+        file.read_exact(&mut head)
+            .map_err(|e| BagError::io(path, e))?;
         if let Some(profile) = header_profile(&head) {
             if profile != "ros2" {
                 self.warnings.push(format!(
@@ -332,7 +344,11 @@ impl BagReader {
         }
         // The rosbag2 metadata record (the last one, written at close).
         let mut serialized = None;
-        for idx in summary.metadata_indexes.iter().filter(|m| m.name == "rosbag2") {
+        for idx in summary
+            .metadata_indexes
+            .iter()
+            .filter(|m| m.name == "rosbag2")
+        {
             match read_metadata_record(&mut file, idx) {
                 Ok(Some(s)) => serialized = Some(s),
                 Ok(None) => {}
@@ -371,7 +387,10 @@ impl BagReader {
                 continue;
             }
             let qos = match ch.metadata.get("offered_qos_profiles") {
-                Some(s) => match parse_profiles_str(s, &format!("offered_qos_profiles of channel {}", ch.topic)) {
+                Some(s) => match parse_profiles_str(
+                    s,
+                    &format!("offered_qos_profiles of channel {}", ch.topic),
+                ) {
                     Ok(q) => q,
                     Err(e) => {
                         self.warnings.push(format!("{}: {e}", path.display()));
@@ -395,7 +414,11 @@ impl BagReader {
                 type_name,
                 serialization_format: ch.message_encoding.clone(),
                 qos,
-                type_hash: ch.metadata.get("topic_type_hash").cloned().unwrap_or_default(),
+                type_hash: ch
+                    .metadata
+                    .get("topic_type_hash")
+                    .cloned()
+                    .unwrap_or_default(),
                 schema,
                 message_count: counts.get(&ch.id).copied().unwrap_or(0),
             };
@@ -435,8 +458,16 @@ impl BagReader {
         let topic_cols = columns("topics")?;
         let message_cols = columns("messages")?;
         for (table, cols, need) in [
-            ("topics", &topic_cols, &["id", "name", "type", "serialization_format"][..]),
-            ("messages", &message_cols, &["id", "topic_id", "timestamp", "data"][..]),
+            (
+                "topics",
+                &topic_cols,
+                &["id", "name", "type", "serialization_format"][..],
+            ),
+            (
+                "messages",
+                &message_cols,
+                &["id", "topic_id", "timestamp", "data"][..],
+            ),
         ] {
             if cols.is_empty() {
                 return Err(BagError::Sqlite {
@@ -447,7 +478,9 @@ impl BagReader {
             if let Some(c) = need.iter().find(|c| !cols.iter().any(|x| x == *c)) {
                 return Err(BagError::Sqlite {
                     path: path.to_path_buf(),
-                    message: format!("table `{table}` has no column `{c}`: not a rosbag2 sqlite3 bag"),
+                    message: format!(
+                        "table `{table}` has no column `{c}`: not a rosbag2 sqlite3 bag"
+                    ),
                 });
             }
         }
@@ -455,14 +488,29 @@ impl BagReader {
         let has_hash = topic_cols.iter().any(|c| c == "type_description_hash");
         let sql = format!(
             "SELECT id, name, type, serialization_format, {}, {} FROM topics ORDER BY id",
-            if has_qos { "offered_qos_profiles" } else { "''" },
-            if has_hash { "type_description_hash" } else { "''" },
+            if has_qos {
+                "offered_qos_profiles"
+            } else {
+                "''"
+            },
+            if has_hash {
+                "type_description_hash"
+            } else {
+                "''"
+            },
         );
         let rows: Vec<(i64, String, String, String, String, String)> = {
             let mut st = conn.prepare(&sql).map_err(err)?;
             let r = st
                 .query_map([], |r| {
-                    Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?, r.get(5)?))
+                    Ok((
+                        r.get(0)?,
+                        r.get(1)?,
+                        r.get(2)?,
+                        r.get(3)?,
+                        r.get(4)?,
+                        r.get(5)?,
+                    ))
                 })
                 .map_err(err)?
                 .collect::<Result<Vec<_>, _>>()
@@ -474,7 +522,9 @@ impl BagReader {
                 .prepare("SELECT topic_id, COUNT(*) FROM messages GROUP BY topic_id")
                 .map_err(err)?;
             let r = st
-                .query_map([], |r| Ok((r.get::<_, i64>(0)?, r.get::<_, i64>(1)? as u64)))
+                .query_map([], |r| {
+                    Ok((r.get::<_, i64>(0)?, r.get::<_, i64>(1)? as u64))
+                })
                 .map_err(err)?
                 .collect::<Result<HashMap<_, _>, _>>()
                 .map_err(err)?;
@@ -487,7 +537,13 @@ impl BagReader {
                 .prepare("SELECT topic_type, encoding, encoded_message_definition FROM message_definitions")
                 .map_err(err)?;
             let r = st
-                .query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?, r.get::<_, String>(2)?)))
+                .query_map([], |r| {
+                    Ok((
+                        r.get::<_, String>(0)?,
+                        r.get::<_, String>(1)?,
+                        r.get::<_, String>(2)?,
+                    ))
+                })
                 .map_err(err)?;
             for row in r {
                 let (t, e, d) = row.map_err(err)?;
@@ -505,13 +561,14 @@ impl BagReader {
                 ));
                 continue;
             }
-            let qos = match parse_profiles_str(&qos, &format!("offered_qos_profiles of topic {name}")) {
-                Ok(q) => q,
-                Err(e) => {
-                    self.warnings.push(format!("{}: {e}", path.display()));
-                    Vec::new()
-                }
-            };
+            let qos =
+                match parse_profiles_str(&qos, &format!("offered_qos_profiles of topic {name}")) {
+                    Ok(q) => q,
+                    Err(e) => {
+                        self.warnings.push(format!("{}: {e}", path.display()));
+                        Vec::new()
+                    }
+                };
             let info = TopicInfo {
                 schema: defs.get(&type_name).cloned(),
                 name,
@@ -644,9 +701,11 @@ impl BagReader {
                 Storage::Sqlite(q) => {
                     let r: (Option<i64>, Option<i64>) = q
                         .conn
-                        .query_row("SELECT MIN(timestamp), MAX(timestamp) FROM messages", [], |r| {
-                            Ok((r.get(0)?, r.get(1)?))
-                        })
+                        .query_row(
+                            "SELECT MIN(timestamp), MAX(timestamp) FROM messages",
+                            [],
+                            |r| Ok((r.get(0)?, r.get(1)?)),
+                        )
                         .map_err(|e| BagError::Sqlite {
                             path: q.path.clone(),
                             message: e.to_string(),
@@ -695,7 +754,9 @@ fn read_metadata_record(
         .and_then(|_| file.read_exact(&mut buf))
         .map_err(|e| e.to_string())?;
     match mcap::parse_record(buf[0], &buf[9..]) {
-        Ok(mcap::records::Record::Metadata(m)) => Ok(m.metadata.get("serialized_metadata").cloned()),
+        Ok(mcap::records::Record::Metadata(m)) => {
+            Ok(m.metadata.get("serialized_metadata").cloned())
+        }
         Ok(_) => Err("the index does not point at a metadata record".into()),
         Err(e) => Err(mcap_error_text(&e)),
     }
@@ -775,9 +836,15 @@ impl Messages<'_> {
                 if has_index && !unindexed {
                     let reader = IndexedReader::new_with_options(
                         &m.summary,
-                        IndexedReaderOptions::new().with_order(mcap::sans_io::indexed_reader::ReadOrder::LogTime),
+                        IndexedReaderOptions::new()
+                            .with_order(mcap::sans_io::indexed_reader::ReadOrder::LogTime),
                     )
-                    .map_err(|e| BagError::format(&m.path, format!("corrupt MCAP index: {}", mcap_error_text(&e))))?;
+                    .map_err(|e| {
+                        BagError::format(
+                            &m.path,
+                            format!("corrupt MCAP index: {}", mcap_error_text(&e)),
+                        )
+                    })?;
                     let crc_of = m
                         .summary
                         .chunk_indexes
@@ -819,14 +886,29 @@ impl Messages<'_> {
             return Ok(None);
         };
         match (storage, cursor) {
-            (Storage::Mcap(m), Cursor::Indexed { reader, crc_of, buf }) => loop {
+            (
+                Storage::Mcap(m),
+                Cursor::Indexed {
+                    reader,
+                    crc_of,
+                    buf,
+                },
+            ) => loop {
                 let Some(ev) = reader.next_event() else {
                     return Ok(None);
                 };
-                match ev.map_err(|e| BagError::format(&m.path, format!("corrupt MCAP chunk: {}", mcap_error_text(&e))))? {
+                match ev.map_err(|e| {
+                    BagError::format(
+                        &m.path,
+                        format!("corrupt MCAP chunk: {}", mcap_error_text(&e)),
+                    )
+                })? {
                     IndexedReadEvent::ReadChunkRequest { offset, length } => {
                         let Some(&(start, len)) = crc_of.get(&offset) else {
-                            return Err(BagError::format(&m.path, "corrupt MCAP index: unknown chunk"));
+                            return Err(BagError::format(
+                                &m.path,
+                                "corrupt MCAP index: unknown chunk",
+                            ));
                         };
                         read_chunk(&mut m.file, &m.path, start, len, offset, length, buf)?;
                         let data_at = (offset - start) as usize;
@@ -835,7 +917,10 @@ impl Messages<'_> {
                             .map_err(|e| {
                                 BagError::format(
                                     &m.path,
-                                    format!("corrupt MCAP chunk at byte {start}: {}", mcap_error_text(&e)),
+                                    format!(
+                                        "corrupt MCAP chunk at byte {start}: {}",
+                                        mcap_error_text(&e)
+                                    ),
                                 )
                             })?;
                     }
@@ -863,9 +948,17 @@ impl Messages<'_> {
                 let Some(ev) = reader.next_event() else {
                     return Ok(None);
                 };
-                match ev.map_err(|e| BagError::format(&m.path, format!("corrupt MCAP data: {}", mcap_error_text(&e))))? {
+                match ev.map_err(|e| {
+                    BagError::format(
+                        &m.path,
+                        format!("corrupt MCAP data: {}", mcap_error_text(&e)),
+                    )
+                })? {
                     LinearReadEvent::ReadRequest(n) => {
-                        let got = m.file.read(reader.insert(n)).map_err(|e| BagError::io(&m.path, e))?;
+                        let got = m
+                            .file
+                            .read(reader.insert(n))
+                            .map_err(|e| BagError::io(&m.path, e))?;
                         reader.notify_read(got);
                     }
                     LinearReadEvent::Record { opcode, data } => {
@@ -873,7 +966,10 @@ impl Messages<'_> {
                             continue;
                         }
                         let rec = mcap::parse_record(opcode, data).map_err(|e| {
-                            BagError::format(&m.path, format!("corrupt MCAP message: {}", mcap_error_text(&e)))
+                            BagError::format(
+                                &m.path,
+                                format!("corrupt MCAP message: {}", mcap_error_text(&e)),
+                            )
                         })?;
                         if let mcap::records::Record::Message { header, data } = rec {
                             let Some(&topic) = m.channel_topic.get(&header.channel_id) else {
@@ -924,7 +1020,9 @@ impl Messages<'_> {
                          ORDER BY timestamp, id LIMIT ?3",
                     )
                     .map_err(err)?;
-                let mut rows = st.query(rusqlite::params![t0, id0, SQLITE_PAGE]).map_err(err)?;
+                let mut rows = st
+                    .query(rusqlite::params![t0, id0, SQLITE_PAGE])
+                    .map_err(err)?;
                 let mut n = 0;
                 while let Some(r) = rows.next().map_err(err)? {
                     n += 1;
@@ -964,20 +1062,29 @@ fn read_chunk(
     buf: &mut Vec<u8>,
 ) -> Result<(), BagError> {
     if len > 1 << 32 || data_offset < start || data_offset - start + data_len as u64 > len {
-        return Err(BagError::format(path, format!("corrupt MCAP index: chunk at byte {start} has length {len}")));
+        return Err(BagError::format(
+            path,
+            format!("corrupt MCAP index: chunk at byte {start} has length {len}"),
+        ));
     }
     buf.resize(len as usize, 0);
     file.seek(SeekFrom::Start(start))
         .and_then(|_| file.read_exact(buf))
         .map_err(|e| {
             if e.kind() == std::io::ErrorKind::UnexpectedEof {
-                BagError::format(path, format!("the chunk at byte {start} runs past the end of the file"))
+                BagError::format(
+                    path,
+                    format!("the chunk at byte {start} runs past the end of the file"),
+                )
             } else {
                 BagError::io(path, e)
             }
         })?;
     if buf.len() < 41 || buf[0] != mcap::records::op::CHUNK {
-        return Err(BagError::format(path, format!("corrupt MCAP index: no chunk at byte {start}")));
+        return Err(BagError::format(
+            path,
+            format!("corrupt MCAP index: no chunk at byte {start}"),
+        ));
     }
     // opcode(1) len(8) start(8) end(8) uncompressed_size(8) crc(4) compression(4+n)
     let crc = u32::from_le_bytes(buf[33..37].try_into().unwrap_or_default());
@@ -989,7 +1096,9 @@ fn read_chunk(
         if got != crc {
             return Err(BagError::format(
                 path,
-                format!("corrupt MCAP chunk at byte {start}: CRC {got:08x}, the chunk says {crc:08x}"),
+                format!(
+                    "corrupt MCAP chunk at byte {start}: CRC {got:08x}, the chunk says {crc:08x}"
+                ),
             ));
         }
     }

@@ -39,7 +39,10 @@ fn find_mcap(input: &Path) -> Result<PathBuf, BagError> {
             .collect();
         found.sort();
         match found.len() {
-            0 => Err(BagError::invalid(input, "no .mcap file to recover in this directory")),
+            0 => Err(BagError::invalid(
+                input,
+                "no .mcap file to recover in this directory",
+            )),
             1 => Ok(found.remove(0)),
             _ => Err(BagError::invalid(
                 input,
@@ -100,7 +103,13 @@ impl State {
                         let (type_name, encoding, text) = self
                             .schemas
                             .get(&ch.schema_id)
-                            .map(|(n, e, d)| (n.clone(), e.clone(), String::from_utf8_lossy(d).into_owned()))
+                            .map(|(n, e, d)| {
+                                (
+                                    n.clone(),
+                                    e.clone(),
+                                    String::from_utf8_lossy(d).into_owned(),
+                                )
+                            })
                             .unwrap_or_default();
                         let qos = ch
                             .metadata
@@ -112,7 +121,11 @@ impl State {
                             type_name,
                             schema_encoding: encoding,
                             schema_text: text,
-                            type_hash: ch.metadata.get("topic_type_hash").cloned().unwrap_or_default(),
+                            type_hash: ch
+                                .metadata
+                                .get("topic_type_hash")
+                                .cloned()
+                                .unwrap_or_default(),
                             qos,
                         };
                         let id = out.add_topic(spec)?;
@@ -131,7 +144,11 @@ impl State {
 
 /// Recover the MCAP file `input` (or the one `.mcap` in directory `input`) into new bag
 /// directory `output`.
-pub fn recover(input: &Path, output: &Path, options: WriterOptions) -> Result<RecoverReport, BagError> {
+pub fn recover(
+    input: &Path,
+    output: &Path,
+    options: WriterOptions,
+) -> Result<RecoverReport, BagError> {
     let path = find_mcap(input)?;
     let mut file = File::open(&path).map_err(|e| BagError::io(&path, e))?;
     let size = file.metadata().map_err(|e| BagError::io(&path, e))?.len();
@@ -164,7 +181,9 @@ pub fn recover(input: &Path, output: &Path, options: WriterOptions) -> Result<Re
         };
         match ev {
             LinearReadEvent::ReadRequest(n) => {
-                let got = file.read(reader.insert(n)).map_err(|e| BagError::io(&path, e))?;
+                let got = file
+                    .read(reader.insert(n))
+                    .map_err(|e| BagError::io(&path, e))?;
                 read_total += got as u64;
                 reader.notify_read(got);
             }
@@ -173,7 +192,10 @@ pub fn recover(input: &Path, output: &Path, options: WriterOptions) -> Result<Re
                 let rec = match mcap::parse_record(opcode, data) {
                     Ok(r) => r,
                     Err(e) => {
-                        stopped = Some(format!("record at about byte {consumed}: {}", mcap_error_text(&e)));
+                        stopped = Some(format!(
+                            "record at about byte {consumed}: {}",
+                            mcap_error_text(&e)
+                        ));
                         break;
                     }
                 };
@@ -181,14 +203,19 @@ pub fn recover(input: &Path, output: &Path, options: WriterOptions) -> Result<Re
                     Record::Header(h) => {
                         saw_header = true;
                         if h.profile != "ros2" {
-                            tracing::warn!("{}: MCAP profile `{}`, not ros2", path.display(), h.profile);
+                            tracing::warn!(
+                                "{}: MCAP profile `{}`, not ros2",
+                                path.display(),
+                                h.profile
+                            );
                         }
                     }
                     Record::Chunk { header, data } => {
-                        let records: Result<Vec<_>, _> = match mcap::read::ChunkReader::new(header, &data) {
-                            Ok(r) => r.collect(),
-                            Err(e) => Err(e),
-                        };
+                        let records: Result<Vec<_>, _> =
+                            match mcap::read::ChunkReader::new(header, &data) {
+                                Ok(r) => r.collect(),
+                                Err(e) => Err(e),
+                            };
                         match records {
                             Ok(records) => {
                                 for r in records {
@@ -197,7 +224,10 @@ pub fn recover(input: &Path, output: &Path, options: WriterOptions) -> Result<Re
                                 chunks += 1;
                             }
                             Err(e) => {
-                                stopped = Some(format!("chunk at byte {consumed}: {}", mcap_error_text(&e)));
+                                stopped = Some(format!(
+                                    "chunk at byte {consumed}: {}",
+                                    mcap_error_text(&e)
+                                ));
                                 break;
                             }
                         }
@@ -224,7 +254,11 @@ pub fn recover(input: &Path, output: &Path, options: WriterOptions) -> Result<Re
     }
     let messages = st.messages;
     let summary = out.finish()?;
-    let dropped = if was_complete { 0 } else { size.saturating_sub(consumed + 8) };
+    let dropped = if was_complete {
+        0
+    } else {
+        size.saturating_sub(consumed + 8)
+    };
     let _ = read_total;
     Ok(RecoverReport {
         input: path,

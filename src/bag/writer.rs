@@ -231,7 +231,10 @@ impl BagWriter {
         if spec.name.is_empty() || !spec.name.starts_with('/') {
             return Err(BagError::invalid(
                 &self.file,
-                format!("topic name `{}` must be fully qualified (start with /)", spec.name),
+                format!(
+                    "topic name `{}` must be fully qualified (start with /)",
+                    spec.name
+                ),
             ));
         }
         let mcap = self.mcap()?;
@@ -372,9 +375,10 @@ impl BagWriter {
 
     fn finish_inner(&mut self) -> Result<BagSummary, BagError> {
         self.write_metadata_record()?;
-        let mut mcap = self.mcap.take().ok_or_else(|| {
-            BagError::invalid(&self.file, "the bag is already closed")
-        })?;
+        let mut mcap = self
+            .mcap
+            .take()
+            .ok_or_else(|| BagError::invalid(&self.file, "the bag is already closed"))?;
         if let Err(e) = mcap.finish() {
             let m = mcap_error_text(&e);
             // Drop would try to finish again; the stream is already failed, so that is a no-op.

@@ -25,7 +25,12 @@ impl Yaml {
     }
 
     pub fn map(entries: Vec<(&str, Yaml)>) -> Self {
-        Yaml::Map(entries.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+        Yaml::Map(
+            entries
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
+        )
     }
 
     /// The document text, without a final newline (as `YAML::Dump` and `operator<<`).
@@ -156,7 +161,10 @@ mod tests {
                         ("message_count", Yaml::int(4)),
                     ])]),
                 ),
-                ("relative_file_paths", Yaml::Seq(vec![Yaml::str("cdr_test_0.mcap")])),
+                (
+                    "relative_file_paths",
+                    Yaml::Seq(vec![Yaml::str("cdr_test_0.mcap")]),
+                ),
                 ("custom_data", Yaml::Null),
                 ("ros_distro", Yaml::str("jazzy")),
             ]),

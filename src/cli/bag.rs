@@ -1,14 +1,297 @@
-//! `nosecap bag`.
+//! `nosecap bag`: look inside rosbag2 bags without ROS (`info`, `echo`), rebuild the file a
+//! killed recorder left (`recover`), and make input bags from scenario files (`make`).
+
+use super::InputError;
+use crate::bag::scenario::{self, MakeStorage, Scenario};
+use crate::bag::writer::{Compression, WriterOptions};
+use crate::bag::{recover, BagError, BagReader};
+use crate::msgs::{self, dynamic};
+use std::io::Write;
+use std::path::PathBuf;
 
 /// Arguments of `nosecap bag`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Arguments not yet defined.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum Command {
+    /// Topics, types, message counts and time range (like `ros2 bag info`).
+    Info {
+        /// A bag directory, a .mcap or a .db3 file.
+        bag: PathBuf,
+    },
+    /// Print the messages of one topic as YAML (like `ros2 topic echo`), from the bag's own
+    /// schemas, so any bag works.
+    Echo {
+        bag: PathBuf,
+        /// Topic name (fully qualified, e.g. /cap_pose).
+        topic: String,
+        /// Print at most N messages.
+        #[arg(long, short = 'n', value_name = "N")]
+        limit: Option<u64>,
+    },
+    /// Rebuild a complete bag from an MCAP file with no footer (a killed or disk-full writer),
+    /// up to its last whole chunk.
+    Recover {
+        /// The unfinished .mcap file, or the bag directory holding it.
+        input: PathBuf,
+        /// New bag directory.
+        output: PathBuf,
+    },
+    /// Write an input bag (booster_state, separation_command, /clock) from a scenario file.
+    Make {
+        /// Scenario file (.toml or .yaml; see config/scenarios/example.toml).
+        scenario: PathBuf,
+        /// New bag directory (default: the scenario's name).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Storage: `mcap` (Jazzy) or `sqlite3` (a Humble-era .db3 bag).
+        #[arg(long, default_value = "mcap", value_parser = ["mcap", "sqlite3"])]
+        storage: String,
+        /// Compress MCAP chunks with zstd.
+        #[arg(long)]
+        zstd: bool,
+        /// Also write what a replay under default parameters must give (from `Case::run`) as JSON.
+        #[arg(long, value_name = "FILE")]
+        expect: Option<PathBuf>,
+    },
+}
+
+fn input(e: BagError) -> anyhow::Error {
+    match e {
+        BagError::WriteFailed { .. } => anyhow::Error::new(e),
+        other => anyhow::Error::new(InputError(other.to_string())),
+    }
+}
+
+fn fmt_time(ns: u64) -> String {
+    format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000)
+}
+
+fn human_size(bytes: u64) -> String {
+    const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
+    let mut v = bytes as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u < UNITS.len() - 1 {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{bytes} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
+}
+
+fn dir_size(p: &std::path::Path) -> u64 {
+    if p.is_dir() {
+        std::fs::read_dir(p)
+            .map(|it| it.filter_map(|e| e.ok()).map(|e| dir_size(&e.path())).sum())
+            .unwrap_or(0)
+    } else {
+        std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
+    }
+}
+
+fn info(bag: PathBuf) -> anyhow::Result<u8> {
+    let mut r = BagReader::open(&bag).map_err(input)?;
+    let range = r.time_range_ns().map_err(input)?;
+    let mut out = std::io::stdout().lock();
+    for w in r.warnings() {
+        eprintln!("[WARN] {w}");
+    }
+    writeln!(out, "Files:             {}", bag.display())?;
+    writeln!(out, "Bag size:          {}", human_size(dir_size(&bag)))?;
+    writeln!(out, "Storage id:        {}", r.kind().identifier())?;
+    if let Some(m) = r.metadata() {
+        writeln!(out, "Metadata version:  {}", m.version)?;
+        if !m.ros_distro.is_empty() {
+            writeln!(out, "ROS Distro:        {}", m.ros_distro)?;
+        }
+    }
+    match range {
+        Some((a, b)) => {
+            writeln!(out, "Duration:          {}s", fmt_time(b - a))?;
+            writeln!(out, "Start:             {} s", fmt_time(a))?;
+            writeln!(out, "End:               {} s", fmt_time(b))?;
+        }
+        None => writeln!(out, "Duration:          0s (no messages)")?,
+    }
+    writeln!(out, "Messages:          {}", r.message_count())?;
+    let mut first = true;
+    for t in r.topics() {
+        let lead = if first {
+            "Topic information: "
+        } else {
+            "                   "
+        };
+        first = false;
+        writeln!(
+            out,
+            "{lead}Topic: {} | Type: {} | Count: {} | Serialization Format: {}",
+            t.name, t.type_name, t.message_count, t.serialization_format
+        )?;
+    }
+    if r.topics().is_empty() {
+        writeln!(out, "Topic information: (none)")?;
+    }
+    Ok(0)
+}
+
+fn echo(bag: PathBuf, topic: String, limit: Option<u64>) -> anyhow::Result<u8> {
+    let mut r = BagReader::open(&bag).map_err(input)?;
+    let idx = r.require_topic(&topic).map_err(input)?;
+    let t = r.topics()[idx].clone();
+    // The bag's own schema first; this build's definitions for bags without one (sqlite3).
+    let (set, root) = match &t.schema {
+        Some((enc, text)) if enc == "ros2msg" && !text.is_empty() => {
+            dynamic::TypeSet::from_schema(&t.type_name, text)
+                .map_err(|e| InputError(format!("{}: schema of {topic}: {e}", bag.display())))?
+        }
+        _ => {
+            if msgs::type_info(&t.type_name).is_none() {
+                return Err(InputError(format!(
+                    "{}: topic {topic} has type {} and the bag carries no definition of it",
+                    bag.display(),
+                    t.type_name
+                ))
+                .into());
+            }
+            (msgs::type_set().clone(), t.type_name.clone())
+        }
+    };
+    let mut out = std::io::stdout().lock();
+    let mut n = 0u64;
+    let mut bad = 0u64;
+    for m in r.messages() {
+        let m = m.map_err(input)?;
+        if m.topic != idx {
+            continue;
+        }
+        if limit.is_some_and(|l| n >= l) {
+            break;
+        }
+        match dynamic::decode_value(&set, &root, &m.data) {
+            Ok(v) => {
+                let text = dynamic::to_yaml(&v);
+                if out
+                    .write_all(text.as_bytes())
+                    .and_then(|_| writeln!(out, "---"))
+                    .is_err()
+                {
+                    // A closed pipe (`| head`) ends the output quietly.
+                    return Ok(0);
+                }
+                n += 1;
+            }
+            Err(e) => {
+                bad += 1;
+                eprintln!(
+                    "[WARN] message at {} s: cannot decode: {e}",
+                    fmt_time(m.log_time_ns)
+                );
+            }
+        }
+    }
+    if bad > 0 {
+        eprintln!("[WARN] {bad} messages on {topic} could not be decoded");
+    }
+    Ok(0)
+}
+
+fn recover_cmd(input_path: PathBuf, output: PathBuf) -> anyhow::Result<u8> {
+    let rep = recover(&input_path, &output, WriterOptions::default()).map_err(input)?;
+    if rep.was_complete {
+        println!(
+            "{} was complete; copied {} messages into {}",
+            rep.input.display(),
+            rep.messages,
+            output.display()
+        );
+    } else {
+        println!(
+            "recovered {} messages in {} whole chunks from {} into {} ({} trailing bytes dropped{})",
+            rep.messages,
+            rep.chunks,
+            rep.input.display(),
+            output.display(),
+            rep.dropped_bytes,
+            rep.stopped
+                .as_ref()
+                .map(|s| format!(": {s}"))
+                .unwrap_or_default()
+        );
+    }
+    Ok(0)
+}
+
+fn make(
+    path: PathBuf,
+    output: Option<PathBuf>,
+    storage: String,
+    zstd: bool,
+    expect: Option<PathBuf>,
+) -> anyhow::Result<u8> {
+    let s = Scenario::load(&path).map_err(input)?;
+    let out = output.unwrap_or_else(|| scenario::default_output(&s));
+    let storage = if storage == "sqlite3" {
+        MakeStorage::HumbleSqlite3
+    } else {
+        MakeStorage::Mcap
+    };
+    let options = WriterOptions {
+        compression: if zstd {
+            Compression::Zstd
+        } else {
+            Compression::None
+        },
+        ..WriterOptions::default()
+    };
+    let summary = scenario::make(&s, &out, storage, options).map_err(input)?;
+    println!(
+        "{}: {} messages ({}) into {}",
+        s.name,
+        summary.message_count,
+        summary
+            .topics
+            .iter()
+            .map(|(t, n)| format!("{t} {n}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        summary.dir.display()
+    );
+    if let Some(e) = expect {
+        let params = crate::ros::params::NodeParams::default();
+        let exp = s.expectations(&params).map_err(input)?;
+        let v = serde_json::json!({
+            "scenario": s.name,
+            "origin": format!(
+                "nosecap bag make {} --expect: Case::run() of each accepted command with the booster state latched at it, default node parameters",
+                path.display()
+            ),
+            "commands": exp,
+        });
+        std::fs::write(&e, serde_json::to_string_pretty(&v)? + "\n")
+            .map_err(|err| InputError(format!("{}: {err}", e.display())))?;
+    }
+    Ok(0)
 }
 
 /// Run `nosecap bag`.
-pub fn run(_args: Args) -> anyhow::Result<u8> {
-    anyhow::bail!("nosecap bag is not available yet")
+pub fn run(args: Args) -> anyhow::Result<u8> {
+    match args.command {
+        Command::Info { bag } => info(bag),
+        Command::Echo { bag, topic, limit } => echo(bag, topic, limit),
+        Command::Recover { input, output } => recover_cmd(input, output),
+        Command::Make {
+            scenario,
+            output,
+            storage,
+            zstd,
+            expect,
+        } => make(scenario, output, storage, zstd, expect),
+    }
 }

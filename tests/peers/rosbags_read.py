@@ -59,8 +59,8 @@ def main() -> int:
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     msg_hashes = {}
+    store = get_typestore(Stores.ROS2_JAZZY)
     if args.msg_dir:
-        store = get_typestore(Stores.ROS2_JAZZY)
         types = {}
         for f in sorted(Path(args.msg_dir).glob('*.msg')):
             types.update(get_types_from_msg(f.read_text(), f'nosecap_msgs/msg/{f.stem}'))
@@ -68,7 +68,8 @@ def main() -> int:
         msg_hashes = {name: store.hash_rihs01(name) for name in types}
 
     out = {'topics': {}, 'messages': {}}
-    with AnyReader([Path(args.bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    # The typestore serves bags without embedded definitions (sqlite3 bags before Jazzy).
+    with AnyReader([Path(args.bag)], default_typestore=store) as reader:
         for c in reader.connections:
             qos = [
                 {
