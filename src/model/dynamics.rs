@@ -56,6 +56,8 @@ pub struct Conditions {
 pub const MAX_DYNAMIC_PRESSURE_PA: f64 = 1.0e6;
 /// Largest separation velocity increment accepted, m/s.
 pub const MAX_DELTA_V_MPS: f64 = 1.0e3;
+/// Largest airspeed sqrt(2 q / rho) accepted, m/s.
+pub const MAX_AIRSPEED_MPS: f64 = 2000.0;
 /// Largest pitch rate accepted, rad/s.
 pub const MAX_PITCH_RATE_RAD_S: f64 = 100.0;
 
@@ -106,6 +108,13 @@ impl Conditions {
             10.0,
             "must lie within 0..10 kg/m^3",
         )?;
+        if self.airspeed_mps() > MAX_AIRSPEED_MPS {
+            return Err(ModelError::InvalidValue {
+                field: "dynamic_pressure".into(),
+                value: self.dynamic_pressure_pa,
+                rule: "gives an airspeed sqrt(2 q / rho) above 2000 m/s at this air density",
+            });
+        }
         require_finite("gravity", self.gravity_mps2)?;
         require_range(
             "gravity",
