@@ -152,18 +152,28 @@ impl Peer {
         self.node.create_subscription(&t, Some(qos)).unwrap()
     }
 
-    /// Wait until `p` has a matched subscriber.
+    /// Wait until `p` has a matched subscriber (polls the match count the spinner keeps).
     pub async fn wait_matched<T: Serialize>(&self, p: &Publisher<T>, what: &str) {
-        tokio::time::timeout(Duration::from_secs(20), p.wait_for_subscription(&self.node))
-            .await
-            .unwrap_or_else(|_| panic!("no subscriber matched {what} within 20 s"));
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(20);
+        while p.get_subscription_count(&self.node) == 0 {
+            assert!(
+                tokio::time::Instant::now() < deadline,
+                "no subscriber matched {what} within 20 s"
+            );
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
     }
 
     /// Wait until `s` has a matched publisher.
     pub async fn wait_publisher<T: 'static>(&self, s: &Subscription<T>, what: &str) {
-        tokio::time::timeout(Duration::from_secs(20), s.wait_for_publisher(&self.node))
-            .await
-            .unwrap_or_else(|_| panic!("no publisher matched {what} within 20 s"));
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(20);
+        while s.get_publisher_count(&self.node) == 0 {
+            assert!(
+                tokio::time::Instant::now() < deadline,
+                "no publisher matched {what} within 20 s"
+            );
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
     }
 }
 
