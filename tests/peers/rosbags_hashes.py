@@ -2,11 +2,13 @@
 """Check nosecap's message types with the `rosbags` library (PyPI), an implementation no one in
 this project wrote.
 
-    rosbags_hashes.py TYPES_JSON [--msg-dir msg/msg]
+    rosbags_hashes.py [TYPES_JSON] [--msg-dir msg/msg]
 
 TYPES_JSON is written by `NOSECAP_TYPES_JSON=FILE cargo test --test msgs_drift`: for every type
 nosecap knows, its name, DDS name, RIHS01 hash, MCAP schema text and one CDR sample (with the
-values it holds). For each type this checks:
+values it holds). Without it, the script runs the most recently built `msgs_drift` test binary
+under target/ to write one (build it with `cargo test --no-run --test msgs_drift`). For each
+type this checks:
 
 - hash:    rosbags' Jazzy type store, plus the nosecap_msgs types built from the .msg files in
            --msg-dir, computes the same RIHS01 hash (`Typestore.hash_rihs01`);
@@ -22,7 +24,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -78,14 +83,37 @@ def from_field(typestore, kind, detail, value, np):
     return [from_field(typestore, ekind, edetail, v, np) for v in value]
 
 
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def types_from_test_binary() -> list:
+    """Run the newest built msgs_drift test binary to write the types JSON."""
+    binaries = [
+        p for p in (ROOT / 'target').glob('*/deps/msgs_drift-*')
+        if p.is_file() and os.access(p, os.X_OK) and p.suffix == ''
+    ]
+    if not binaries:
+        sys.exit('rosbags_hashes: no msgs_drift test binary under target/: run '
+                 '`cargo test --no-run --test msgs_drift`, or pass TYPES_JSON')
+    binary = max(binaries, key=lambda p: p.stat().st_mtime)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / 'types.json'
+        env = dict(os.environ, NOSECAP_TYPES_JSON=str(out))
+        subprocess.run([str(binary), '--exact', 'type_infos_are_written_on_request', '--quiet'],
+                       env=env, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+        return json.loads(out.read_text())['types']
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('types_json', type=Path)
-    parser.add_argument('--msg-dir', type=Path,
-                        default=Path(__file__).resolve().parents[2] / 'msg' / 'msg')
+    parser.add_argument('types_json', type=Path, nargs='?')
+    parser.add_argument('--msg-dir', type=Path, default=ROOT / 'msg' / 'msg')
     args = parser.parse_args()
 
-    types = json.loads(args.types_json.read_text())['types']
+    if args.types_json is None:
+        types = types_from_test_binary()
+    else:
+        types = json.loads(args.types_json.read_text())['types']
     store = get_typestore(Stores.ROS2_JAZZY)
     own = {}
     for path in sorted(args.msg_dir.glob('*.msg')):
