@@ -864,8 +864,12 @@ impl Messages<'_> {
                     m.file
                         .seek(SeekFrom::Start(0))
                         .map_err(|e| BagError::io(&m.path, e))?;
+                    let size = m.file.metadata().map(|x| x.len()).unwrap_or(u64::MAX);
                     Ok(Cursor::Linear {
-                        reader: Box::new(LinearReader::new()),
+                        reader: Box::new(LinearReader::new_with_options(
+                            mcap::sans_io::linear_reader::LinearReaderOptions::default()
+                                .with_record_length_limit(size.min(usize::MAX as u64 / 2) as usize),
+                        )),
                         last_time: 0,
                         warned: false,
                     })

@@ -156,9 +156,12 @@ pub fn recover(
         return Err(BagError::Empty { path });
     }
     let mut reader = LinearReader::new_with_options(
+        // The limit matters: a chunk cut off mid-write still has the writer's placeholder
+        // length, and an unlimited reader overflows on it.
         LinearReaderOptions::default()
             .with_emit_chunks(true)
-            .with_skip_end_magic(false),
+            .with_skip_end_magic(false)
+            .with_record_length_limit(size.min(usize::MAX as u64 / 2) as usize),
     );
     let mut out = BagWriter::create(output, options)?;
     let mut st = State::default();
