@@ -1,0 +1,323 @@
+#!/usr/bin/env python3
+"""A foreign DDS peer for the nosecap node: Eclipse Cyclone DDS (PyPI `cyclonedds`), as a Jazzy
+user's tools would talk to it.
+
+The IDL types are built at run time from the ROS interface definitions: msg/msg/*.msg (the
+nosecap_msgs package) and src/msgs/defs/<pkg>/msg/*.msg (the standard Jazzy messages), with the
+ROS 2 DDS naming (`pkg::msg::dds_::Type_`, topics `rt/<name>`). Traffic stays on loopback: run
+it with CYCLONEDDS_URI naming only `lo` (the Rust test does) inside a private network namespace.
+
+Scenarios (each prints one JSON object on stdout and exits 0, or prints the failure and exits 1):
+  run --id N [--free-flight]   publish run 0464's BoosterState and a SeparationCommand, wait for
+                               the final ClearanceStatus of that id, print it.
+  clock --id N                 publish /clock (rosgraph_msgs/Clock, best effort keep last 1, as
+                               `ros2 bag play --clock`), then a command, advance the clock step by
+                               step and print the final status (the node must run with
+                               use_sim_time).
+  roundtrip --count N          Cyclone-to-Cyclone round trip on loopback (for the benchmark):
+                               ping/pong of a BoosterState, print latency percentiles.
+"""
+
+import argparse
+import json
+import math
+import os
+import re
+import struct
+import sys
+import threading
+import time
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import make_idl_struct, types
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+PRIMITIVES = {
+    "bool": bool,
+    "byte": types.byte,
+    "char": types.char,
+    "float32": types.float32,
+    "float64": types.float64,
+    "int8": types.int8,
+    "uint8": types.uint8,
+    "int16": types.int16,
+    "uint16": types.uint16,
+    "int32": types.int32,
+    "uint32": types.uint32,
+    "int64": types.int64,
+    "uint64": types.uint64,
+    "string": str,
+}
+
+
+def msg_path(pkg, name):
+    if pkg == "nosecap_msgs":
+        return os.path.join(ROOT, "msg", "msg", name + ".msg")
+    return os.path.join(ROOT, "src", "msgs", "defs", pkg, "msg", name + ".msg")
+
+
+class Types:
+    """IDL structs built from .msg files, by ROS name `pkg/Type`."""
+
+    def __init__(self):
+        self.cache = {}
+
+    def get(self, pkg, name):
+        key = pkg + "/" + name
+        if key in self.cache:
+            return self.cache[key]
+        fields = {}
+        with open(msg_path(pkg, name), encoding="utf-8") as f:
+            for raw in f:
+                line = raw.split("#", 1)[0].strip()
+                if not line:
+                    continue
+                parts = line.split()
+                ftype, fname = parts[0], parts[1]
+                if "=" in fname or (len(parts) > 2 and parts[2].startswith("=")):
+                    continue  # a constant
+                fname = fname.split("=")[0]
+                fields[fname] = self.field_type(pkg, ftype)
+        cls = make_idl_struct(name + "_", f"{pkg}::msg::dds_::{name}_", fields)
+        self.cache[key] = cls
+        return cls
+
+    def field_type(self, pkg, ftype):
+        m = re.fullmatch(r"([\w/]+?)(<=\d+)?(\[(<=)?(\d*)\])?", ftype)
+        if not m:
+            raise ValueError(f"cannot read field type {ftype}")
+        base, bound, arr, arr_bounded, arr_len = m.groups()
+        if base in PRIMITIVES:
+            t = PRIMITIVES[base]
+            if base == "string" and bound:
+                t = types.bounded_str[int(bound[2:])]
+        else:
+            if "/" in base:
+                p, n = base.split("/")[0], base.split("/")[-1]
+            elif base == "Header":
+                p, n = "std_msgs", "Header"
+            else:
+                p, n = pkg, base
+            t = self.get(p, n)
+        if arr is not None:
+            if arr_len and not arr_bounded:
+                return types.array[t, int(arr_len)]
+            if arr_len:
+                return types.sequence[t, int(arr_len)]
+            return types.sequence[t]
+        return t
+
+
+TYPES = Types()
+
+
+def qos(reliable=True, transient_local=False, depth=10):
+    policies = [
+        Policy.Reliability.Reliable(duration(seconds=1))
+        if reliable
+        else Policy.Reliability.BestEffort,
+        Policy.Durability.TransientLocal if transient_local else Policy.Durability.Volatile,
+        Policy.History.KeepLast(depth),
+        # Plain CDR (XCDR1), as the ROS 2 DDS rmws write it.
+        Policy.DataRepresentation(use_cdrv0_representation=True),
+    ]
+    return Qos(*policies)
+
+
+def wait_matched(writer, what, timeout=20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if writer.get_publication_matched_status().current_count > 0:
+            return
+        time.sleep(0.01)
+    raise SystemExit(f"FAIL: no subscriber matched {what} within {timeout} s")
+
+
+def stamp(ns):
+    Time = TYPES.get("builtin_interfaces", "Time")
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def header(ns, frame=""):
+    Header = TYPES.get("std_msgs", "Header")
+    return Header(stamp=stamp(ns), frame_id=frame)
+
+
+def booster_0464(ns):
+    BoosterState = TYPES.get("nosecap_msgs", "BoosterState")
+    return BoosterState(
+        header=header(ns, "srb"),
+        altitude=0.0,
+        dynamic_pressure=9576.051797,  # 200 lb/ft^2
+        angle_of_attack=math.radians(80.0),
+        flight_path_angle=0.0,
+        pitch_rate=0.0,
+        air_density=1.2255708292,  # 0.002378 slug/ft^3
+        gravity=9.81456,  # 32.2 ft/s^2
+    )
+
+
+def command(ns, cid, free_flight):
+    SeparationCommand = TYPES.get("nosecap_msgs", "SeparationCommand")
+    return SeparationCommand(
+        header=header(ns), id=cid, delta_v=23.1648, free_flight=free_flight, duration=0.0
+    )
+
+
+def bits(x):
+    """The IEEE-754 bits of a float64 (JSON numbers are not read back exactly everywhere)."""
+    return struct.unpack("<Q", struct.pack("<d", x))[0]
+
+
+def status_dict(s):
+    return {
+        "elapsed_bits": bits(s.elapsed),
+        "min_clearance_bits": bits(s.min_clearance),
+        "phase": int(s.phase),
+        "command_id": int(s.command_id),
+        "elapsed": s.elapsed,
+        "clearance": s.clearance,
+        "min_clearance": s.min_clearance,
+        "axial_separation": s.axial_separation,
+        "detail": s.detail,
+        "stamp_ns": int(s.header.stamp.sec) * 1_000_000_000 + int(s.header.stamp.nanosec),
+        "frame_id": s.header.frame_id,
+    }
+
+
+def wait_final(reader, cid, timeout=30.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for s in reader.take(N=100):
+            if int(s.command_id) == cid and int(s.phase) in (2, 3, 4):
+                return s
+        time.sleep(0.005)
+    raise SystemExit(f"FAIL: no final ClearanceStatus for command {cid} within {timeout} s")
+
+
+def endpoints(dp, ns_prefix):
+    BoosterState = TYPES.get("nosecap_msgs", "BoosterState")
+    SeparationCommand = TYPES.get("nosecap_msgs", "SeparationCommand")
+    ClearanceStatus = TYPES.get("nosecap_msgs", "ClearanceStatus")
+    bw = DataWriter(dp, Topic(dp, f"rt{ns_prefix}/booster_state", BoosterState), qos(reliable=False))
+    cw = DataWriter(dp, Topic(dp, f"rt{ns_prefix}/separation_command", SeparationCommand), qos())
+    sr = DataReader(
+        dp,
+        Topic(dp, f"rt{ns_prefix}/clearance_status", ClearanceStatus),
+        qos(transient_local=True, depth=100),
+    )
+    return bw, cw, sr
+
+
+def scenario_run(args):
+    dp = DomainParticipant(args.domain)
+    bw, cw, sr = endpoints(dp, args.ns)
+    wait_matched(bw, "booster_state")
+    wait_matched(cw, "separation_command")
+    for _ in range(5):
+        bw.write(booster_0464(time.time_ns()))
+        time.sleep(0.02)
+    cw.write(command(time.time_ns(), args.id, args.free_flight))
+    print(json.dumps(status_dict(wait_final(sr, args.id))))
+
+
+def scenario_clock(args):
+    dp = DomainParticipant(args.domain)
+    Clock = TYPES.get("rosgraph_msgs", "Clock")
+    clock_w = DataWriter(dp, Topic(dp, "rt/clock", Clock), qos(reliable=False, depth=1))
+    bw, cw, sr = endpoints(dp, args.ns)
+    wait_matched(clock_w, "/clock")
+    wait_matched(bw, "booster_state")
+    wait_matched(cw, "separation_command")
+    t0 = 500_000_000_000
+    step = 3_906_250
+    for _ in range(5):
+        clock_w.write(Clock(clock=stamp(t0)))
+        time.sleep(0.02)
+    for _ in range(5):
+        bw.write(booster_0464(t0))
+        time.sleep(0.02)
+    cw.write(command(t0, args.id, True))
+    time.sleep(0.2)
+    # Advance the clock a step at a time, past the end of the run (41 steps).
+    for k in range(1, 50):
+        clock_w.write(Clock(clock=stamp(t0 + k * step)))
+        time.sleep(0.01)
+    s = wait_final(sr, args.id)
+    out = status_dict(s)
+    out["t0_ns"] = t0
+    out["step_ns"] = step
+    print(json.dumps(out))
+
+
+def scenario_roundtrip(args):
+    """Cyclone ping -> Cyclone pong -> ping, reliable, on loopback: the reference latency."""
+    BoosterState = TYPES.get("nosecap_msgs", "BoosterState")
+    dp_a = DomainParticipant(args.domain)
+    dp_b = DomainParticipant(args.domain)
+    ping_w = DataWriter(dp_a, Topic(dp_a, "rt/ping", BoosterState), qos())
+    pong_r = DataReader(dp_a, Topic(dp_a, "rt/pong", BoosterState), qos())
+    ping_r = DataReader(dp_b, Topic(dp_b, "rt/ping", BoosterState), qos())
+    pong_w = DataWriter(dp_b, Topic(dp_b, "rt/pong", BoosterState), qos())
+    wait_matched(ping_w, "ping")
+    wait_matched(pong_w, "pong")
+    stop = threading.Event()
+
+    def echo():
+        while not stop.is_set():
+            for s in ping_r.take_iter(timeout=duration(milliseconds=100)):
+                pong_w.write(s)
+
+    t = threading.Thread(target=echo, daemon=True)
+    t.start()
+    lat = []
+    for i in range(args.count):
+        m = booster_0464(time.time_ns())
+        m.altitude = float(i)
+        t_send = time.perf_counter_ns()
+        ping_w.write(m)
+        got = None
+        while got is None:
+            for s in pong_r.take_iter(timeout=duration(seconds=2)):
+                if s.altitude == float(i):
+                    got = s
+                    break
+            else:
+                if got is None:
+                    break
+        if got is None:
+            continue
+        lat.append((time.perf_counter_ns() - t_send) / 1e3)
+        time.sleep(0.002)
+    stop.set()
+    lat.sort()
+
+    def q(p):
+        return lat[min(len(lat) - 1, int(round((len(lat) - 1) * p)))] if lat else None
+
+    print(json.dumps({"samples": len(lat), "p50_us": q(0.5), "p99_us": q(0.99), "max_us": lat[-1] if lat else None}))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scenario", choices=["run", "clock", "roundtrip"])
+    ap.add_argument("--domain", type=int, required=True)
+    ap.add_argument("--id", type=int, default=1)
+    ap.add_argument("--free-flight", action="store_true")
+    ap.add_argument("--ns", default="", help="node namespace, e.g. /sim")
+    ap.add_argument("--count", type=int, default=1000)
+    args = ap.parse_args()
+    {"run": scenario_run, "clock": scenario_clock, "roundtrip": scenario_roundtrip}[args.scenario](args)
+    sys.stdout.flush()
+    # Leave without tearing down the participants one by one (Cyclone's atexit does it).
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    main()
