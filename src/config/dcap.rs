@@ -317,16 +317,6 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("WT") && e.contains("greater than zero"), "{e}");
-        let e = parse_dcap(
-            "d",
-            &DECK.replace(
-                "0.,0.,0.,0.,0.,0.,\n0.,0.,0.,0.,0.,0.,",
-                "0.,0.,0.,0.,0.,0.,\n0.,0.,0.,0.,0.,0.,",
-            ),
-        )
-        .map(|_| ())
-        .err();
-        assert!(e.is_none());
         let e = parse_dcap("d", &DECK.replace("30.0,35.0", "30.0,3.0"))
             .unwrap_err()
             .to_string();

@@ -201,20 +201,6 @@ impl LegacyReport {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::e15_6;
-
-    #[test]
-    fn e15_6_matches_fortran() {
-        assert_eq!(e15_6(12.345678), "   0.123457E+02");
-        assert_eq!(e15_6(-0.00390625), "  -0.390625E-02");
-        assert_eq!(e15_6(0.0), "   0.000000E+00");
-        assert_eq!(e15_6(999999.7), "   0.100000E+07");
-        assert_eq!(e15_6(1.0), "   0.100000E+01");
-    }
-}
-
 /// The JSON summary of a run (the `simulate --format json` contract): `outcome`,
 /// `envelope_crossing` (null or {elapsed, distance_up_pack}), `contact` (null or {elapsed,
 /// distance_up_pack, point, point_name, relative_speed}), `min_clearance`, `final`
@@ -357,4 +343,18 @@ pub fn csv(samples: &[Sample]) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::e15_6;
+
+    #[test]
+    fn e15_6_matches_fortran() {
+        assert_eq!(e15_6(12.345678), "   0.123457E+02");
+        assert_eq!(e15_6(-0.00390625), "  -0.390625E-02");
+        assert_eq!(e15_6(0.0), "   0.000000E+00");
+        assert_eq!(e15_6(999999.7), "   0.100000E+07");
+        assert_eq!(e15_6(1.0), "   0.100000E+01");
+    }
 }
