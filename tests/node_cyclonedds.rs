@@ -36,13 +36,18 @@ fn cyclone_available(test: &str) -> bool {
         std::env::var("CI").map_or(true, |v| v != "true"),
         "{test}: the cyclonedds Python package is required in CI (pip install cyclonedds)"
     );
-    eprintln!("SKIPPED {test}: the cyclonedds Python package is not installed (pip install cyclonedds)");
+    eprintln!(
+        "SKIPPED {test}: the cyclonedds Python package is not installed (pip install cyclonedds)"
+    );
     false
 }
 
 /// Run the Cyclone peer with `args`; returns its JSON output.
 async fn peer(args: &[String]) -> serde_json::Value {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/cyclonedds_peer.py");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/peers/cyclonedds_peer.py"
+    );
     let mut cmd = tokio::process::Command::new(python());
     cmd.arg(script)
         .args(args)
@@ -65,7 +70,11 @@ async fn peer(args: &[String]) -> serde_json::Value {
 
 /// A float64 the peer sent as its IEEE-754 bits.
 fn f(v: &serde_json::Value, key: &str) -> f64 {
-    f64::from_bits(v[format!("{key}_bits")].as_u64().unwrap_or_else(|| panic!("{key} in {v}")))
+    f64::from_bits(
+        v[format!("{key}_bits")]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{key} in {v}")),
+    )
 }
 
 fn s(v: &str) -> String {
@@ -126,7 +135,14 @@ async fn a_cyclone_clock_publisher_drives_use_sim_time() {
     }
     let domain = 52;
     let node = start_node(domain, setup(&["--ros-args", "-p", "use_sim_time:=true"]));
-    let got = peer(&[s("clock"), s("--domain"), domain.to_string(), s("--id"), s("5")]).await;
+    let got = peer(&[
+        s("clock"),
+        s("--domain"),
+        domain.to_string(),
+        s("--id"),
+        s("5"),
+    ])
+    .await;
     assert_eq!(got["phase"], 2, "CLEARED: {got}");
     // The final status is stamped in sim time: the clock at separation plus 41 steps.
     let t0 = got["t0_ns"].as_i64().unwrap();

@@ -5,9 +5,9 @@
 mod support;
 
 use nosecap::config::builtin_case;
+use nosecap::model::Outcome;
 use nosecap::msgs::geometry_msgs::PoseStamped;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, ContactEvent, SeparationCommand};
-use nosecap::model::Outcome;
 use ros2_client::qos::Durability;
 use std::time::Duration;
 use support::*;
@@ -33,10 +33,12 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=1.0"]));
     let mut peer = Peer::new(domain, "tester");
     let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands =
-        peer.publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
-    let status = peer
-        .subscription::<ClearanceStatus>("/clearance_status", reliable(100, Durability::TransientLocal));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let status = peer.subscription::<ClearanceStatus>(
+        "/clearance_status",
+        reliable(100, Durability::TransientLocal),
+    );
     let poses = peer.subscription::<PoseStamped>("/cap_pose", reliable(100, Durability::Volatile));
     let contacts = peer
         .subscription::<ContactEvent>("/contact_event", reliable(10, Durability::TransientLocal));
@@ -59,7 +61,10 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     let st = collect_until(&status, T, |s| final_phase(s, 1)).await;
     let pose = collect_until(&poses, T, |p| p.len() >= 42).await;
     let run: Vec<_> = st.iter().filter(|m| m.command_id == 1).collect();
-    assert!(run.iter().take(run.len() - 1).all(|m| m.phase == ClearanceStatus::SEPARATING));
+    assert!(run
+        .iter()
+        .take(run.len() - 1)
+        .all(|m| m.phase == ClearanceStatus::SEPARATING));
     let last = run.last().unwrap();
     assert_eq!(last.phase, ClearanceStatus::CLEARED, "{last:?}");
     assert_eq!(last.elapsed, want.final_sample.elapsed_s);
@@ -71,12 +76,17 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     assert_eq!(p.pose.position.x, want.final_sample.booster.x_m);
     assert_eq!(p.pose.position.z, want.final_sample.booster.z_m);
     let stamps: Vec<i64> = pose.iter().map(|p| p.header.stamp.to_nanos()).collect();
-    assert!(stamps.windows(2).all(|w| w[1] - w[0] == 3_906_250), "{stamps:?}");
+    assert!(
+        stamps.windows(2).all(|w| w[1] - w[0] == 3_906_250),
+        "{stamps:?}"
+    );
 
     // Afterbody present: contact.
     let prox = builtin_case("run0464_proximity").unwrap();
     let want = prox.run().unwrap();
-    let want_contact = want.contact.expect("run 0464 with the afterbody makes contact");
+    let want_contact = want
+        .contact
+        .expect("run 0464 with the afterbody makes contact");
     commands.publish(command(2, 23.1648, false)).unwrap();
     let st = collect_until(&status, T, |s| final_phase(s, 2)).await;
     let last = st.iter().rev().find(|m| m.command_id == 2).unwrap();

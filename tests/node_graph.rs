@@ -51,8 +51,8 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
     let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=1.0"]));
     let mut peer = Peer::new(domain, "tester");
     let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands =
-        peer.publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
     let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
     let rosout_qos = reliable(1000, Durability::TransientLocal);
     let rosout_topic = peer
@@ -88,14 +88,63 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
     // Bad booster fields, one at a time.
     let good = run0464_booster();
     let cases: Vec<(BoosterState, &str)> = vec![
-        (BoosterState { dynamic_pressure: f64::NAN, ..good.clone() }, "booster_state.dynamic_pressure = NaN"),
-        (BoosterState { angle_of_attack: f64::INFINITY, ..good.clone() }, "booster_state.angle_of_attack = inf"),
-        (BoosterState { flight_path_angle: 2.0, ..good.clone() }, "booster_state.flight_path_angle = 2"),
-        (BoosterState { pitch_rate: -500.0, ..good.clone() }, "booster_state.pitch_rate = -500"),
-        (BoosterState { dynamic_pressure: -1.0, ..good.clone() }, "booster_state.dynamic_pressure = -1"),
-        (BoosterState { air_density: -0.5, ..good.clone() }, "booster_state.air_density = -0.5"),
-        (BoosterState { gravity: f64::NAN, ..good.clone() }, "booster_state.gravity = NaN"),
-        (BoosterState { air_density: 0.0, altitude: 200_000.0, ..good.clone() }, "booster_state.altitude = 200000"),
+        (
+            BoosterState {
+                dynamic_pressure: f64::NAN,
+                ..good.clone()
+            },
+            "booster_state.dynamic_pressure = NaN",
+        ),
+        (
+            BoosterState {
+                angle_of_attack: f64::INFINITY,
+                ..good.clone()
+            },
+            "booster_state.angle_of_attack = inf",
+        ),
+        (
+            BoosterState {
+                flight_path_angle: 2.0,
+                ..good.clone()
+            },
+            "booster_state.flight_path_angle = 2",
+        ),
+        (
+            BoosterState {
+                pitch_rate: -500.0,
+                ..good.clone()
+            },
+            "booster_state.pitch_rate = -500",
+        ),
+        (
+            BoosterState {
+                dynamic_pressure: -1.0,
+                ..good.clone()
+            },
+            "booster_state.dynamic_pressure = -1",
+        ),
+        (
+            BoosterState {
+                air_density: -0.5,
+                ..good.clone()
+            },
+            "booster_state.air_density = -0.5",
+        ),
+        (
+            BoosterState {
+                gravity: f64::NAN,
+                ..good.clone()
+            },
+            "booster_state.gravity = NaN",
+        ),
+        (
+            BoosterState {
+                air_density: 0.0,
+                altitude: 200_000.0,
+                ..good.clone()
+            },
+            "booster_state.altitude = 200000",
+        ),
     ];
     for (i, (b, why)) in cases.into_iter().enumerate() {
         send_booster(&booster, &b).await;
@@ -109,11 +158,37 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
     // Bad command fields.
     send_booster(&booster, &good).await;
     for (id, c, why) in [
-        (30, command(30, f64::NAN, true), "separation_command.delta_v = NaN"),
-        (31, command(31, -3.0, true), "separation_command.delta_v = -3"),
-        (32, command(32, 5000.0, true), "separation_command.delta_v = 5000"),
-        (33, SeparationCommand { duration: -1.0, ..command(33, 23.1648, true) }, "separation_command.duration = -1"),
-        (34, SeparationCommand { duration: f64::INFINITY, ..command(34, 23.1648, true) }, "separation_command.duration = inf"),
+        (
+            30,
+            command(30, f64::NAN, true),
+            "separation_command.delta_v = NaN",
+        ),
+        (
+            31,
+            command(31, -3.0, true),
+            "separation_command.delta_v = -3",
+        ),
+        (
+            32,
+            command(32, 5000.0, true),
+            "separation_command.delta_v = 5000",
+        ),
+        (
+            33,
+            SeparationCommand {
+                duration: -1.0,
+                ..command(33, 23.1648, true)
+            },
+            "separation_command.duration = -1",
+        ),
+        (
+            34,
+            SeparationCommand {
+                duration: f64::INFINITY,
+                ..command(34, 23.1648, true)
+            },
+            "separation_command.duration = inf",
+        ),
     ] {
         commands.publish(c).unwrap();
         let r = ask(id).await;
@@ -134,9 +209,13 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
     commands.publish(command(40, 23.1648, true)).unwrap();
     commands.publish(command(42, 23.1648, true)).unwrap();
     let st = collect_until(&status, T, |s| of(s, 42).is_some_and(|m| is_final(&m))).await;
-    assert!(st.iter().all(|m| m.command_id != 40), "id 40 was not run again: {st:?}");
+    assert!(
+        st.iter().all(|m| m.command_id != 40),
+        "id 40 was not run again: {st:?}"
+    );
     let logs = collect_until(&rosout, T, |l| {
-        l.iter().any(|m| m.get_msg().contains("ignored separation_command id 40"))
+        l.iter()
+            .any(|m| m.get_msg().contains("ignored separation_command id 40"))
     })
     .await;
     let line = logs
@@ -145,8 +224,10 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
         .unwrap();
     assert_eq!(line.name(), "nosecap");
     assert_eq!(line.get_level(), Log::INFO);
-    assert!(logs.iter().any(|m| m.get_level() == Log::WARN
-        && m.get_msg().contains("REJECTED separation_command id 41")));
+    assert!(logs
+        .iter()
+        .any(|m| m.get_level() == Log::WARN
+            && m.get_msg().contains("REJECTED separation_command id 41")));
 
     node.stop().await;
 }
@@ -160,8 +241,8 @@ async fn a_late_subscriber_sees_the_current_phase_and_the_contact() {
     let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
     let mut peer = Peer::new(domain, "tester");
     let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands =
-        peer.publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
     let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
     peer.wait_matched(&commands, "separation_command").await;
     peer.wait_matched(&booster, "booster_state").await;
@@ -177,8 +258,12 @@ async fn a_late_subscriber_sees_the_current_phase_and_the_contact() {
     // earlier statuses too.)
     let mut late = Peer::new(domain, "late_echo");
     let status2 = late.subscription::<ClearanceStatus>("/clearance_status", status_qos());
-    let contacts = late.subscription::<ContactEvent>("/contact_event", reliable(10, Durability::TransientLocal));
-    let got = collect_until(&status2, T, |s| s.last().is_some_and(|m| m.command_id == 5 && is_final(m))).await;
+    let contacts = late
+        .subscription::<ContactEvent>("/contact_event", reliable(10, Durability::TransientLocal));
+    let got = collect_until(&status2, T, |s| {
+        s.last().is_some_and(|m| m.command_id == 5 && is_final(m))
+    })
+    .await;
     assert_eq!(got.last().unwrap().phase, ClearanceStatus::CONTACT);
     let c = collect_until(&contacts, T, |c| !c.is_empty()).await;
     assert_eq!(c[0].command_id, 5);
@@ -190,7 +275,10 @@ async fn a_late_subscriber_sees_the_current_phase_and_the_contact() {
     let got = collect_until(&status3, T, |s| !s.is_empty()).await;
     tokio::time::sleep(Duration::from_millis(300)).await;
     assert!(status3.take().unwrap().is_none(), "depth 1: one status");
-    assert_eq!((got[0].phase, got[0].command_id), (ClearanceStatus::CONTACT, 5));
+    assert_eq!(
+        (got[0].phase, got[0].command_id),
+        (ClearanceStatus::CONTACT, 5)
+    );
 
     node.stop().await;
 }
@@ -270,11 +358,15 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
     );
     let mut peer = Peer::new(domain, "tester");
     let booster = peer.publisher::<BoosterState>("/srb/state", best_effort(10));
-    let commands = peer
-        .publisher::<SeparationCommand>("/sim/separation_command", reliable(10, Durability::Volatile));
+    let commands = peer.publisher::<SeparationCommand>(
+        "/sim/separation_command",
+        reliable(10, Durability::Volatile),
+    );
     let status = peer.subscription::<ClearanceStatus>("/sim/clearance_status", status_qos());
-    let poses = peer.subscription::<PoseStamped>("/sim/pose_out", reliable(100, Durability::Volatile));
-    peer.wait_matched(&commands, "/sim/separation_command").await;
+    let poses =
+        peer.subscription::<PoseStamped>("/sim/pose_out", reliable(100, Durability::Volatile));
+    peer.wait_matched(&commands, "/sim/separation_command")
+        .await;
     peer.wait_matched(&booster, "/srb/state").await;
     peer.wait_publisher(&poses, "/sim/pose_out").await;
 
@@ -284,20 +376,37 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
         "/sim/cap",
         "list_parameters",
         "ListParameters",
-        ListParametersRequest { prefixes: vec![], depth: 0 },
+        ListParametersRequest {
+            prefixes: vec![],
+            depth: 0,
+        },
     )
     .await;
-    for name in ["time_scale", "step", "duration", "integrator", "vehicle", "frame_id",
-        "child_frame_id", "publish_every", "use_sim_time"]
-    {
-        assert!(listed.result.names.iter().any(|n| n == name), "{name}: {:?}", listed.result.names);
+    for name in [
+        "time_scale",
+        "step",
+        "duration",
+        "integrator",
+        "vehicle",
+        "frame_id",
+        "child_frame_id",
+        "publish_every",
+        "use_sim_time",
+    ] {
+        assert!(
+            listed.result.names.iter().any(|n| n == name),
+            "{name}: {:?}",
+            listed.result.names
+        );
     }
     let got: GetParametersResponse = call(
         &mut peer,
         "/sim/cap",
         "get_parameters",
         "GetParameters",
-        GetParametersRequest { names: vec!["time_scale".into(), "frame_id".into(), "step".into()] },
+        GetParametersRequest {
+            names: vec!["time_scale".into(), "frame_id".into(), "step".into()],
+        },
     )
     .await;
     let values: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
@@ -310,23 +419,55 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
         ]
     );
     let set = |name: &str, value: ParameterValue| SetParametersRequest {
-        parameter: vec![raw::Parameter::from(Parameter { name: name.into(), value })],
+        parameter: vec![raw::Parameter::from(Parameter {
+            name: name.into(),
+            value,
+        })],
     };
-    let r: SetParametersResponse = call(&mut peer, "/sim/cap", "set_parameters", "SetParameters",
-        set("time_scale", ParameterValue::Double(-2.0))).await;
+    let r: SetParametersResponse = call(
+        &mut peer,
+        "/sim/cap",
+        "set_parameters",
+        "SetParameters",
+        set("time_scale", ParameterValue::Double(-2.0)),
+    )
+    .await;
     assert!(!r.results[0].successful);
-    assert!(r.results[0].reason.contains("0..1e6"), "{}", r.results[0].reason);
-    let r: SetParametersResponse = call(&mut peer, "/sim/cap", "set_parameters", "SetParameters",
-        set("integrator", ParameterValue::String("euler".into()))).await;
+    assert!(
+        r.results[0].reason.contains("0..1e6"),
+        "{}",
+        r.results[0].reason
+    );
+    let r: SetParametersResponse = call(
+        &mut peer,
+        "/sim/cap",
+        "set_parameters",
+        "SetParameters",
+        set("integrator", ParameterValue::String("euler".into())),
+    )
+    .await;
     assert!(!r.results[0].successful);
-    assert!(r.results[0].reason.contains("'rk4' or 'legacy'"), "{}", r.results[0].reason);
-    let r: SetParametersResponse = call(&mut peer, "/sim/cap", "set_parameters", "SetParameters",
-        set("publish_every", ParameterValue::Integer(10))).await;
+    assert!(
+        r.results[0].reason.contains("'rk4' or 'legacy'"),
+        "{}",
+        r.results[0].reason
+    );
+    let r: SetParametersResponse = call(
+        &mut peer,
+        "/sim/cap",
+        "set_parameters",
+        "SetParameters",
+        set("publish_every", ParameterValue::Integer(10)),
+    )
+    .await;
     assert!(r.results[0].successful, "{}", r.results[0].reason);
 
     // The new publish_every applies to the next run: steps 0, 10, 20, 30, 40, the last (41)
     // and the step holding the envelope crossing (the seed's DISTIN event).
-    let sled = nosecap::config::builtin_case("run0464_sled").unwrap().run().unwrap();
+    let sled = nosecap::config::builtin_case("run0464_sled")
+        .unwrap()
+        .run()
+        .unwrap();
     let crossing_step = (sled.crossing.unwrap().elapsed_s / 0.00390625).ceil() as u64;
     let mut want: Vec<u64> = vec![0, 10, 20, 30, 40, 41, crossing_step];
     want.sort();
@@ -340,7 +481,11 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
     assert!(p.iter().all(|p| p.header.frame_id == "srb"));
     tokio::time::sleep(Duration::from_millis(200)).await;
     let extra = poses.take().unwrap();
-    assert!(extra.is_none(), "no more than {} poses: {p:?} then {extra:?}", want.len());
+    assert!(
+        extra.is_none(),
+        "no more than {} poses: {p:?} then {extra:?}",
+        want.len()
+    );
     node.stop().await;
 }
 
@@ -353,8 +498,8 @@ async fn use_sim_time_follows_clock_and_catches_up_in_whole_steps() {
     let node = start_node(domain, setup(&["--ros-args", "-p", "use_sim_time:=true"]));
     let mut peer = Peer::new(domain, "tester");
     let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands =
-        peer.publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
     // As `ros2 bag play --clock` publishes it: rclcpp's ClockQoS.
     let clock = peer.publisher::<Clock>("/clock", best_effort(1));
     let poses = peer.subscription::<PoseStamped>("/cap_pose", reliable(100, Durability::Volatile));
@@ -366,7 +511,9 @@ async fn use_sim_time_follows_clock_and_catches_up_in_whole_steps() {
 
     let step_ns: i64 = 3_906_250;
     let t0: i64 = 100_000_000_000;
-    let tick = |ns: i64| Clock { clock: Time::from_nanos(ns) };
+    let tick = |ns: i64| Clock {
+        clock: Time::from_nanos(ns),
+    };
     // Time reads 0 until the first /clock: the IDLE status is stamped 0.
     let idle = collect_until(&status, T, |s| !s.is_empty()).await;
     assert_eq!(idle[0].header.stamp.to_nanos(), 0);
@@ -377,25 +524,42 @@ async fn use_sim_time_follows_clock_and_catches_up_in_whole_steps() {
     send_booster(&booster, &run0464_booster()).await;
     commands.publish(command(9, 23.1648, true)).unwrap();
     let first = collect_until(&poses, T, |p| !p.is_empty()).await;
-    assert_eq!(first[0].header.stamp.to_nanos(), t0, "step 0 at the clock's time");
+    assert_eq!(
+        first[0].header.stamp.to_nanos(),
+        t0,
+        "step 0 at the clock's time"
+    );
     // The clock stands still: no step.
     tokio::time::sleep(Duration::from_millis(300)).await;
-    assert!(poses.take().unwrap().is_none(), "no step without /clock moving");
+    assert!(
+        poses.take().unwrap().is_none(),
+        "no step without /clock moving"
+    );
     // Ten steps and a half: exactly ten steps.
-    clock.publish(tick(t0 + 10 * step_ns + step_ns / 2)).unwrap();
+    clock
+        .publish(tick(t0 + 10 * step_ns + step_ns / 2))
+        .unwrap();
     let p = collect_until(&poses, T, |p| p.len() >= 10).await;
     let stamps: Vec<i64> = p.iter().map(|p| p.header.stamp.to_nanos()).collect();
-    assert_eq!(stamps, (1..=10).map(|k| t0 + k * step_ns).collect::<Vec<_>>());
+    assert_eq!(
+        stamps,
+        (1..=10).map(|k| t0 + k * step_ns).collect::<Vec<_>>()
+    );
     tokio::time::sleep(Duration::from_millis(200)).await;
     assert!(poses.take().unwrap().is_none(), "still ten steps");
     // A jump of 10 s: the rest of the run in whole steps, ending CLEARED at step 41.
     clock.publish(tick(t0 + 10_000_000_000)).unwrap();
     let end = t0 + 41 * step_ns;
-    let p = collect_until(&poses, T, |p| p.iter().any(|p| p.header.stamp.to_nanos() == end)).await;
+    let p = collect_until(&poses, T, |p| {
+        p.iter().any(|p| p.header.stamp.to_nanos() == end)
+    })
+    .await;
     let stamps: Vec<i64> = p.iter().map(|p| p.header.stamp.to_nanos()).collect();
     assert!(stamps.windows(2).all(|w| w[1] > w[0]), "{stamps:?}");
     assert!(
-        stamps.iter().all(|s| (s - t0) % step_ns == 0 && *s > t0 + 10 * step_ns),
+        stamps
+            .iter()
+            .all(|s| (s - t0) % step_ns == 0 && *s > t0 + 10 * step_ns),
         "whole steps after step 10: {stamps:?}"
     );
     let st = collect_until(&status, T, |s| of(s, 9).is_some_and(|m| is_final(&m))).await;

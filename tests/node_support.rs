@@ -75,7 +75,9 @@ pub fn setup(ros_args: &[&str]) -> NodeSetup {
 
 /// Start the node on `domain` (loopback only).
 pub fn start_node(domain: u16, setup: NodeSetup) -> RunningNode {
-    let ctx = DdsEnv::localhost(domain).context().expect("node participant");
+    let ctx = DdsEnv::localhost(domain)
+        .context()
+        .expect("node participant");
     let (tx, rx) = oneshot::channel::<()>();
     let handle = tokio::spawn(async move {
         nosecap::ros::run(ctx, setup, async {
@@ -118,7 +120,9 @@ fn type_name<T: RosMessage>() -> MessageTypeName {
 
 impl Peer {
     pub fn new(domain: u16, name: &str) -> Self {
-        let context = DdsEnv::localhost(domain).context().expect("peer participant");
+        let context = DdsEnv::localhost(domain)
+            .context()
+            .expect("peer participant");
         let mut node = context
             .new_node(
                 NodeName::new("/", name).unwrap(),
@@ -132,7 +136,11 @@ impl Peer {
         Self { context, node }
     }
 
-    pub fn publisher<T: RosMessage + Serialize>(&mut self, topic: &str, qos: QosProfile) -> Publisher<T> {
+    pub fn publisher<T: RosMessage + Serialize>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Publisher<T> {
         let t = self
             .node
             .create_topic(&Name::parse(topic).unwrap(), type_name::<T>(), &qos)

@@ -16,22 +16,32 @@ Parameters: time_scale step duration integrator vehicle frame_id child_frame_id 
 Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|SUBNET|OFF, ROS_STATIC_PEERS")]
 pub struct Args {
     /// The ROS 2 command line: `--ros-args ...` blocks.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ROS_ARGS")]
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "ROS_ARGS"
+    )]
     pub rest: Vec<String>,
 }
 
-/// The external libraries' own logs (RustDDS, ros2-client) on stderr, warnings and up, as
-/// `--enable-external-lib-logs` (the default) asks.
-pub(crate) fn external_lib_logs(enabled: bool) {
+/// The external libraries' own logs (RustDDS, ros2-client) on stderr, errors only, as
+/// `--enable-external-lib-logs` (the default) asks; `RUST_LOG` overrides the filter.
+pub(crate) fn external_lib_logs(enabled: bool, quiet_modules: &[&str]) {
+    use std::io::IsTerminal;
     if !enabled {
         return;
     }
     let filter = std::env::var("RUST_LOG").unwrap_or_else(|_| {
-        "error,ros2_client::rosout=off".to_string()
+        let mut f = "error,ros2_client::rosout=off".to_string();
+        for m in quiet_modules {
+            f.push_str(&format!(",{m}=off"));
+        }
+        f
     });
     let _ = tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::new(filter))
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .try_init();
 }
 
@@ -71,7 +81,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
     let setup = NodeSetup::from_ros_args(&parsed.ros).map_err(|e| InputError(e.to_string()))?;
     let env = DdsEnv::from_env().map_err(|e| InputError(e.to_string()))?;
-    external_lib_logs(parsed.ros.external_lib_logs);
+    external_lib_logs(parsed.ros.external_lib_logs, &[]);
     if let Some(enclave) = &parsed.ros.enclave {
         eprintln!(
             "[WARN] enclave '{enclave}' ignored: this build of nosecap has no DDS Security \
@@ -87,9 +97,12 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         .build()
         .context("cannot start the async runtime")?;
     rt.block_on(async {
-        let context = env
-            .context()
-            .map_err(|e| anyhow::anyhow!("cannot create the DDS participant ({}): {e}", env.describe()))?;
+        let context = env.context().map_err(|e| {
+            anyhow::anyhow!(
+                "cannot create the DDS participant ({}): {e}",
+                env.describe()
+            )
+        })?;
         ros::run(context, setup, shutdown_signal()).await?;
         anyhow::Ok(())
     })?;

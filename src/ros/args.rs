@@ -122,7 +122,9 @@ pub fn parse_remap_rule(rule: &str) -> Result<RemapRule, ArgsError> {
         reason: reason.to_string(),
     };
     let Some((lhs, to)) = rule.split_once(":=") else {
-        return Err(bad("a rule is 'from:=to' (with an optional 'node:' prefix)"));
+        return Err(bad(
+            "a rule is 'from:=to' (with an optional 'node:' prefix)",
+        ));
     };
     let (node, from) = match lhs.split_once(':') {
         Some((node, from)) => {
@@ -186,7 +188,9 @@ pub fn parse_param_rule(rule: &str) -> Result<ParamOverrides, ArgsError> {
         reason,
     };
     let Some((lhs, value)) = rule.split_once(":=") else {
-        return Err(bad("a rule is 'name:=value' (with an optional 'node:' prefix)".into()));
+        return Err(bad(
+            "a rule is 'name:=value' (with an optional 'node:' prefix)".into(),
+        ));
     };
     let (node, name) = match lhs.split_once(':') {
         Some((node, name)) => {
@@ -211,7 +215,9 @@ pub fn parse_param_rule(rule: &str) -> Result<ParamOverrides, ArgsError> {
         )));
     }
     if value.is_empty() {
-        return Err(bad("the value is empty (quote '' for an empty string)".into()));
+        return Err(bad(
+            "the value is empty (quote '' for an empty string)".into()
+        ));
     }
     let value = parse_param_value(value, name, rule)?;
     let mut out = ParamOverrides::default();
@@ -232,10 +238,12 @@ fn parse_log_level(value: &str) -> Result<(Option<String>, Severity), ArgsError>
         }
         None => (None, value),
     };
-    let severity = level.parse::<Severity>().map_err(|reason| ArgsError::BadLogLevel {
-        value: value.into(),
-        reason,
-    })?;
+    let severity = level
+        .parse::<Severity>()
+        .map_err(|reason| ArgsError::BadLogLevel {
+            value: value.into(),
+            reason,
+        })?;
     Ok((logger, severity))
 }
 
@@ -451,7 +459,15 @@ mod tests {
         let e = parse(&argv("--ros-args --foo -r a:=b bar")).unwrap_err();
         assert_eq!(e, ArgsError::Unknown(vec!["--foo".into(), "bar".into()]));
         assert!(e.to_string().contains("'--foo', 'bar'"), "{e}");
-        for flag in ["-r", "--remap", "-p", "--param", "--params-file", "--log-level", "-e"] {
+        for flag in [
+            "-r",
+            "--remap",
+            "-p",
+            "--param",
+            "--params-file",
+            "--log-level",
+            "-e",
+        ] {
             let e = parse(&argv(&format!("--ros-args {flag}"))).unwrap_err();
             assert!(
                 matches!(&e, ArgsError::MissingValue { flag: f, .. } if f == flag),

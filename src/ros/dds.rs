@@ -105,7 +105,10 @@ impl DdsEnv {
             },
         };
         let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1");
-        let mut range = match get("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref().map(str::trim) {
+        let mut range = match get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .as_deref()
+            .map(str::trim)
+        {
             None | Some("") => DiscoveryRange::Subnet,
             Some("OFF") => DiscoveryRange::Off,
             Some("LOCALHOST") => DiscoveryRange::Localhost,

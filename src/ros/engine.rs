@@ -241,7 +241,12 @@ impl Engine {
     }
 
     /// Handle a command under parameters `p`; outputs are stamped `stamp`.
-    pub fn command(&mut self, p: &NodeParams, c: &SeparationCommand, stamp: Time) -> CommandOutcome {
+    pub fn command(
+        &mut self,
+        p: &NodeParams,
+        c: &SeparationCommand,
+        stamp: Time,
+    ) -> CommandOutcome {
         if !self.ids.insert(c.id) {
             return CommandOutcome::Repeated(c.id);
         }
@@ -254,14 +259,17 @@ impl Engine {
             self.case_for(p, b, c)
                 .and_then(|case| case.start().map_err(|e| e.to_string()))
         } else {
-            Err("no booster_state received yet: publish nosecap_msgs/msg/BoosterState before \
+            Err(
+                "no booster_state received yet: publish nosecap_msgs/msg/BoosterState before \
                  a separation command"
-                .to_string())
+                    .to_string(),
+            )
         };
         let sep = match detail {
             Ok(sep) => sep,
             Err(detail) => {
-                let s = outputs::status(ClearanceStatus::REJECTED, c.id, detail, stamp, &p.frame_id);
+                let s =
+                    outputs::status(ClearanceStatus::REJECTED, c.id, detail, stamp, &p.frame_id);
                 self.last_status = s.clone();
                 return CommandOutcome::Rejected(s);
             }
@@ -397,7 +405,10 @@ mod tests {
             let CommandOutcome::Accepted(first) = e.command(&p, &c, Time::default()) else {
                 panic!("not accepted")
             };
-            assert_eq!(first.messages.clearance_status.phase, ClearanceStatus::SEPARATING);
+            assert_eq!(
+                first.messages.clearance_status.phase,
+                ClearanceStatus::SEPARATING
+            );
             assert_eq!(first.step, 0);
             let emits = drive(&mut e);
             assert_eq!(emits.len() as u64, case.options.total_steps().unwrap());
@@ -410,7 +421,10 @@ mod tests {
             assert_eq!(st.phase, want);
             assert_eq!(st.min_clearance, summary.min_clearance_m);
             assert_eq!(st.elapsed, summary.final_sample.elapsed_s);
-            assert_eq!(last.messages.cap_pose.pose.position.x, summary.final_sample.booster.x_m);
+            assert_eq!(
+                last.messages.cap_pose.pose.position.x,
+                summary.final_sample.booster.x_m
+            );
             let contacts: Vec<_> = emits
                 .iter()
                 .filter_map(|x| x.messages.contact_event.clone())
@@ -464,17 +478,51 @@ mod tests {
         assert!(detail(e.command(&p, &with(15), t)).contains("booster_state.gravity = -1"));
         e.booster_state(b.clone());
         for (cmd, why) in [
-            (SeparationCommand { id: 11, delta_v: f64::INFINITY, ..c.clone() }, "separation_command.delta_v = inf"),
-            (SeparationCommand { id: 12, delta_v: -1.0, ..c.clone() }, "separation_command.delta_v = -1"),
-            (SeparationCommand { id: 13, duration: -1.0, ..c.clone() }, "separation_command.duration = -1"),
-            (SeparationCommand { id: 14, duration: 1e9, ..c.clone() }, "10 000 000 steps"),
+            (
+                SeparationCommand {
+                    id: 11,
+                    delta_v: f64::INFINITY,
+                    ..c.clone()
+                },
+                "separation_command.delta_v = inf",
+            ),
+            (
+                SeparationCommand {
+                    id: 12,
+                    delta_v: -1.0,
+                    ..c.clone()
+                },
+                "separation_command.delta_v = -1",
+            ),
+            (
+                SeparationCommand {
+                    id: 13,
+                    duration: -1.0,
+                    ..c.clone()
+                },
+                "separation_command.duration = -1",
+            ),
+            (
+                SeparationCommand {
+                    id: 14,
+                    duration: 1e9,
+                    ..c.clone()
+                },
+                "10 000 000 steps",
+            ),
         ] {
             let d = detail(e.command(&p, &cmd, t));
             assert!(d.contains(why), "{d}");
         }
-        assert!(matches!(e.command(&p, &with(20), t), CommandOutcome::Accepted(_)));
+        assert!(matches!(
+            e.command(&p, &with(20), t),
+            CommandOutcome::Accepted(_)
+        ));
         assert!(detail(e.command(&p, &with(21), t)).contains("busy: separation 20"));
-        assert!(matches!(e.command(&p, &with(20), t), CommandOutcome::Repeated(20)));
+        assert!(matches!(
+            e.command(&p, &with(20), t),
+            CommandOutcome::Repeated(20)
+        ));
     }
 
     #[test]
@@ -500,7 +548,10 @@ mod tests {
         let mut e = Engine::new();
         let (b, c) = run0464(true);
         e.booster_state(b);
-        assert!(matches!(e.command(&p, &c, Time::default()), CommandOutcome::Accepted(_)));
+        assert!(matches!(
+            e.command(&p, &c, Time::default()),
+            CommandOutcome::Accepted(_)
+        ));
         let emits = drive(&mut e);
         let published: Vec<u64> = emits.iter().filter(|x| x.publish).map(|x| x.step).collect();
         assert!(published.contains(&10) && published.contains(&40) && published.contains(&41));

@@ -190,8 +190,14 @@ mod tests {
 
     #[test]
     fn expansion_follows_rcl() {
-        assert_eq!(expand_topic_name("cap_pose", "n", "/").unwrap(), "/cap_pose");
-        assert_eq!(expand_topic_name("cap_pose", "n", "/sim").unwrap(), "/sim/cap_pose");
+        assert_eq!(
+            expand_topic_name("cap_pose", "n", "/").unwrap(),
+            "/cap_pose"
+        );
+        assert_eq!(
+            expand_topic_name("cap_pose", "n", "/sim").unwrap(),
+            "/sim/cap_pose"
+        );
         assert_eq!(expand_topic_name("/tf", "n", "/sim").unwrap(), "/tf");
         assert_eq!(expand_topic_name("~/x", "n", "/sim").unwrap(), "/sim/n/x");
         assert_eq!(expand_topic_name("~", "n", "/").unwrap(), "/n");

@@ -8,7 +8,7 @@ use super::log::{logger_name, Console, Logger, Severity};
 use super::names::{node_fqn, remap_node_name, remap_node_namespace, resolve_topic_name};
 use super::params::{NodeParams, ParamError, Typing};
 use super::qos;
-use super::time::{wait_until, PacingStats, Pacer, RosClock, SimSchedule};
+use super::time::{wait_until, Pacer, PacingStats, RosClock, SimSchedule};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
 use crate::msgs::nosecap_msgs::{
@@ -143,9 +143,8 @@ fn unreachable_setup() -> NodeSetup {
 }
 
 fn type_name<T: RosMessage>() -> MessageTypeName {
-    let mut parts = T::TYPE_NAME.split('/');
-    let pkg = parts.next().unwrap_or("");
-    let ty = parts.last().unwrap_or("");
+    let pkg = T::TYPE_NAME.split('/').next().unwrap_or("");
+    let ty = T::TYPE_NAME.rsplit('/').next().unwrap_or("");
     MessageTypeName::new(pkg, ty)
 }
 
@@ -160,7 +159,8 @@ fn ros_name(fqn: &str) -> Result<Name, NodeError> {
     })
 }
 
-fn publisher<T: RosMessage + Serialize>(
+/// A publisher of `T` on the fully qualified topic `fqn` with `qos`.
+pub fn publisher<T: RosMessage + Serialize>(
     node: &mut Node,
     fqn: &str,
     qos: QosProfile,
@@ -171,7 +171,8 @@ fn publisher<T: RosMessage + Serialize>(
     node.create_publisher(&topic, Some(qos)).map_err(dds_err)
 }
 
-fn subscription<T: RosMessage>(
+/// A subscription to `T` on the fully qualified topic `fqn` with `qos`.
+pub fn subscription<T: RosMessage>(
     node: &mut Node,
     fqn: &str,
     qos: QosProfile,
@@ -336,7 +337,9 @@ pub async fn run(
     let mut clock_sub: Option<Subscription<Clock>> = None;
 
     for note in &setup.ignored_overrides {
-        log.debug(format!("parameter override '{note}' is not a parameter of this node"));
+        log.debug(format!(
+            "parameter override '{note}' is not a parameter of this node"
+        ));
     }
     let now = |c: &RosClock| Time::from_nanos(c.now_ns());
     {
@@ -515,7 +518,13 @@ pub async fn run(
 }
 
 /// Take one step and publish it; log the end of the run.
-fn step_once(engine: &mut Engine, stamp: Time, out: &Outputs, log: &Logger, pace: &mut Option<Pace>) {
+fn step_once(
+    engine: &mut Engine,
+    stamp: Time,
+    out: &Outputs,
+    log: &Logger,
+    pace: &mut Option<Pace>,
+) {
     match engine.step(stamp) {
         None => *pace = None,
         Some(Err(s)) => {

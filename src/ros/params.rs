@@ -200,7 +200,12 @@ impl NodeParams {
 
     /// Apply one value, checking its rule (and the rules that tie it to other parameters).
     /// On error `self` is unchanged.
-    pub fn set(&mut self, name: &str, v: &ParameterValue, typing: Typing) -> Result<(), ParamError> {
+    pub fn set(
+        &mut self,
+        name: &str,
+        v: &ParameterValue,
+        typing: Typing,
+    ) -> Result<(), ParamError> {
         match name {
             "time_scale" => {
                 let x = as_f64(name, v, typing)?;
@@ -349,7 +354,10 @@ mod tests {
         assert_eq!(p.step_s, 0.00390625);
         assert_eq!(p.duration_s, 0.16);
         assert_eq!(p.integrator, Integrator::Rk4);
-        assert_eq!((p.frame_id.as_str(), p.child_frame_id.as_str()), ("booster", "nose_cap"));
+        assert_eq!(
+            (p.frame_id.as_str(), p.child_frame_id.as_str()),
+            ("booster", "nose_cap")
+        );
         assert_eq!(p.to_values().len(), SPECS.len());
     }
 
@@ -374,8 +382,8 @@ mod tests {
     #[test]
     fn the_shipped_params_file_gives_the_defaults() {
         let text = include_str!("../../config/nosecap.params.yaml");
-        let o = crate::ros::params_file::parse_params_text(text, "config/nosecap.params.yaml")
-            .unwrap();
+        let o =
+            crate::ros::params_file::parse_params_text(text, "config/nosecap.params.yaml").unwrap();
         let m = o.for_node("/any/nosecap");
         assert_eq!(m.len(), SPECS.len(), "every parameter is documented there");
         let (p, unknown) = NodeParams::from_overrides(&m).unwrap();
@@ -414,7 +422,11 @@ mod tests {
             assert!(e.contains(why), "{name}: {e}");
         }
         // Strict typing (the parameter services) refuses an integer for a double.
-        assert!(p.check("time_scale", &V::Integer(2), Typing::Strict).is_err());
-        assert!(p.check("time_scale", &V::Integer(2), Typing::Lenient).is_ok());
+        assert!(p
+            .check("time_scale", &V::Integer(2), Typing::Strict)
+            .is_err());
+        assert!(p
+            .check("time_scale", &V::Integer(2), Typing::Lenient)
+            .is_ok());
     }
 }

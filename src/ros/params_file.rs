@@ -105,7 +105,11 @@ fn normalise_node_key(node: &str) -> String {
 pub fn node_key_matches(key: &str, node_fqn: &str) -> bool {
     let key = normalise_node_key(key);
     let pattern: Vec<&str> = key.split('/').skip(1).collect();
-    let name: Vec<&str> = node_fqn.split('/').skip(1).filter(|s| !s.is_empty()).collect();
+    let name: Vec<&str> = node_fqn
+        .split('/')
+        .skip(1)
+        .filter(|s| !s.is_empty())
+        .collect();
     fn go(p: &[&str], n: &[&str]) -> bool {
         match p.split_first() {
             None => n.is_empty(),
@@ -517,7 +521,11 @@ pub fn load_params_file(path: &str) -> Result<ParamOverrides, ParamsError> {
 }
 
 /// Parse the value of a `-p name:=value` rule (a YAML scalar or flow sequence).
-pub fn parse_param_value(value: &str, name: &str, rule: &str) -> Result<ParameterValue, ParamsError> {
+pub fn parse_param_value(
+    value: &str,
+    name: &str,
+    rule: &str,
+) -> Result<ParameterValue, ParamsError> {
     let source_name = format!("-p {rule}");
     let docs = parse_tree(value, &source_name)?;
     match docs.as_slice() {
@@ -651,8 +659,8 @@ ns:
 
     #[test]
     fn errors_name_file_line_and_rule() {
-        let e = parse_params_text("/**:\n  ros__parameters:\n    x: [1, 2.5]\n", "p.yaml")
-            .unwrap_err();
+        let e =
+            parse_params_text("/**:\n  ros__parameters:\n    x: [1, 2.5]\n", "p.yaml").unwrap_err();
         assert_eq!(e.line, Some(3));
         assert!(e.to_string().starts_with("p.yaml:3:"), "{e}");
         assert!(e.to_string().contains("one type"), "{e}");
@@ -669,19 +677,28 @@ ns:
         let e = parse_params_text("/**: [1, 2]\n", "p.yaml").unwrap_err();
         assert!(e.to_string().contains("must hold a mapping"), "{e}");
 
-        let e = parse_params_text("/**:\n  ros__parameters:\n    a: [1\n", "p.yaml")
-            .unwrap_err();
+        let e = parse_params_text("/**:\n  ros__parameters:\n    a: [1\n", "p.yaml").unwrap_err();
         assert!(e.to_string().contains("not valid YAML"), "{e}");
 
         let e = load_params_file("/nonexistent/params.yaml").unwrap_err();
-        assert!(e.to_string().contains("/nonexistent/params.yaml: cannot read"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("/nonexistent/params.yaml: cannot read"),
+            "{e}"
+        );
     }
 
     #[test]
     fn command_line_values_are_yaml_scalars() {
         assert_eq!(parse_param_value("0", "t", "t:=0").unwrap(), V::Integer(0));
-        assert_eq!(parse_param_value("0.5", "t", "t:=0.5").unwrap(), V::Double(0.5));
-        assert_eq!(parse_param_value("true", "t", "t:=true").unwrap(), V::Boolean(true));
+        assert_eq!(
+            parse_param_value("0.5", "t", "t:=0.5").unwrap(),
+            V::Double(0.5)
+        );
+        assert_eq!(
+            parse_param_value("true", "t", "t:=true").unwrap(),
+            V::Boolean(true)
+        );
         assert_eq!(
             parse_param_value("'true'", "t", "t:='true'").unwrap(),
             V::String("true".into())

@@ -127,7 +127,8 @@ pub struct SimSchedule {
 impl SimSchedule {
     /// The sim stamp of step `k`, ns.
     pub fn stamp_ns(&self, k: u64) -> Option<i64> {
-        self.t0_ns.map(|t0| t0 + step_offset_ns(k, self.step_s, 1.0))
+        self.t0_ns
+            .map(|t0| t0 + step_offset_ns(k, self.step_s, 1.0))
     }
 
     /// Whether step `k` is due at sim time `now_ns`.
