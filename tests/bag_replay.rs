@@ -160,8 +160,7 @@ fn check_with_rosbags(name: &str, report: &ReplayReport) {
         // The final status of each separation: phase and minimum clearance.
         let last = statuses
             .iter()
-            .filter(|m| m["msg"]["command_id"].as_u64() == Some(u64::from(s.command_id)))
-            .last()
+            .rfind(|m| m["msg"]["command_id"].as_u64() == Some(u64::from(s.command_id)))
             .unwrap_or_else(|| panic!("{name}: no status for {}", s.command_id));
         let phase = match s.outcome {
             nosecap::model::Outcome::Cleared => 2,

@@ -506,7 +506,7 @@ pub fn replay(
     for m in reader.messages() {
         let m = m?;
         read += 1;
-        if read % 4096 == 0 {
+        if read.is_multiple_of(4096) {
             progress(read, total);
         }
         let kind = kinds[m.topic];
@@ -527,11 +527,8 @@ pub fn replay(
                     }
                 }
             }
-            match clock_ns {
-                Some(t) => t,
-                // Before the first /clock, a sim-time node reads time 0.
-                None => 0,
-            }
+            // Before the first /clock, a sim-time node reads time 0.
+            clock_ns.unwrap_or_default()
         } else {
             m.log_time_ns
         };

@@ -380,11 +380,7 @@ impl Scenario {
         let j = points.partition_point(|p| p.t <= t);
         let (a, b) = (points[j - 1], points[j]);
         let f = (t - a.t) / (b.t - a.t);
-        let mut v = [0.0; 7];
-        for i in 0..7 {
-            v[i] = a.v[i] + f * (b.v[i] - a.v[i]);
-        }
-        v
+        std::array::from_fn(|i| a.v[i] + f * (b.v[i] - a.v[i]))
     }
 
     /// Call `f(bag time ns, message)` for every input message in time order (at equal times:
