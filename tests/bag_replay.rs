@@ -156,6 +156,11 @@ fn check_with_rosbags(name: &str, report: &ReplayReport) {
         "transient_local"
     );
     let statuses = v["messages"]["/clearance_status"].as_array().unwrap();
+    // As the node comes up: one merged /tf_static and an IDLE status.
+    assert_eq!(v["topics"]["/tf_static"]["count"], 1, "{name}");
+    let fixed = &v["messages"]["/tf_static"][0]["msg"]["transforms"];
+    assert_eq!(fixed[1]["child_frame_id"], "drogue_pack", "{name}");
+    assert_eq!(statuses[0]["msg"]["phase"], 0, "{name}: IDLE first");
     for s in &report.separations {
         // The final status of each separation: phase and minimum clearance.
         let last = statuses

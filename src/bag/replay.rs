@@ -10,7 +10,8 @@
 //! `REJECTED` exactly as live. After the last input the running separation runs to its end.
 //!
 //! The output bag holds the node's outputs (`cap_pose`, `cap_state`, `clearance_status`,
-//! `contact_event`, `/tf`, `markers`, names resolved and remapped as the node resolves them)
+//! `contact_event`, `/tf`, `/tf_static`, `markers`, names resolved and remapped as the node
+//! resolves them; at the first input, as at the node's start, `/tf_static` and an IDLE status)
 //! and, unless told otherwise, copies of the inputs, so one bag has the whole exchange.
 
 use super::qos::from_dds;
@@ -38,6 +39,7 @@ pub struct ReplayTopics {
     pub clearance_status: String,
     pub contact_event: String,
     pub tf: String,
+    pub tf_static: String,
     pub markers: String,
 }
 
@@ -53,6 +55,7 @@ impl Default for ReplayTopics {
             clearance_status: "/clearance_status".into(),
             contact_event: "/contact_event".into(),
             tf: "/tf".into(),
+            tf_static: "/tf_static".into(),
             markers: "/markers".into(),
         }
     }
@@ -76,6 +79,7 @@ impl ReplayTopics {
             clearance_status: r("clearance_status")?,
             contact_event: r("contact_event")?,
             tf: r("/tf")?,
+            tf_static: r("/tf_static")?,
             markers: r("markers")?,
         })
     }
@@ -180,6 +184,7 @@ struct Outputs {
     clearance_status: TopicId,
     contact_event: TopicId,
     tf: TopicId,
+    tf_static: TopicId,
     markers: TopicId,
 }
 
@@ -453,6 +458,11 @@ pub fn replay(
             node_qos::contact_event(),
         ))?,
         tf: out.add_topic(spec(&topics.tf, TFMessage::type_info(), node_qos::tf()))?,
+        tf_static: out.add_topic(spec(
+            &topics.tf_static,
+            TFMessage::type_info(),
+            node_qos::tf_static(),
+        ))?,
         markers: out.add_topic(spec(
             &topics.markers,
             MarkerArray::type_info(),
@@ -503,6 +513,7 @@ pub fn replay(
     let mut used = 0u64;
     let mut bad = [0u64; 3];
     let mut clock_ns: Option<u64> = None;
+    let mut started = false;
     for m in reader.messages() {
         let m = m?;
         read += 1;
@@ -532,6 +543,20 @@ pub fn replay(
         } else {
             m.log_time_ns
         };
+        if !started {
+            // What the node publishes when it comes up: the fixed frames and an IDLE status.
+            started = true;
+            let stamp = to_time(now);
+            let p = rp.params;
+            rp.write(
+                rp.ids.tf_static,
+                now,
+                &crate::ros::node::static_transforms(p, stamp),
+            )?;
+            let idle =
+                crate::msgs::outputs::status(ClearanceStatus::IDLE, 0, "", stamp, &p.frame_id);
+            rp.write(rp.ids.clearance_status, now, &idle)?;
+        }
         rp.advance(Some(now))?;
         if let Some(id) = copies[m.topic] {
             rp.out.write(

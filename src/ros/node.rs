@@ -224,7 +224,7 @@ fn publish<T: Serialize>(p: &Publisher<T>, m: T, log: &Logger) {
 /// Fixed frames, merged in one `/tf_static` message as tf2's static broadcaster does:
 /// `<child>_mated` (the cap at separation) and `drogue_pack` (the pack's base plane on the
 /// axis), both children of the booster frame.
-fn static_transforms(p: &NodeParams, stamp: Time) -> TFMessage {
+pub fn static_transforms(p: &NodeParams, stamp: Time) -> TFMessage {
     let e = &p.vehicle.data.envelope;
     let frame = |child: String, x: f64| TransformStamped {
         header: Header::new(stamp, &p.frame_id),
