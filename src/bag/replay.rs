@@ -62,25 +62,21 @@ impl Default for ReplayTopics {
 }
 
 impl ReplayTopics {
-    /// Resolve every name as the node does: `name` relative to namespace `ns` of node
-    /// `node`, then the first matching remap rule.
-    pub fn resolve(
-        rules: &[crate::ros::args::RemapRule],
-        node: &str,
-        ns: &str,
-    ) -> Result<Self, String> {
-        let r = |n: &str| crate::ros::names::resolve_topic_name(rules, n, node, ns);
+    /// Every name as the node resolves it: relative to its namespace, then the first matching
+    /// remap rule (the node's own [`crate::ros::NodeSetup::topic`]).
+    pub fn resolve(setup: &crate::ros::NodeSetup) -> Result<Self, crate::ros::NodeError> {
+        use crate::ros::node::topics as t;
         Ok(Self {
-            booster_state: r("booster_state")?,
-            separation_command: r("separation_command")?,
-            clock: r("/clock")?,
-            cap_pose: r("cap_pose")?,
-            cap_state: r("cap_state")?,
-            clearance_status: r("clearance_status")?,
-            contact_event: r("contact_event")?,
-            tf: r("/tf")?,
-            tf_static: r("/tf_static")?,
-            markers: r("markers")?,
+            booster_state: setup.topic(t::BOOSTER_STATE)?,
+            separation_command: setup.topic(t::SEPARATION_COMMAND)?,
+            clock: setup.topic(t::CLOCK)?,
+            cap_pose: setup.topic(t::CAP_POSE)?,
+            cap_state: setup.topic(t::CAP_STATE)?,
+            clearance_status: setup.topic(t::CLEARANCE_STATUS)?,
+            contact_event: setup.topic(t::CONTACT_EVENT)?,
+            tf: setup.topic(t::TF)?,
+            tf_static: setup.topic(t::TF_STATIC)?,
+            markers: setup.topic(t::MARKERS)?,
         })
     }
 }

@@ -5,7 +5,7 @@
 use super::InputError;
 use crate::bag::replay::{self, ReplayOptions, ReplayTopics};
 use crate::bag::writer::{Compression, WriterOptions};
-use crate::ros::{args, names, params::NodeParams};
+use crate::ros::{args, params::NodeParams, NodeSetup};
 use std::path::PathBuf;
 
 /// Arguments of `nosecap replay`.
@@ -40,7 +40,8 @@ pub struct Args {
     pub rest: Vec<String>,
 }
 
-/// Node name, parameters and topic names from the ROS arguments, as the node takes them.
+/// Parameters and topic names from the ROS arguments, exactly as the node takes them
+/// ([`NodeSetup::from_ros_args`]); also the overrides that name no parameter.
 pub fn setup(rest: &[String]) -> Result<(NodeParams, ReplayTopics, Vec<String>), InputError> {
     let parsed = args::parse(rest).map_err(|e| InputError(e.to_string()))?;
     if !parsed.user.is_empty() {
@@ -49,14 +50,9 @@ pub fn setup(rest: &[String]) -> Result<(NodeParams, ReplayTopics, Vec<String>),
             parsed.user
         )));
     }
-    let ros = &parsed.ros;
-    let node = names::remap_node_name(&ros.remaps, "nosecap");
-    let ns = names::remap_node_namespace(&ros.remaps, "nosecap", "/");
-    let fqn = names::node_fqn(&ns, &node);
-    let (params, ignored) = NodeParams::from_overrides(&ros.params.for_node(&fqn))
-        .map_err(|e| InputError(e.to_string()))?;
-    let topics = ReplayTopics::resolve(&ros.remaps, &node, &ns).map_err(InputError)?;
-    Ok((params, topics, ignored))
+    let node = NodeSetup::from_ros_args(&parsed.ros).map_err(|e| InputError(e.to_string()))?;
+    let topics = ReplayTopics::resolve(&node).map_err(|e| InputError(e.to_string()))?;
+    Ok((node.params, topics, node.ignored_overrides))
 }
 
 /// Run `nosecap replay`.
