@@ -254,3 +254,27 @@ fn rosbags_refuses_a_wrong_hash() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("hash mismatch"));
 }
+
+#[test]
+fn rosbags_reads_zstd_chunks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("zpeer");
+    write_bag(
+        &dir,
+        300,
+        WriterOptions {
+            compression: bag::writer::Compression::Zstd,
+            chunk_size_bytes: 2048,
+            ..Default::default()
+        },
+    );
+    let bytes = std::fs::read(dir.join("zpeer_0.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary
+        .chunk_indexes
+        .iter()
+        .all(|c| c.compression == "zstd"));
+    let v = rosbags_read(&dir, &[]);
+    assert_eq!(v["topics"]["/chatter"]["count"], 300);
+    assert_eq!(v["messages"]["/chatter"][299]["msg"]["data"], "hello 299");
+}

@@ -615,3 +615,89 @@ pub fn make(
 pub fn default_output(s: &Scenario) -> PathBuf {
     PathBuf::from(s.name.replace(['/', ' '], "_"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn toml_and_yaml_say_the_same() {
+        let tmp = tempfile::tempdir().unwrap();
+        let t = write(
+            tmp.path(),
+            "s.toml",
+            "name = \"s\"\nduration_s = 0.1\nbooster_rate_hz = 20.0\n\
+             [[booster]]\nt = 0.0\ndynamic_pressure = 100.0\nangle_of_attack_deg = 90.0\n\
+             [[booster]]\nt = 0.1\ndynamic_pressure = 200.0\nangle_of_attack = 0.5\n\
+             [[command]]\nt = 0.05\nid = 3\ndelta_v = 1.5\nrepeat = { count = 2, every_s = 0.01 }\n",
+        );
+        let y = write(
+            tmp.path(),
+            "s.yaml",
+            "name: s\nduration_s: 0.1\nbooster_rate_hz: 20.0\nbooster:\n  - {t: 0.0, dynamic_pressure: 100.0, angle_of_attack_deg: 90.0}\n  - {t: 0.1, dynamic_pressure: 200.0, angle_of_attack: 0.5}\ncommand:\n  - {t: 0.05, id: 3, delta_v: 1.5, repeat: {count: 2, every_s: 0.01}}\n",
+        );
+        let a = Scenario::load(&t).unwrap();
+        assert_eq!(a, Scenario::load(&y).unwrap());
+        let mut seen = Vec::new();
+        a.for_each_message(|t, m| {
+            seen.push((t, m));
+            Ok(())
+        })
+        .unwrap();
+        // 3 booster states (0, 0.05, 0.1 s) and commands 3 and 4 at 0.05 and 0.06 s.
+        assert_eq!(seen.len(), 5);
+        let InputMessage::Booster(b) = &seen[1].1 else {
+            panic!("{:?}", seen[1])
+        };
+        assert_eq!(b.dynamic_pressure, 150.0);
+        assert!((b.angle_of_attack - (std::f64::consts::FRAC_PI_4 + 0.25)).abs() < 1e-12);
+        assert!(matches!(&seen[2].1, InputMessage::Command(c) if c.id == 3));
+        assert!(matches!(&seen[3].1, InputMessage::Command(c) if c.id == 4));
+        assert_eq!(seen[3].0, 1_700_000_000_060_000_000);
+    }
+
+    #[test]
+    fn bad_scenarios_name_the_field() {
+        let tmp = tempfile::tempdir().unwrap();
+        let base = "name = \"s\"\nduration_s = 1.0\n[[booster]]\nt = 0.0\ndynamic_pressure = 1.0\n";
+        for (extra, want) in [
+            (
+                "angle_of_attack = 1.0\nangle_of_attack_deg = 2.0\n",
+                "not both",
+            ),
+            ("speed = 3.0\n", "unknown field `speed`"),
+            (
+                "[[booster]]\nt = 0.0\ndynamic_pressure = 2.0\n",
+                "times must increase",
+            ),
+            (
+                "[[command]]\nt = -1.0\nid = 1\ndelta_v = 1.0\n",
+                "command[0].t = -1",
+            ),
+        ] {
+            let p = write(tmp.path(), "bad.toml", &format!("{base}{extra}"));
+            let e = Scenario::load(&p).unwrap_err().to_string();
+            assert!(e.contains("bad.toml") && e.contains(want), "{e}");
+        }
+        let p = write(tmp.path(), "s.txt", base);
+        assert!(Scenario::load(&p)
+            .unwrap_err()
+            .to_string()
+            .contains(".toml or .yaml"));
+        let p = write(
+            tmp.path(),
+            "z.toml",
+            &base.replace("duration_s = 1.0", "duration_s = 0.0"),
+        );
+        assert!(Scenario::load(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("duration_s = 0"));
+    }
+}

@@ -174,6 +174,11 @@ impl BagWriter {
         &self.file
     }
 
+    /// Why writing failed, once it has (the writer then refuses every message).
+    pub fn failure(&self) -> Option<&str> {
+        self.failed.as_deref()
+    }
+
     /// Topics added so far.
     pub fn topics(&self) -> impl Iterator<Item = &TopicSpec> {
         self.topics.iter().map(|t| &t.spec)
@@ -497,5 +502,11 @@ impl Recorder {
     /// The bag directory.
     pub fn dir(&self) -> &Path {
         self.writer.dir()
+    }
+
+    /// Why recording failed (disk full, ...), once it has: every later write is refused with
+    /// the same reason, so a caller logs it once and carries on without recording.
+    pub fn failure(&self) -> Option<&str> {
+        self.writer.failure()
     }
 }
