@@ -358,7 +358,9 @@ async fn demo(args: Args, env: DdsEnv, setup: NodeSetup) -> anyhow::Result<u8> {
             "# the node keeps running (domain {}); Ctrl-C to stop",
             env.domain_id
         );
-        shutdown_signal().await;
+        shutdown_signal()
+            .context("cannot install the SIGINT/SIGTERM handlers")?
+            .await;
     }
     let _ = stop_tx.send(());
     match tokio::time::timeout(Duration::from_secs(5), node_task).await {

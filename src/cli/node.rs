@@ -45,26 +45,26 @@ pub(crate) fn external_lib_logs(enabled: bool, quiet_modules: &[&str]) {
         .try_init();
 }
 
-/// A future that resolves on SIGINT or SIGTERM.
-pub(crate) async fn shutdown_signal() {
+/// A future that resolves on SIGINT or SIGTERM. The handlers are installed by this call (inside
+/// the runtime), so a signal that arrives before the future is first polled is not lost.
+pub(crate) fn shutdown_signal() -> std::io::Result<impl std::future::Future<Output = ()>> {
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};
-        let mut term = match signal(SignalKind::terminate()) {
-            Ok(s) => s,
-            Err(_) => {
-                let _ = tokio::signal::ctrl_c().await;
-                return;
+        let mut term = signal(SignalKind::terminate())?;
+        let mut int = signal(SignalKind::interrupt())?;
+        Ok(async move {
+            tokio::select! {
+                _ = term.recv() => {}
+                _ = int.recv() => {}
             }
-        };
-        tokio::select! {
-            _ = tokio::signal::ctrl_c() => {}
-            _ = term.recv() => {}
-        }
+        })
     }
     #[cfg(not(unix))]
     {
-        let _ = tokio::signal::ctrl_c().await;
+        Ok(async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
     }
 }
 
@@ -97,13 +97,14 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         .build()
         .context("cannot start the async runtime")?;
     rt.block_on(async {
+        let shutdown = shutdown_signal().context("cannot install the SIGINT/SIGTERM handlers")?;
         let context = env.context().map_err(|e| {
             anyhow::anyhow!(
                 "cannot create the DDS participant ({}): {e}",
                 env.describe()
             )
         })?;
-        ros::run(context, setup, shutdown_signal()).await?;
+        ros::run(context, setup, shutdown).await?;
         anyhow::Ok(())
     })?;
     Ok(0)

@@ -221,7 +221,7 @@ pub fn parse_param_rule(rule: &str) -> Result<ParamOverrides, ArgsError> {
     }
     let value = parse_param_value(value, name, rule)?;
     let mut out = ParamOverrides::default();
-    out.insert(&node, name, value);
+    out.insert_from(&node, name, value, &format!("-p {rule}"));
     Ok(out)
 }
 

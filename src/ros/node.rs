@@ -77,6 +77,12 @@ pub enum NodeError {
     Topic { topic: String, reason: String },
     #[error("{0}")]
     Param(#[from] ParamError),
+    #[error("{source_name}: {error}")]
+    Override {
+        /// `file:line` or `-p rule`.
+        source_name: String,
+        error: ParamError,
+    },
     #[error("DDS: {0}")]
     Dds(String),
 }
@@ -88,7 +94,11 @@ impl NodeSetup {
         let name = remap_node_name(&ros.remaps, DEFAULT_NODE_NAME);
         let namespace = remap_node_namespace(&ros.remaps, DEFAULT_NODE_NAME, "/");
         let fqn = node_fqn(&namespace, &name);
-        let (params, ignored_overrides) = NodeParams::from_overrides(&ros.params.for_node(&fqn))?;
+        let (params, ignored_overrides) = NodeParams::from_overrides(&ros.params.for_node(&fqn))
+            .map_err(|error| match ros.params.source_for(&fqn, &error.name) {
+                Some(source_name) => NodeError::Override { source_name, error },
+                None => NodeError::Param(error),
+            })?;
         let level = ros
             .level_for(&logger_name(&namespace, &name))
             .unwrap_or(Severity::Info);
@@ -428,6 +438,18 @@ pub async fn run(
             _ = &mut shutdown => break,
             cmd = command_stream.next() => match cmd {
                 Some(Ok((c, _))) => {
+                    // Latch the latest booster state: take any that arrived before this command
+                    // but are not yet handled.
+                    loop {
+                        match booster_sub.take() {
+                            Ok(Some((b, _))) => engine.booster_state(b),
+                            Ok(None) => break,
+                            Err(e) => {
+                                booster_errors.note(&log, &booster_topic, e);
+                                break;
+                            }
+                        }
+                    }
                     sync_sim_time(&mut node, &mut clock_sub, &log)?;
                     let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
                     let start_ns = clock.now_ns();
@@ -512,7 +534,8 @@ pub async fn run(
         }
     }
     log.info(format!("{} shutting down", setup.fqn()));
-    node.stop_spinner();
+    // Dropping the node stops its spinner and tells the graph the node is gone.
+    drop(node);
     let _ = tokio::time::timeout(std::time::Duration::from_secs(1), spin).await;
     Ok(())
 }

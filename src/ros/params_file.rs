@@ -36,12 +36,18 @@ pub struct ParamsError {
 /// appearance; a later value for the same node key and name replaces the earlier one in place.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ParamOverrides {
-    nodes: Vec<(String, Vec<(String, ParameterValue)>)>,
+    nodes: Vec<(String, Vec<(String, ParameterValue, String)>)>,
 }
 
 impl ParamOverrides {
     /// Set `name` for node key `node` (rcl's `rcl_yaml_param_parser` insertion rule).
     pub fn insert(&mut self, node: &str, name: &str, value: ParameterValue) {
+        self.insert_from(node, name, value, "");
+    }
+
+    /// As [`ParamOverrides::insert`], remembering where the value came from (`file:line` or
+    /// `-p rule`) for error messages.
+    pub fn insert_from(&mut self, node: &str, name: &str, value: ParameterValue, source: &str) {
         let node = normalise_node_key(node);
         let idx = match self.nodes.iter().position(|(n, _)| *n == node) {
             Some(i) => i,
@@ -51,17 +57,20 @@ impl ParamOverrides {
             }
         };
         let params = &mut self.nodes[idx].1;
-        match params.iter_mut().find(|(n, _)| n == name) {
-            Some(slot) => slot.1 = value,
-            None => params.push((name.to_string(), value)),
+        match params.iter_mut().find(|(n, _, _)| n == name) {
+            Some(slot) => {
+                slot.1 = value;
+                slot.2 = source.to_string();
+            }
+            None => params.push((name.to_string(), value, source.to_string())),
         }
     }
 
     /// Merge the overrides of one parsed source (a file, a `-p` rule) after those already held.
     pub fn extend(&mut self, other: ParamOverrides) {
         for (node, params) in other.nodes {
-            for (name, value) in params {
-                self.insert(&node, &name, value);
+            for (name, value, source) in params {
+                self.insert_from(&node, &name, value, &source);
             }
         }
     }
@@ -83,12 +92,26 @@ impl ParamOverrides {
         let mut out = BTreeMap::new();
         for (key, params) in &self.nodes {
             if node_key_matches(key, node_fqn) {
-                for (name, value) in params {
+                for (name, value, _) in params {
                     out.insert(name.clone(), value.clone());
                 }
             }
         }
         out
+    }
+
+    /// Where the value [`ParamOverrides::for_node`] gives for `name` came from (`file:line`
+    /// or `-p rule`), if known.
+    pub fn source_for(&self, node_fqn: &str, name: &str) -> Option<String> {
+        let mut found = None;
+        for (key, params) in &self.nodes {
+            if node_key_matches(key, node_fqn) {
+                if let Some((_, _, src)) = params.iter().find(|(n, _, _)| n == name) {
+                    found = Some(src.clone());
+                }
+            }
+        }
+        found.filter(|s| !s.is_empty())
     }
 }
 
@@ -431,7 +454,12 @@ fn walk_params(
         };
         match value {
             Yaml::Map(entries, _) => walk_params(entries, &name, node, source_name, out)?,
-            other => out.insert(node, &name, typed_value(other, &name, source_name)?),
+            other => out.insert_from(
+                node,
+                &name,
+                typed_value(other, &name, source_name)?,
+                &format!("{source_name}:{}", key.line),
+            ),
         }
     }
     Ok(())

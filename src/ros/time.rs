@@ -94,8 +94,9 @@ impl Pacer {
 }
 
 /// How long before a deadline the coarse (tokio, millisecond-grained) sleep ends and the fine
-/// sleep takes over.
-pub const FINE_WINDOW: Duration = Duration::from_micros(1500);
+/// sleep takes over. tokio wakes a sleep up to about 2 ms after its deadline (rounded up to the
+/// next millisecond, then the driver's tick), so 3 ms leaves the fine sleep some margin.
+pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
 
 /// Wait until `deadline`. With `fine`, tokio's timer (which rounds to whole milliseconds)
 /// sleeps to within [`FINE_WINDOW`] and the thread then sleeps the rest (the OS timer, tens of

@@ -1,0 +1,170 @@
+//! `nosecap node` as a process: rcutils-format console lines, a clean stop on SIGTERM and
+//! SIGINT, and bad command lines and environments refused with exit status 2 and a message
+//! naming the culprit.
+
+#[path = "node_support.rs"]
+mod support;
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+fn nosecap() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_nosecap"));
+    c.env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env_remove("RCUTILS_CONSOLE_OUTPUT_FORMAT");
+    c
+}
+
+/// A rcutils console line: `[SEVERITY] [secs.nanos] [logger]: message`.
+fn rcutils_line(l: &str) -> Option<(&str, &str, &str)> {
+    let rest = l.strip_prefix('[')?;
+    let (sev, rest) = rest.split_once("] [")?;
+    let (time, rest) = rest.split_once("] [")?;
+    let (name, msg) = rest.split_once("]: ")?;
+    let (s, n) = time.split_once('.')?;
+    (s.parse::<u64>().is_ok() && n.len() == 9 && n.parse::<u32>().is_ok()).then_some(())?;
+    ["DEBUG", "INFO", "WARN", "ERROR", "FATAL"]
+        .contains(&sev)
+        .then_some(())?;
+    let _ = msg;
+    Some((sev, name, msg))
+}
+
+fn stops_cleanly_on(signal: &str, domain: &str) {
+    let mut child = nosecap()
+        .args([
+            "node",
+            "--ros-args",
+            "-r",
+            "__node:=cap",
+            "-r",
+            "__ns:=/cli",
+            "--ros-args",
+        ])
+        .env("ROS_DOMAIN_ID", domain)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("nosecap node starts");
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let ready = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("a ready line within 20 s");
+    let (sev, name, msg) = rcutils_line(&ready).unwrap_or_else(|| panic!("not rcutils: {ready}"));
+    assert_eq!((sev, name), ("INFO", "cli.cap"), "{ready}");
+    assert!(msg.starts_with("/cli/cap ready"), "{ready}");
+    let ok = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let mut status = None;
+    for _ in 0..500 {
+        if let Some(s) = child.try_wait().unwrap() {
+            status = Some(s);
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let Some(status) = status else {
+        let _ = child.kill();
+        panic!("no exit within 10 s of {signal}");
+    };
+    assert!(status.success(), "{signal}: {status}");
+    let rest: Vec<String> = rx.try_iter().collect();
+    assert!(
+        rest.iter().any(|l| l.ends_with("/cli/cap shutting down")),
+        "{rest:?}"
+    );
+}
+
+#[test]
+fn node_stops_cleanly_on_sigterm_and_sigint() {
+    if !support::dds_allowed("node_stops_cleanly_on_sigterm_and_sigint") {
+        return;
+    }
+    stops_cleanly_on("-TERM", "63");
+    stops_cleanly_on("-INT", "64");
+}
+
+#[test]
+fn bad_command_lines_and_environments_exit_2_naming_the_culprit() {
+    // These fail before any DDS participant exists, so they need no network namespace.
+    let dir = tempfile::tempdir().unwrap();
+    let bad_yaml = dir.path().join("bad.yaml");
+    std::fs::write(
+        &bad_yaml,
+        "/**:\n  ros__parameters:\n    time_scale: -1.0\n",
+    )
+    .unwrap();
+    let bad_yaml = bad_yaml.to_str().unwrap().to_string();
+    let bad_yaml_error =
+        format!("{bad_yaml}:3: parameter 'time_scale' = -1: must lie within 0..1e6");
+    let cases: Vec<(Vec<&str>, Vec<(&str, &str)>, &str)> = vec![
+        (
+            vec!["--ros-args", "--bogus"],
+            vec![],
+            "unknown ROS argument(s) '--bogus'",
+        ),
+        (
+            vec!["--ros-args", "-r"],
+            vec![],
+            "ROS argument -r needs a value",
+        ),
+        (
+            vec!["--ros-args", "-r", "__ns:=sim"],
+            vec![],
+            "bad remap rule '__ns:=sim'",
+        ),
+        (
+            vec!["--ros-args", "-p", "time_scale:=fast"],
+            vec![],
+            "-p time_scale:=fast: parameter 'time_scale' = 'fast': must be a double",
+        ),
+        (
+            vec!["--ros-args", "-p", "integrator:=euler"],
+            vec![],
+            "unknown integrator 'euler'",
+        ),
+        (
+            vec!["--ros-args", "--params-file", &bad_yaml],
+            vec![],
+            &bad_yaml_error,
+        ),
+        (
+            vec!["--ros-args", "--params-file", "/no/such/file.yaml"],
+            vec![],
+            "/no/such/file.yaml: cannot read params file",
+        ),
+        (vec!["stray"], vec![], "unexpected argument(s) [\"stray\"]"),
+        (
+            vec![],
+            vec![("ROS_DOMAIN_ID", "999")],
+            "ROS_DOMAIN_ID='999'",
+        ),
+        (
+            vec![],
+            vec![("ROS_AUTOMATIC_DISCOVERY_RANGE", "WIDE")],
+            "ROS_AUTOMATIC_DISCOVERY_RANGE='WIDE'",
+        ),
+    ];
+    for (args, env, want) in cases {
+        let mut c = nosecap();
+        c.arg("node").args(&args);
+        for (k, v) in &env {
+            c.env(k, v);
+        }
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?} {env:?}: {err}");
+        assert!(err.contains(want), "{args:?} {env:?}: {err}");
+    }
+}
