@@ -112,13 +112,14 @@ impl Spec {
             ("success_confidence", file.success_confidence),
         ] {
             if !(v > 0.0 && v < 1.0) {
-                return Err(bad(format!("{key} = {v}: must lie strictly between 0 and 1")));
+                return Err(bad(format!(
+                    "{key} = {v}: must lie strictly between 0 and 1"
+                )));
             }
         }
         let mut parameters: Vec<(Param, Distribution)> = Vec::new();
         for (name, dist) in file.parameters {
-            let param =
-                Param::parse(&name).map_err(|e| bad(format!("parameters.{name}: {e}")))?;
+            let param = Param::parse(&name).map_err(|e| bad(format!("parameters.{name}: {e}")))?;
             match param.quantity {
                 Quantity::Altitude => {
                     return Err(bad(format!(
@@ -134,7 +135,9 @@ impl Spec {
                 }
                 _ => {}
             }
-            if let Some((other, _)) = parameters.iter().find(|(p, _)| p.quantity == param.quantity)
+            if let Some((other, _)) = parameters
+                .iter()
+                .find(|(p, _)| p.quantity == param.quantity)
             {
                 return Err(bad(format!(
                     "parameters.{name} and parameters.{} are the same input",
@@ -242,7 +245,11 @@ pub fn draw(
             truncate_sigma,
             relative,
         } => {
-            let s = if relative { sigma * nominal.abs() } else { sigma };
+            let s = if relative {
+                sigma * nominal.abs()
+            } else {
+                sigma
+            };
             for _ in 0..10_000 {
                 let z: f64 = rng.sample(rand_distr::StandardNormal);
                 if z.abs() <= truncate_sigma {
@@ -299,8 +306,6 @@ pub struct RunRecord {
     pub drawn: Vec<f64>,
     /// The same, read back from the case that was run.
     pub applied: Vec<f64>,
-    /// The case that was run.
-    pub case: Case,
     pub summary: RunSummary,
 }
 
@@ -372,7 +377,9 @@ impl Campaign {
             .map(|(p, v)| p.applied(&case, &self.base, *v))
             .collect();
         for ((p, d), a) in values.iter().zip(&applied) {
-            if !(relative_difference(*d, *a) <= APPLIED_TOLERANCE) {
+            // NaN (an input that cannot be read back) fails too.
+            let diff = relative_difference(*d, *a);
+            if diff.is_nan() || diff > APPLIED_TOLERANCE {
                 return Err(AnalysisError::Check(format!(
                     "run {run}: {} was drawn as {d} but {a} was applied",
                     p.name
@@ -393,7 +400,6 @@ impl Campaign {
             run,
             drawn,
             applied,
-            case,
             summary,
         })
     }
@@ -430,8 +436,10 @@ impl Campaign {
             .join(", ")
     }
 
-    /// A run's inputs and outcome as one JSON line of the log.
-    pub fn log_line(&self, rec: &RunRecord) -> Value {
+    /// A run's inputs and outcome as one JSON line of the log (its case is built again: runs
+    /// are deterministic, and records stay small).
+    pub fn log_line(&self, rec: &RunRecord) -> Result<Value, AnalysisError> {
+        let (case, _, _) = self.case_for(rec.run)?;
         let named = |vals: &[f64]| {
             let mut m = Map::new();
             for ((p, _), v) in self.spec.parameters.iter().zip(vals) {
@@ -439,21 +447,23 @@ impl Campaign {
             }
             Value::Object(m)
         };
-        json!({
+        Ok(json!({
             "run": rec.run,
             "seed": self.seed,
             "drawn": named(&rec.drawn),
             "applied": named(&rec.applied),
             "outcome": rec.summary.outcome,
             "min_clearance": rec.summary.min_clearance_m,
-            "result": crate::config::report::summary_json(&rec.case, &rec.summary),
-        })
+            "result": crate::config::report::summary_json(&case, &rec.summary),
+        }))
     }
 
     /// Tally records (a whole campaign, or one shard's range).
     pub fn tally(&self, records: &[RunRecord], shard: Option<Shard>) -> Tally {
         let mut t = Tally {
             case: self.base.name.clone(),
+            aero_mode: self.base.options.aero_mode,
+            integrator: self.base.options.integrator,
             case_digest: self.case_digest.clone(),
             seed: self.seed,
             spec: self.spec.to_json(),
@@ -486,7 +496,8 @@ impl Campaign {
                 });
             }
             for (d, a) in r.drawn.iter().zip(&r.applied) {
-                t.max_applied_difference = t.max_applied_difference.max(relative_difference(*d, *a));
+                t.max_applied_difference =
+                    t.max_applied_difference.max(relative_difference(*d, *a));
             }
         }
         t
@@ -521,8 +532,14 @@ impl Shard {
             ))
         };
         let (i, n) = text.split_once('/').ok_or_else(|| bad("no '/'"))?;
-        let i: u64 = i.trim().parse().map_err(|_| bad("i is not a whole number"))?;
-        let n: u64 = n.trim().parse().map_err(|_| bad("n is not a whole number"))?;
+        let i: u64 = i
+            .trim()
+            .parse()
+            .map_err(|_| bad("i is not a whole number"))?;
+        let n: u64 = n
+            .trim()
+            .parse()
+            .map_err(|_| bad("n is not a whole number"))?;
         if n == 0 || i == 0 || i > n {
             return Err(bad(if i == 0 {
                 "shards count from 1"
@@ -556,6 +573,10 @@ pub struct Extreme {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tally {
     pub case: String,
+    /// "proximity" (afterbody present) or "free_flight" (the sled).
+    pub aero_mode: crate::model::AeroMode,
+    /// "rk4" or "legacy".
+    pub integrator: crate::model::Integrator,
     /// SHA-256 of the base case (vehicle, tables, conditions, options).
     pub case_digest: String,
     pub seed: u64,
@@ -613,9 +634,8 @@ impl Tally {
 
     /// Read a tally back from [`Tally::to_json`] output; `path` names it in errors.
     pub fn from_json(path: &str, v: &Value) -> Result<Self, AnalysisError> {
-        serde_json::from_value(v.clone()).map_err(|e| {
-            AnalysisError::input(format!("{path}: not a dispersion result: {e}"))
-        })
+        serde_json::from_value(v.clone())
+            .map_err(|e| AnalysisError::input(format!("{path}: not a dispersion result: {e}")))
     }
 
     /// Merge shard tallies into the tally of the whole campaign. The parts must come from the
@@ -777,7 +797,8 @@ pub fn write_failed_case(
     for ((p, _), v) in campaign.spec.parameters.iter().zip(&rec.drawn) {
         header.push(format!("  {} = {v}", p.name));
     }
-    write_case_file(&rec.case, dir, &format!("run-{:06}", rec.run), &header)
+    let (case, _, _) = campaign.case_for(rec.run)?;
+    write_case_file(&case, dir, &format!("run-{:06}", rec.run), &header)
 }
 
 #[cfg(test)]

@@ -83,7 +83,11 @@ enum Unit {
 const PA_PER_PSF: f64 = 47.880_258_980_335_84;
 
 const SPELLINGS: &[Spelling] = &[
-    sp("angle_of_attack_deg", Quantity::AngleOfAttack, Unit::Degrees),
+    sp(
+        "angle_of_attack_deg",
+        Quantity::AngleOfAttack,
+        Unit::Degrees,
+    ),
     sp("alpha_deg", Quantity::AngleOfAttack, Unit::Degrees),
     sp("aoa_deg", Quantity::AngleOfAttack, Unit::Degrees),
     sp("angle_of_attack_rad", Quantity::AngleOfAttack, Unit::Same),
@@ -96,9 +100,17 @@ const SPELLINGS: &[Spelling] = &[
         Quantity::DynamicPressure,
         Unit::Factor(PA_PER_PSF),
     ),
-    sp("flight_path_angle_deg", Quantity::FlightPathAngle, Unit::Degrees),
+    sp(
+        "flight_path_angle_deg",
+        Quantity::FlightPathAngle,
+        Unit::Degrees,
+    ),
     sp("gamma_deg", Quantity::FlightPathAngle, Unit::Degrees),
-    sp("flight_path_angle_rad", Quantity::FlightPathAngle, Unit::Same),
+    sp(
+        "flight_path_angle_rad",
+        Quantity::FlightPathAngle,
+        Unit::Same,
+    ),
     sp("gamma_rad", Quantity::FlightPathAngle, Unit::Same),
     sp("pitch_rate_deg_s", Quantity::PitchRate, Unit::Degrees),
     sp("pitch_rate_rad_s", Quantity::PitchRate, Unit::Same),
@@ -253,16 +265,17 @@ impl Param {
             best.1
         };
         match self.quantity {
-            Quantity::Altitude => match resolve_atmosphere(Some(self.to_model(value)), None, None)
-            {
-                Ok((rho, g))
-                    if rho == case.conditions.air_density_kg_m3
-                        && g == case.conditions.gravity_mps2 =>
-                {
-                    value
+            Quantity::Altitude => {
+                match resolve_atmosphere(Some(self.to_model(value)), None, None) {
+                    Ok((rho, g))
+                        if rho == case.conditions.air_density_kg_m3
+                            && g == case.conditions.gravity_mps2 =>
+                    {
+                        value
+                    }
+                    _ => f64::NAN,
                 }
-                _ => f64::NAN,
-            },
+            }
             Quantity::CnScale => ratio(|d| &d.normal_force),
             Quantity::CaScale => ratio(|d| &d.axial_force),
             Quantity::CmScale => ratio(|d| &d.pitching_moment),
@@ -408,7 +421,11 @@ mod tests {
         let case = apply(&base, &values).unwrap();
         for (param, v) in &values {
             let a = param.applied(&case, &base, *v);
-            assert!((a - v).abs() <= 1e-12 * v.abs().max(1.0), "{}: {a}", param.name);
+            assert!(
+                (a - v).abs() <= 1e-12 * v.abs().max(1.0),
+                "{}: {a}",
+                param.name
+            );
         }
         assert_eq!(case.options.aero_mode, AeroMode::FreeFlight);
         // The CG moved 0.01 L forward: the base plane is 0.01 L further aft of it.
@@ -422,7 +439,10 @@ mod tests {
         let e = apply(&base, &[(p("mass_kg"), -1.0)])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("mass_kg = -1") && e.contains("greater than zero"), "{e}");
+        assert!(
+            e.contains("mass_kg = -1") && e.contains("greater than zero"),
+            "{e}"
+        );
         let e = apply(&base, &[(p("free_flight"), 0.5)])
             .unwrap_err()
             .to_string();
@@ -430,6 +450,9 @@ mod tests {
         let e = apply(&base, &[(p("alpha_deg"), 270.0)])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("alpha_deg = 270") && e.contains("-180..180"), "{e}");
+        assert!(
+            e.contains("alpha_deg = 270") && e.contains("-180..180"),
+            "{e}"
+        );
     }
 }

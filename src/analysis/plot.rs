@@ -154,7 +154,11 @@ fn ramp(f: f64) -> RGBColor {
         (0.75, (200.0, 190.0, 40.0)),
         (1.0, (230.0, 110.0, 20.0)),
     ];
-    let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
+    let f = if f.is_finite() {
+        f.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let mut i = 0;
     while i + 2 < STOPS.len() && f > STOPS[i + 1].0 {
         i += 1;
@@ -164,6 +168,14 @@ fn ramp(f: f64) -> RGBColor {
     let t = ((f - f0) / (f1 - f0)).clamp(0.0, 1.0);
     let mix = |a: f64, b: f64| (a + t * (b - a)).round() as u8;
     RGBColor(mix(c0.0, c1.0), mix(c0.1, c1.1), mix(c0.2, c1.2))
+}
+
+/// How figures name the aerodynamic mode.
+pub fn mode_name(mode: crate::model::AeroMode) -> &'static str {
+    match mode {
+        crate::model::AeroMode::Proximity => "afterbody present",
+        crate::model::AeroMode::FreeFlight => "free flight, the sled",
+    }
 }
 
 /// Range with a margin, never empty.
@@ -183,7 +195,10 @@ fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
 }
 
 fn bounds<'a>(points: impl IntoIterator<Item = &'a (f64, f64)>) -> ((f64, f64), (f64, f64)) {
-    let mut b = ((f64::INFINITY, f64::NEG_INFINITY), (f64::INFINITY, f64::NEG_INFINITY));
+    let mut b = (
+        (f64::INFINITY, f64::NEG_INFINITY),
+        (f64::INFINITY, f64::NEG_INFINITY),
+    );
     for &(x, y) in points {
         if x.is_finite() && y.is_finite() {
             b.0 .0 = b.0 .0.min(x);
@@ -296,10 +311,7 @@ impl TrajectoryData {
                 let s = &samples[i];
                 Snapshot {
                     elapsed_s: s.elapsed_s,
-                    base: [
-                        body_point(s, theta0, p_body),
-                        body_point(s, theta0, q_body),
-                    ],
+                    base: [body_point(s, theta0, p_body), body_point(s, theta0, q_body)],
                     outline: outline_body
                         .iter()
                         .map(|p| body_point(s, theta0, *p))
@@ -325,8 +337,13 @@ impl TrajectoryData {
             crate::model::Outcome::Contact => "contact",
         };
         let title = format!(
-            "{}: DV = {:.3} m/s, {} (min clearance {:.3} m)",
-            case.name, case.conditions.delta_v_mps, outcome, summary.min_clearance_m
+            "{} ({}, {}): DV = {:.3} m/s, {} (minimum clearance {:.3} m)",
+            case.name,
+            mode_name(case.options.aero_mode),
+            case.options.integrator.name(),
+            case.conditions.delta_v_mps,
+            outcome,
+            summary.min_clearance_m
         );
         Ok(Self {
             title,
@@ -359,7 +376,11 @@ impl Figure for TrajectoryData {
 }
 
 impl TrajectoryData {
-    fn draw_geometry<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, text: bool) -> Drawn {
+    fn draw_geometry<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> Drawn {
         let mut all: Vec<(f64, f64)> = self.pack.clone();
         for sn in &self.snapshots {
             all.extend(sn.outline.iter().copied());
@@ -399,7 +420,10 @@ impl TrajectoryData {
             )))
             .map_err(s)?;
         let pack = chart
-            .draw_series(LineSeries::new(self.pack.clone(), PACK_EDGE.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                self.pack.clone(),
+                PACK_EDGE.stroke_width(2),
+            ))
             .map_err(s)?;
         if text {
             pack.label("drogue pack outline").legend(|(x, y)| {
@@ -452,13 +476,21 @@ impl TrajectoryData {
                 .draw_series(std::iter::once(Circle::new(sn.corner, 3, c.filled())))
                 .map_err(s)?;
             if text {
-                let q = sn.base[1];
+                // Beside the base line's right-hand end, a few pixels off it.
+                let end = if sn.base[0].0 > sn.base[1].0 {
+                    sn.base[0]
+                } else {
+                    sn.base[1]
+                };
                 chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("{:.3} s", sn.elapsed_s),
-                        q,
-                        ("sans-serif", 13).into_font().color(&c),
-                    )))
+                    .draw_series(std::iter::once(
+                        EmptyElement::at(end)
+                            + Text::new(
+                                format!("{:.3} s", sn.elapsed_s),
+                                (6, -6),
+                                ("sans-serif", 13).into_font().color(&c),
+                            ),
+                    ))
                     .map_err(s)?;
             }
         }
@@ -467,9 +499,8 @@ impl TrajectoryData {
                 .draw_series(std::iter::once(Cross::new(p, 8, CONTACT.stroke_width(3))))
                 .map_err(s)?;
             if text {
-                m.label("contact").legend(|(x, y)| {
-                    Cross::new((x + 10, y), 6, CONTACT.stroke_width(3))
-                });
+                m.label("contact")
+                    .legend(|(x, y)| Cross::new((x + 10, y), 6, CONTACT.stroke_width(3)));
             }
         }
         if text {
@@ -485,7 +516,11 @@ impl TrajectoryData {
         Ok(())
     }
 
-    fn draw_clearance<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, text: bool) -> Drawn {
+    fn draw_clearance<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> Drawn {
         let mut pts = self.clearance.clone();
         pts.push((0.0, 0.0));
         if let Some(m) = self.margin_m {
@@ -493,7 +528,11 @@ impl TrajectoryData {
         }
         let ((t0, t1), (c0, c1)) = bounds(&pts);
         let t1 = t1.max(self.snapshots.last().map(|s| s.elapsed_s).unwrap_or(t1));
-        let (c0, c1) = padded(c0, c1, 0.08);
+        // Show the part near the pack: the curve leaves the top once the cap is well clear.
+        let near = 0.4f64
+            .max(3.0 * c0.abs())
+            .max(2.0 * self.margin_m.unwrap_or(0.0).abs());
+        let (c0, c1) = padded(c0, c1.min(near), 0.08);
         let label = if text { 60 } else { 8 };
         let mut chart = ChartBuilder::on(area)
             .margin(10)
@@ -527,9 +566,10 @@ impl TrajectoryData {
                 });
             }
         }
+        let mut segments = clip_above(&self.clearance, c1).into_iter();
         let c = chart
             .draw_series(LineSeries::new(
-                self.clearance.clone(),
+                segments.next().unwrap_or_default(),
                 CLEARED.stroke_width(2),
             ))
             .map_err(s)?;
@@ -538,6 +578,11 @@ impl TrajectoryData {
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], CLEARED.stroke_width(2))
                 });
+        }
+        for seg in segments {
+            chart
+                .draw_series(LineSeries::new(seg, CLEARED.stroke_width(2)))
+                .map_err(s)?;
         }
         let m = chart
             .draw_series(std::iter::once(Circle::new(
@@ -555,7 +600,11 @@ impl TrajectoryData {
         }
         if let Some((t, _)) = self.contact {
             let k = chart
-                .draw_series(std::iter::once(Cross::new((t, 0.0), 8, CONTACT.stroke_width(3))))
+                .draw_series(std::iter::once(Cross::new(
+                    (t, 0.0),
+                    8,
+                    CONTACT.stroke_width(3),
+                )))
                 .map_err(s)?;
             if text {
                 k.label(format!("contact at {t:.4} s"))
@@ -574,6 +623,35 @@ impl TrajectoryData {
         }
         Ok(())
     }
+}
+
+/// The parts of a polyline at or below `top`, each ending (or starting) where it crosses it.
+fn clip_above(points: &[(f64, f64)], top: f64) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for (i, &(x, y)) in points.iter().enumerate() {
+        if i > 0 {
+            let (px, py) = points[i - 1];
+            if (py <= top) != (y <= top) {
+                let f = (top - py) / (y - py);
+                cur.push((px + f * (x - px), top));
+                if y > top {
+                    out.push(std::mem::take(&mut cur));
+                }
+            }
+        }
+        if y <= top {
+            cur.push((x, y));
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out.retain(|seg| !seg.is_empty());
+    if out.is_empty() {
+        out.push(Vec::new());
+    }
+    out
 }
 
 /// Draw the seed's Figure 3 (cap base P-Q and outline at successive times relative to the pack,
@@ -630,13 +708,17 @@ pub fn run_with_samples(case: &Case) -> Result<(Vec<Sample>, RunSummary), Analys
 // ---------------------------------------------------------------------------------------------
 // The minimum-DV map
 
+/// A second sweep axis with at most this many values is drawn as a family of curves.
+pub const MAX_CURVES: usize = 5;
+
 struct SweepFigure<'a> {
     sweep: &'a Sweep,
     title: String,
 }
 
 /// Draw the minimum DV over a sweep's grid to `path`: a curve against the varied input (one
-/// axis; a single point with none), a colour map over the two inputs (two axes). Grid points
+/// axis; a single point with none); for two axes a family of curves (one per value of the
+/// second axis, when it has at most [`MAX_CURVES`] values) or a colour map. Grid points
 /// with no minimum DV are marked (red crosses, hatched grey cells), non-monotonic ones in
 /// orange.
 pub fn sweep_figure(sweep: &Sweep, path: &Path) -> Result<(), AnalysisError> {
@@ -649,8 +731,11 @@ pub fn sweep_figure(sweep: &Sweep, path: &Path) -> Result<(), AnalysisError> {
     let fig = SweepFigure {
         sweep,
         title: format!(
-            "{}: minimum DV that clears the pack (margin {} m)",
-            sweep.case_name, sweep.options.margin_m
+            "{} ({}, {}): minimum DV that clears the pack (margin {} m)",
+            sweep.case_name,
+            mode_name(sweep.aero_mode),
+            sweep.integrator.name(),
+            sweep.options.margin_m
         ),
     };
     render(&fig, path, text_available())
@@ -667,7 +752,8 @@ impl Figure for SweepFigure<'_> {
         } else {
             root.margin(10, 0, 0, 0)
         };
-        if self.sweep.axes.len() == 2 {
+        // Two axes: a colour map, unless the second is short enough for a family of curves.
+        if self.sweep.axes.len() == 2 && self.sweep.axes[1].count > MAX_CURVES {
             self.draw_map(&root, text)
         } else {
             self.draw_curve(&root, text)
@@ -683,17 +769,40 @@ impl SweepFigure<'_> {
             .iter()
             .map(|r| r.inputs.first().map(|(_, v)| *v).unwrap_or(0.0))
             .collect();
-        let ys: Vec<Option<f64>> = sw.rows.iter().map(|r| r.result.min_delta_v).collect();
-        let mut pts: Vec<(f64, f64)> = xs
+        // One curve, or one per value of a second (short) axis.
+        let groups: Vec<(Option<String>, Vec<usize>)> = match sw.axes.get(1) {
+            Some(a) => a
+                .values()
+                .iter()
+                .enumerate()
+                .map(|(j, v)| {
+                    (
+                        Some(format!("{} = {v}", a.param.name)),
+                        (0..sw.rows.len()).filter(|k| k % a.count == j).collect(),
+                    )
+                })
+                .collect(),
+            None => vec![(None, (0..sw.rows.len()).collect())],
+        };
+        let mut pts: Vec<(f64, f64)> = sw
+            .rows
             .iter()
-            .zip(&ys)
-            .filter_map(|(x, y)| y.map(|y| (*x, y)))
+            .zip(&xs)
+            .filter_map(|(r, x)| r.result.min_delta_v.map(|y| (*x, y)))
             .collect();
-        pts.push((xs[0], sw.options.delta_v_lo_mps));
-        pts.push((xs[0], sw.options.delta_v_hi_mps));
+        for (r, x) in sw.rows.iter().zip(&xs) {
+            if r.result.min_delta_v.is_none() {
+                let edge = match r.result.status {
+                    super::search::SearchStatus::LowEndClears => sw.options.delta_v_lo_mps,
+                    _ => sw.options.delta_v_hi_mps,
+                };
+                pts.push((*x, edge));
+            }
+        }
+        pts.push((xs[0], 0.0));
         let ((x0, x1), (y0, y1)) = bounds(&pts);
         let (x0, x1) = padded(x0, x1, 0.05);
-        let (y0, y1) = padded(y0, y1, 0.05);
+        let (y0, y1) = padded(y0, y1, 0.08);
         let label = if text { 60 } else { 8 };
         let mut chart = ChartBuilder::on(area)
             .margin(15)
@@ -708,27 +817,35 @@ impl SweepFigure<'_> {
             .map(|a| a.param.name.clone())
             .unwrap_or_else(|| "the case (no input varied)".into());
         if text {
-            mesh.x_desc(xname).y_desc("minimum DV, m/s");
+            mesh.x_desc(xname).y_desc("minimum DV that clears, m/s");
         } else {
             mesh.disable_x_axis().disable_y_axis();
         }
         mesh.draw().map_err(s)?;
-        let found: Vec<(f64, f64)> = xs
-            .iter()
-            .zip(&ys)
-            .filter_map(|(x, y)| y.map(|y| (*x, y)))
-            .collect();
-        let l = chart
-            .draw_series(LineSeries::new(found.clone(), CLEARED.stroke_width(2)))
-            .map_err(s)?;
-        if text {
-            l.label("minimum DV").legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], CLEARED.stroke_width(2))
-            });
+        let n = groups.len().max(2) - 1;
+        for (g, (name, rows)) in groups.iter().enumerate() {
+            let colour = if groups.len() == 1 {
+                CLEARED
+            } else {
+                ramp(g as f64 / n as f64)
+            };
+            let found: Vec<(f64, f64)> = rows
+                .iter()
+                .filter_map(|&k| sw.rows[k].result.min_delta_v.map(|y| (xs[k], y)))
+                .collect();
+            let l = chart
+                .draw_series(LineSeries::new(found.clone(), colour.stroke_width(2)))
+                .map_err(s)?;
+            if text {
+                l.label(name.clone().unwrap_or_else(|| "minimum DV".into()))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+            }
+            chart
+                .draw_series(found.iter().map(|p| Circle::new(*p, 4, colour.filled())))
+                .map_err(s)?;
         }
-        chart
-            .draw_series(found.iter().map(|p| Circle::new(*p, 4, CLEARED.filled())))
-            .map_err(s)?;
         let odd: Vec<(f64, f64)> = sw
             .rows
             .iter()
@@ -740,12 +857,12 @@ impl SweepFigure<'_> {
             let o = chart
                 .draw_series(
                     odd.iter()
-                        .map(|p| TriangleMarker::new(*p, 8, ORANGE.filled())),
+                        .map(|p| TriangleMarker::new(*p, 8, ORANGE.stroke_width(2))),
                 )
                 .map_err(s)?;
             if text {
-                o.label("non-monotonic in DV (see the rows' notes)")
-                    .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, ORANGE.filled()));
+                o.label("outcome not monotonic in DV (see the row's note)")
+                    .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, ORANGE.stroke_width(2)));
             }
         }
         let missing: Vec<(f64, f64)> = sw
@@ -763,7 +880,11 @@ impl SweepFigure<'_> {
             .collect();
         if !missing.is_empty() {
             let m = chart
-                .draw_series(missing.iter().map(|p| Cross::new(*p, 7, CONTACT.stroke_width(2))))
+                .draw_series(
+                    missing
+                        .iter()
+                        .map(|p| Cross::new(*p, 7, CONTACT.stroke_width(2))),
+                )
                 .map_err(s)?;
             if text {
                 m.label("no minimum in the bracket")
@@ -801,13 +922,21 @@ impl SweepFigure<'_> {
         let (_, x1) = cell(&xv, xv.len() - 1);
         let (y0, _) = cell(&yv, 0);
         let (_, y1) = cell(&yv, yv.len() - 1);
-        let vals: Vec<f64> = sw.rows.iter().filter_map(|r| r.result.min_delta_v).collect();
+        let vals: Vec<f64> = sw
+            .rows
+            .iter()
+            .filter_map(|r| r.result.min_delta_v)
+            .collect();
         let (vmin, vmax) = vals
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(*v), b.max(*v))
             });
-        let (vmin, vmax) = if vmin.is_finite() { (vmin, vmax) } else { (0.0, 1.0) };
+        let (vmin, vmax) = if vmin.is_finite() {
+            (vmin, vmax)
+        } else {
+            (0.0, 1.0)
+        };
         let span = if vmax > vmin { vmax - vmin } else { 1.0 };
         let (main, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(130));
         let label = if text { 60 } else { 8 };
@@ -820,7 +949,8 @@ impl SweepFigure<'_> {
         let mut mesh = chart.configure_mesh();
         mesh.disable_mesh();
         if text {
-            mesh.x_desc(ax.param.name.clone()).y_desc(ay.param.name.clone());
+            mesh.x_desc(ax.param.name.clone())
+                .y_desc(ay.param.name.clone());
         } else {
             mesh.disable_x_axis().disable_y_axis();
         }
@@ -844,7 +974,11 @@ impl SweepFigure<'_> {
             let centre = (0.5 * (cx0 + cx1), 0.5 * (cy0 + cy1));
             if r.min_delta_v.is_none() {
                 chart
-                    .draw_series(std::iter::once(Cross::new(centre, 7, CONTACT.stroke_width(2))))
+                    .draw_series(std::iter::once(Cross::new(
+                        centre,
+                        7,
+                        CONTACT.stroke_width(2),
+                    )))
                     .map_err(s)?;
             } else if r.status == super::search::SearchStatus::NonMonotonic {
                 chart
@@ -861,13 +995,12 @@ impl SweepFigure<'_> {
                         .draw_series(std::iter::once(Text::new(
                             format!("{v:.2}"),
                             centre,
-                            ("sans-serif", 13)
-                                .into_font()
-                                .color(&BLACK)
-                                .pos(plotters::style::text_anchor::Pos::new(
+                            ("sans-serif", 13).into_font().color(&BLACK).pos(
+                                plotters::style::text_anchor::Pos::new(
                                     plotters::style::text_anchor::HPos::Center,
                                     plotters::style::text_anchor::VPos::Center,
-                                )),
+                                ),
+                            ),
                         )))
                         .map_err(s)?;
                 }
@@ -882,7 +1015,10 @@ impl SweepFigure<'_> {
             .build_cartesian_2d(0.0..1.0, vmin..vmin + span)
             .map_err(s)?;
         let mut m = cb.configure_mesh();
-        m.disable_mesh().disable_x_axis();
+        m.disable_mesh()
+            .disable_x_axis()
+            .y_label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 14));
         if text {
             m.y_desc("minimum DV, m/s");
         } else {
@@ -893,7 +1029,10 @@ impl SweepFigure<'_> {
         cb.draw_series((0..steps).map(|k| {
             let a = vmin + span * k as f64 / steps as f64;
             let b = vmin + span * (k + 1) as f64 / steps as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], ramp(k as f64 / (steps - 1) as f64).filled())
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                ramp(k as f64 / (steps - 1) as f64).filled(),
+            )
         }))
         .map_err(s)?;
         Ok(())
@@ -992,14 +1131,22 @@ impl Figure for ScatterFigure<'_> {
             .map(|p| (p.x, p.min_clearance_m))
             .collect();
         let c = chart
-            .draw_series(cleared.iter().map(|p| Circle::new(*p, 2, CLEARED.mix(0.6).filled())))
+            .draw_series(
+                cleared
+                    .iter()
+                    .map(|p| Circle::new(*p, 2, CLEARED.mix(0.6).filled())),
+            )
             .map_err(s)?;
         if text {
             c.label(format!("cleared ({})", cleared.len()))
                 .legend(|(x, y)| Circle::new((x + 10, y), 3, CLEARED.filled()));
         }
         let k = chart
-            .draw_series(contact.iter().map(|p| Cross::new(*p, 4, CONTACT.stroke_width(2))))
+            .draw_series(
+                contact
+                    .iter()
+                    .map(|p| Cross::new(*p, 4, CONTACT.stroke_width(2))),
+            )
             .map_err(s)?;
         if text {
             k.label(format!("contact ({})", contact.len()))
@@ -1036,6 +1183,15 @@ mod tests {
         assert_eq!(format_of(Path::new("a/b.png")).unwrap(), Format::Png);
         let e = format_of(Path::new("a.pdf")).unwrap_err().to_string();
         assert!(e.contains(".svg or .png"), "{e}");
+    }
+
+    #[test]
+    fn lines_are_clipped_at_the_top() {
+        let pts = [(0.0, 0.0), (1.0, 2.0), (2.0, 0.0), (3.0, 0.5)];
+        let segs = clip_above(&pts, 1.0);
+        assert_eq!(segs.len(), 2);
+        assert_eq!(segs[0], vec![(0.0, 0.0), (0.5, 1.0)]);
+        assert_eq!(segs[1], vec![(1.5, 1.0), (2.0, 0.0), (3.0, 0.5)]);
     }
 
     #[test]

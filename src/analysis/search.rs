@@ -290,7 +290,11 @@ fn search(case: &Case, opts: &SearchOptions) -> Result<SearchResult, AnalysisErr
             .map(|t| {
                 format!(
                     "{} between {} and {} m/s",
-                    if t.to_clear { "clears" } else { "fails again" },
+                    if t.to_clear {
+                        "fail -> clear"
+                    } else {
+                        "clear -> fail"
+                    },
                     t.from_delta_v,
                     t.to_delta_v
                 )

@@ -72,11 +72,7 @@ pub fn success_statement(contacts: u64, runs: u64, confidence: f64) -> SuccessSt
             if contacts == 1 { "" } else { "s" },
             percent(success),
             percent(confidence),
-            if contacts == 0 {
-                ": (1 - C)^(1/N)"
-            } else {
-                ""
-            }
+            if contacts == 0 { ": (1 - C)^(1/N)" } else { "" }
         ),
     }
 }
@@ -98,7 +94,10 @@ mod tests {
         // 1,705 runs with no contact: 99.865 % success at 90 % confidence.
         let s = success_statement(0, 1705, 0.90);
         assert!((s.success_probability - 0.998_65).abs() < 5e-6, "{s:?}");
-        assert!(s.statement.contains("99.865 % success at 90 % confidence"), "{s:?}");
+        assert!(
+            s.statement.contains("99.865 % success at 90 % confidence"),
+            "{s:?}"
+        );
         assert_eq!(runs_needed(0.998_65, 0.90), 1705);
         // The Beta quantile agrees with the closed form for k = 0.
         let beta = inv_beta_reg(1.0, 1705.0, 0.90);
@@ -113,7 +112,10 @@ mod tests {
         assert!((hi - 0.308_5).abs() < 1e-4, "{hi}");
         // k = 5, n = 10, 95 %: (0.1871, 0.8129).
         let (lo, hi) = clopper_pearson(5, 10, 0.95);
-        assert!((lo - 0.187_1).abs() < 1e-4 && (hi - 0.812_9).abs() < 1e-4, "{lo} {hi}");
+        assert!(
+            (lo - 0.187_1).abs() < 1e-4 && (hi - 0.812_9).abs() < 1e-4,
+            "{lo} {hi}"
+        );
         // The one-sided bound at k = n - 1 is finite and below 1; at k = n it is 1.
         assert!(upper_bound(9, 10, 0.9) < 1.0);
         assert_eq!(upper_bound(10, 10, 0.9), 1.0);

@@ -96,7 +96,10 @@ impl Axis {
 /// The grid points: one value per axis, first axis slowest. No axis: one point (the case).
 pub fn grid(axes: &[Axis]) -> Result<Vec<Vec<f64>>, AnalysisError> {
     for (i, a) in axes.iter().enumerate() {
-        if let Some(b) = axes[..i].iter().find(|b| b.param.quantity == a.param.quantity) {
+        if let Some(b) = axes[..i]
+            .iter()
+            .find(|b| b.param.quantity == a.param.quantity)
+        {
             return Err(AnalysisError::input(format!(
                 "--vary {} and --vary {} set the same input",
                 b.param.name, a.param.name
@@ -137,6 +140,9 @@ pub struct SweepRow {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
     pub case_name: String,
+    /// The base case's aerodynamic mode (a `free_flight` axis overrides it per row).
+    pub aero_mode: crate::model::AeroMode,
+    pub integrator: crate::model::Integrator,
     pub axes: Vec<Axis>,
     pub options: SearchOptions,
     pub rows: Vec<SweepRow>,
@@ -181,6 +187,8 @@ pub fn run(
         .collect();
     Ok(Sweep {
         case_name: base.name.clone(),
+        aero_mode: base.options.aero_mode,
+        integrator: base.options.integrator,
         axes: axes.to_vec(),
         options: *opts,
         rows,
@@ -264,6 +272,8 @@ impl Sweep {
             .collect();
         json!({
             "case": self.case_name,
+            "aero_mode": self.aero_mode,
+            "integrator": self.integrator,
             "margin": self.options.margin_m,
             "delta_v_range": [self.options.delta_v_lo_mps, self.options.delta_v_hi_mps],
             "tolerance": self.options.tolerance_mps,
@@ -289,7 +299,10 @@ mod tests {
         assert_eq!(g[1], vec![60.0, 1.0]);
         assert_eq!(g[7], vec![90.0, 1.0]);
         assert_eq!(grid(&[]).unwrap(), vec![Vec::<f64>::new()]);
-        assert_eq!(Axis::parse("mass_kg=100:100:1").unwrap().values(), vec![100.0]);
+        assert_eq!(
+            Axis::parse("mass_kg=100:100:1").unwrap().values(),
+            vec![100.0]
+        );
     }
 
     #[test]
@@ -308,6 +321,9 @@ mod tests {
         }
         let a = Axis::parse("alpha_deg=1:2:3").unwrap();
         let b = Axis::parse("angle_of_attack_rad=1:2:3").unwrap();
-        assert!(grid(&[a, b]).unwrap_err().to_string().contains("same input"));
+        assert!(grid(&[a, b])
+            .unwrap_err()
+            .to_string()
+            .contains("same input"));
     }
 }

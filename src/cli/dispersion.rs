@@ -2,7 +2,7 @@
 //! `nosecap::analysis::dispersion`), with shards that merge into the unsharded answer.
 
 use super::case_args::CaseArgs;
-use super::sweep::{cli_error, emit, pool, progress};
+use super::sweep::{cli_error, emit, pool, pretty, progress};
 use super::InputError;
 use crate::analysis::dispersion::{self, Campaign, Shard, Spec, Tally};
 use crate::analysis::plot::{self, ScatterPoint};
@@ -79,11 +79,7 @@ pub struct Args {
 
 fn render(tally: &Tally, format: Format) -> anyhow::Result<String> {
     Ok(match format {
-        Format::Json => {
-            let mut t = serde_json::to_string_pretty(&tally.to_json())?;
-            t.push('\n');
-            t
-        }
+        Format::Json => pretty(&tally.to_json()),
         Format::Text => {
             let v = tally.to_json();
             let (lo, hi) = (
@@ -127,7 +123,10 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
                 .map_err(|e| InputError(format!("{name}: cannot read: {e}")))?;
             let v: serde_json::Value = serde_json::from_str(&text)
                 .map_err(|e| InputError(format!("{name}: not JSON: {e}")))?;
-            parts.push((name.clone(), Tally::from_json(&name, &v).map_err(cli_error)?));
+            parts.push((
+                name.clone(),
+                Tally::from_json(&name, &v).map_err(cli_error)?,
+            ));
         }
         let merged = Tally::merge(&parts).map_err(cli_error)?;
         emit(args.output.as_deref(), &render(&merged, args.format)?)?;
@@ -191,7 +190,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))?;
         let mut w = std::io::BufWriter::new(file);
         for rec in &records {
-            serde_json::to_writer(&mut w, &campaign.log_line(rec))?;
+            serde_json::to_writer(&mut w, &campaign.log_line(rec).map_err(cli_error)?)?;
             w.write_all(b"\n")?;
         }
         w.flush()?;
@@ -216,8 +215,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             .collect();
         let v = tally.to_json();
         let title = format!(
-            "{}: {} runs, {} contacts, p_contact {:.4} [{:.4}, {:.4}]",
+            "{} ({}): {} runs, {} contacts, p_contact {:.4} [{:.4}, {:.4}]",
             tally.case,
+            plot::mode_name(tally.aero_mode),
             tally.runs,
             tally.contacts,
             v["p_contact"].as_f64().unwrap_or(0.0),

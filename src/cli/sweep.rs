@@ -50,7 +50,12 @@ pub struct Args {
     )]
     pub vary: Vec<String>,
     /// Minimum clearance that counts as clear, m.
-    #[arg(long, value_name = "M", default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
     pub margin: f64,
     /// DV bracket, m/s: the low end must fail, the high end must clear.
     #[arg(long, value_name = "LO:HI", default_value = "0:60.96")]
@@ -86,7 +91,11 @@ pub(crate) fn cli_error(e: AnalysisError) -> anyhow::Error {
 
 /// `LO:HI` in m/s.
 pub fn parse_range(text: &str) -> Result<(f64, f64), InputError> {
-    let bad = || InputError(format!("--delta-v-range '{text}': expected LO:HI in m/s, e.g. 0:60"));
+    let bad = || {
+        InputError(format!(
+            "--delta-v-range '{text}': expected LO:HI in m/s, e.g. 0:60"
+        ))
+    };
     let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
     let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
     let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
@@ -114,6 +123,50 @@ pub(crate) fn progress(len: u64, what: &str) -> ProgressBar {
         pb.set_style(style.progress_chars("=> "));
     }
     pb
+}
+
+/// JSON pretty-printed with arrays of plain values on one line (long run lists stay short),
+/// ending in a newline.
+pub(crate) fn pretty(v: &serde_json::Value) -> String {
+    use serde_json::Value;
+    fn scalar(v: &Value) -> bool {
+        !matches!(v, Value::Array(_) | Value::Object(_))
+    }
+    fn go(v: &Value, indent: usize, out: &mut String) {
+        let pad = |n: usize| "  ".repeat(n);
+        match v {
+            Value::Array(a) if a.iter().all(scalar) => {
+                out.push_str(&serde_json::to_string(v).unwrap_or_default())
+            }
+            Value::Array(a) if !a.is_empty() => {
+                out.push_str("[\n");
+                for (i, x) in a.iter().enumerate() {
+                    out.push_str(&pad(indent + 1));
+                    go(x, indent + 1, out);
+                    out.push_str(if i + 1 < a.len() { ",\n" } else { "\n" });
+                }
+                out.push_str(&pad(indent));
+                out.push(']');
+            }
+            Value::Object(m) if !m.is_empty() => {
+                out.push_str("{\n");
+                for (i, (k, x)) in m.iter().enumerate() {
+                    out.push_str(&pad(indent + 1));
+                    out.push_str(&serde_json::to_string(k).unwrap_or_default());
+                    out.push_str(": ");
+                    go(x, indent + 1, out);
+                    out.push_str(if i + 1 < m.len() { ",\n" } else { "\n" });
+                }
+                out.push_str(&pad(indent));
+                out.push('}');
+            }
+            other => out.push_str(&serde_json::to_string(other).unwrap_or_default()),
+        }
+    }
+    let mut out = String::new();
+    go(v, 0, &mut out);
+    out.push('\n');
+    out
 }
 
 /// Write `text` to `path`, or to standard output.
@@ -167,11 +220,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let result = result.map_err(cli_error)?;
     let text = match args.format {
         Format::Csv => result.to_csv().map_err(cli_error)?,
-        Format::Json => {
-            let mut t = serde_json::to_string_pretty(&result.to_json())?;
-            t.push('\n');
-            t
-        }
+        Format::Json => pretty(&result.to_json()),
     };
     emit(args.output.as_deref(), &text)?;
     if let Some(p) = &args.plot {
@@ -183,6 +232,14 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pretty_json_parses_back_and_keeps_number_lists_inline() {
+        let v = serde_json::json!({"a": [1, 2, 3], "b": [{"c": null}], "d": {}, "e": "x"});
+        let t = pretty(&v);
+        assert!(t.contains("\"a\": [1,2,3]"), "{t}");
+        assert_eq!(serde_json::from_str::<serde_json::Value>(&t).unwrap(), v);
+    }
 
     #[test]
     fn ranges_parse() {
