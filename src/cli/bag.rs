@@ -71,6 +71,34 @@ fn fmt_time(ns: u64) -> String {
     format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000)
 }
 
+/// `Mon dd yyyy hh:mm:ss.nnnnnnnnn (sec.nsec)` in UTC, as `ros2 bag info` prints a time.
+fn fmt_date(ns: u64) -> String {
+    let secs = ns / 1_000_000_000;
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    // Days since 1970-01-01 to a civil date (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    const MONTHS: [&str; 12] = [
+        "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
+    ];
+    format!(
+        "{} {day:>2} {year} {:02}:{:02}:{:02}.{:09} ({})",
+        MONTHS[(month - 1) as usize],
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60,
+        ns % 1_000_000_000,
+        fmt_time(ns)
+    )
+}
+
 fn human_size(bytes: u64) -> String {
     const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
     let mut v = bytes as f64;
@@ -115,8 +143,8 @@ fn info(bag: PathBuf) -> anyhow::Result<u8> {
     match range {
         Some((a, b)) => {
             writeln!(out, "Duration:          {}s", fmt_time(b - a))?;
-            writeln!(out, "Start:             {} s", fmt_time(a))?;
-            writeln!(out, "End:               {} s", fmt_time(b))?;
+            writeln!(out, "Start:             {} UTC", fmt_date(a))?;
+            writeln!(out, "End:               {} UTC", fmt_date(b))?;
         }
         None => writeln!(out, "Duration:          0s (no messages)")?,
     }
@@ -138,6 +166,8 @@ fn info(bag: PathBuf) -> anyhow::Result<u8> {
     if r.topics().is_empty() {
         writeln!(out, "Topic information: (none)")?;
     }
+    writeln!(out, "Service:           0")?;
+    writeln!(out, "Service information: ")?;
     Ok(0)
 }
 
@@ -293,5 +323,24 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             zstd,
             expect,
         } => make(scenario, output, storage, zstd, expect),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn dates_as_ros2_bag_info_prints_them() {
+        assert_eq!(
+            super::fmt_date(1_700_000_000_105_000_000),
+            "Nov 14 2023 22:13:20.105000000 (1700000000.105000000)"
+        );
+        assert_eq!(
+            super::fmt_date(0),
+            "Jan  1 1970 00:00:00.000000000 (0.000000000)"
+        );
+        assert_eq!(
+            super::fmt_date(1_709_210_096_000_000_000),
+            "Feb 29 2024 12:34:56.000000000 (1709210096.000000000)"
+        );
     }
 }
