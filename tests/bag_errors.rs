@@ -589,9 +589,18 @@ fn recorder_writes_a_bag_rosbags_reads() {
             r.flush().unwrap();
         }
     }
+    let pose = nosecap::msgs::geometry_msgs::PoseStamped::default();
+    r.record(
+        "/cap_pose",
+        &QosProfile::default_reliable(),
+        200_000_000,
+        &pose,
+    )
+    .unwrap();
+    assert!(r.failure().is_none());
     let s = r.close().unwrap();
-    assert_eq!(s.message_count, 100);
-    assert_eq!(rosbags_count(&dir), 100);
+    assert_eq!(s.message_count, 101);
+    assert_eq!(rosbags_count(&dir), 101);
     let rd = BagReader::open(&dir).unwrap();
     assert_eq!(rd.topics()[0].qos, vec![q]);
     assert_eq!(q.durability, nosecap::bag::Durability::TransientLocal);

@@ -438,8 +438,22 @@ pub trait MessageType {
 }
 
 /// A live recorder (`nosecap node --record DIR`): topics are added the first time a message
-/// is written on them. A clean [`Recorder::close`] leaves a complete bag; a killed process
-/// leaves whole chunks up to the last flush (every second by default).
+/// is written on them. A clean [`Recorder::close`] (or dropping it) leaves a complete bag; a
+/// killed process leaves whole chunks up to the last flush (every second by default, when
+/// messages flow; call [`Recorder::flush`] from a timer otherwise), which `nosecap bag recover`
+/// turns back into a bag. After a write error (disk full) every write returns the same error
+/// and [`Recorder::failure`] says why, so the caller logs once and keeps running.
+///
+/// ```no_run
+/// use nosecap::bag::{qos::from_dds, Recorder};
+/// use nosecap::msgs::nosecap_msgs::ClearanceStatus;
+///
+/// let mut rec = Recorder::open(std::path::Path::new("run_bag"))?;
+/// let qos = from_dds(&nosecap::ros::qos::clearance_status());
+/// rec.record("/clearance_status", &qos, 1_700_000_000_000_000_000, &ClearanceStatus::default())?;
+/// rec.close()?;
+/// # Ok::<(), nosecap::bag::BagError>(())
+/// ```
 #[derive(Debug)]
 pub struct Recorder {
     writer: BagWriter,
@@ -487,6 +501,25 @@ impl Recorder {
             })?,
         };
         self.writer.write(id, receive_time_ns, publish_time_ns, cdr)
+    }
+
+    /// Record a message the node published or received: encoded here (the same CDR encoder
+    /// as DDS), stamped `time_ns` as both receive and send time, its topic offered with `qos`
+    /// (convert a node QoS with [`super::qos::from_dds`]).
+    pub fn record<M: crate::msgs::RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: &QosProfile,
+        time_ns: u64,
+        msg: &M,
+    ) -> Result<(), BagError> {
+        let cdr = crate::msgs::try_encode(msg).map_err(|e| {
+            BagError::invalid(
+                self.writer.file(),
+                format!("encoding {}: {e}", M::TYPE_NAME),
+            )
+        })?;
+        self.write(topic, M::type_info(), qos, time_ns, time_ns, &cdr)
     }
 
     /// Hand the open chunk to the operating system (call from a timer when traffic is sparse).
