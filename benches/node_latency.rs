@@ -164,7 +164,9 @@ fn is_final(s: &ClearanceStatus) -> bool {
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() {
-    if std::env::args().any(|a| a == "--list") {
+    // `cargo test --all-targets` runs this binary without `--bench`: nothing to do then.
+    if !std::env::args().any(|a| a == "--bench") {
+        println!("node_latency: a benchmark; run benches/node_latency.sh (or cargo bench --bench node_latency inside a network namespace)");
         return;
     }
     let only_lo = std::fs::read_to_string("/proc/net/dev")

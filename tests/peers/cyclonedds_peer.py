@@ -7,6 +7,11 @@ nosecap_msgs package) and src/msgs/defs/<pkg>/msg/*.msg (the standard Jazzy mess
 ROS 2 DDS naming (`pkg::msg::dds_::Type_`, topics `rt/<name>`). Traffic stays on loopback: run
 it with CYCLONEDDS_URI naming only `lo` (the Rust test does) inside a private network namespace.
 
+With no arguments (as .ci/test runs every tests/peers/*.py) it checks the node end to end by
+itself: it starts `$NOSECAP_BIN node` (or `nosecap` on PATH) on loopback, runs the scenarios
+`run` (sled and afterbody) and `clock` against it, and compares the outcomes with
+`nosecap simulate --format json` on the same case files; exit 0 when all agree.
+
 Scenarios (each prints one JSON object on stdout and exits 0, or prints the failure and exits 1):
   run --id N [--free-flight]   publish run 0464's BoosterState and a SeparationCommand, wait for
                                the final ClearanceStatus of that id, print it.
@@ -20,6 +25,7 @@ Scenarios (each prints one JSON object on stdout and exits 0, or prints the fail
 
 import argparse
 import json
+import subprocess
 import math
 import os
 import re
@@ -37,6 +43,16 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+# Cyclone DDS on the loopback interface only, with 127.0.0.1 as a discovery peer. Set before the
+# first participant is created (Cyclone reads it then); an explicit CYCLONEDDS_URI wins.
+LOOPBACK_URI = (
+    '<CycloneDDS><Domain id="any"><General><Interfaces>'
+    '<NetworkInterface name="lo" multicast="true"/></Interfaces></General><Discovery>'
+    "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>"
+    '<Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+)
+os.environ.setdefault("CYCLONEDDS_URI", LOOPBACK_URI)
 
 PRIMITIVES = {
     "bool": bool,
@@ -304,7 +320,93 @@ def scenario_roundtrip(args):
     print(json.dumps({"samples": len(lat), "p50_us": q(0.5), "p99_us": q(0.99), "max_us": lat[-1] if lat else None}))
 
 
+def nosecap_bin():
+    return os.environ.get("NOSECAP_BIN") or "nosecap"
+
+
+def only_loopback():
+    with open("/proc/net/dev", encoding="utf-8") as f:
+        names = [line.split(":")[0].strip() for line in f.readlines()[2:]]
+    return names == ["lo"]
+
+
+def simulate(case):
+    out = subprocess.run(
+        [nosecap_bin(), "simulate", "--case", os.path.join(ROOT, "config", "cases", case), "--format", "json"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return json.loads(out.stdout)
+
+
+def with_node(domain, ros_args, scenario_args):
+    """Start the node, run this script's scenario against it, stop the node (SIGTERM)."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    node = subprocess.Popen(
+        [nosecap_bin(), "node", "--ros-args", *ros_args],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        out = subprocess.run(
+            [sys.executable, os.path.abspath(__file__), *scenario_args, "--domain", str(domain)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        if out.returncode != 0:
+            raise SystemExit(f"FAIL: scenario {scenario_args}: {out.stdout}{out.stderr}")
+        return json.loads(out.stdout.strip().splitlines()[-1])
+    finally:
+        node.terminate()
+        try:
+            code = node.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            raise SystemExit("FAIL: the node did not stop within 10 s of SIGTERM")
+        if code != 0:
+            raise SystemExit(f"FAIL: the node exited {code} on SIGTERM: {node.stderr.read()}")
+
+
+def selftest():
+    if not only_loopback() and os.environ.get("CI") != "true":
+        print("SKIPPED: run inside a private network namespace (unshare -n) or with CI=true")
+        return 0
+    failures = []
+
+    def check(name, ok, detail):
+        print(("ok   " if ok else "FAIL ") + name + ("" if ok else f": {detail}"))
+        if not ok:
+            failures.append(name)
+
+    cases = [("run0464_sled.toml", True, 2, 11), ("run0464_proximity.toml", False, 3, 12)]
+    for case, free_flight, phase, cid in cases:
+        want = simulate(case)
+        args = ["run", "--id", str(cid)] + (["--free-flight"] if free_flight else [])
+        got = with_node(71, ["-p", "time_scale:=0.0"], args)
+        check(f"{case}: phase", got["phase"] == phase, got)
+        check(
+            f"{case}: min clearance equals nosecap simulate",
+            abs(got["min_clearance"] - want["min_clearance"]) <= 1e-12 * max(1.0, abs(want["min_clearance"])),
+            (got["min_clearance"], want["min_clearance"]),
+        )
+        check(f"{case}: command id echoed", got["command_id"] == cid, got)
+    got = with_node(72, ["-p", "use_sim_time:=true"], ["clock", "--id", "5"])
+    check("clock: CLEARED", got["phase"] == 2, got)
+    check("clock: final stamp is sim time t0 + 41 steps", got["stamp_ns"] == got["t0_ns"] + 41 * got["step_ns"], got)
+    print(f"{len(cases) * 3 + 2 - len(failures)} passed, {len(failures)} failed")
+    return 1 if failures else 0
+
+
 def main():
+    if len(sys.argv) == 1:
+        sys.stdout.flush()
+        code = selftest()
+        sys.stdout.flush()
+        os._exit(code)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", choices=["run", "clock", "roundtrip"])
     ap.add_argument("--domain", type=int, required=True)
