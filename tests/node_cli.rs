@@ -95,6 +95,41 @@ fn node_stops_cleanly_on_sigterm_and_sigint() {
     stops_cleanly_on("-INT", "64");
 }
 
+/// `ROS_DOMAIN_ID` decides who sees the node: a peer on the same domain receives its IDLE
+/// status, a peer on another domain does not.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn ros_domain_id_is_honoured() {
+    use nosecap::msgs::nosecap_msgs::ClearanceStatus;
+    use ros2_client::qos::Durability;
+    if !support::dds_allowed("ros_domain_id_is_honoured") {
+        return;
+    }
+    let mut child = nosecap()
+        .args(["node"])
+        .env("ROS_DOMAIN_ID", "65")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("nosecap node starts");
+    let qos = support::reliable(10, Durability::TransientLocal);
+    let mut same = support::Peer::new(65, "same_domain");
+    let mut other = support::Peer::new(66, "other_domain");
+    let s_same = same.subscription::<ClearanceStatus>("/clearance_status", qos.clone());
+    let s_other = other.subscription::<ClearanceStatus>("/clearance_status", qos);
+    let got = support::collect_until(&s_same, Duration::from_secs(30), |s| !s.is_empty()).await;
+    assert_eq!(got[0].phase, ClearanceStatus::IDLE);
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    assert_eq!(s_other.get_publisher_count(&other.node), 0);
+    assert!(
+        s_other.take().unwrap().is_none(),
+        "domain 66 must not see a domain-65 node"
+    );
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    assert!(child.wait().unwrap().success());
+}
+
 #[test]
 fn bad_command_lines_and_environments_exit_2_naming_the_culprit() {
     // These fail before any DDS participant exists, so they need no network namespace.
