@@ -12,7 +12,9 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "ROS arguments as for `nosecap node`:
   --ros-args -p name:=value --params-file FILE -r booster_state:=/x -r __ns:=/NS
-Parameters used: step duration integrator vehicle frame_id child_frame_id publish_every")]
+Parameters used: step duration integrator vehicle frame_id child_frame_id publish_every.
+Replay always runs as fast as possible in bag time (time_scale is not used) and follows /clock
+when the input has it (as a use_sim_time node under `ros2 bag play --clock`).")]
 pub struct Args {
     /// Input bag: a bag directory, a .mcap or a .db3 file.
     pub input: PathBuf,
