@@ -13,6 +13,7 @@
 //! - the node's CPU while idle;
 //! - Cyclone DDS's own round trip on the same machine (tests/peers/cyclonedds_peer.py), for
 //!   comparison.
+//!
 //! Everything stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST semantics on both ends).
 
 use futures::StreamExt;

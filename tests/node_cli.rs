@@ -143,7 +143,9 @@ fn bad_command_lines_and_environments_exit_2_naming_the_culprit() {
     let bad_yaml = bad_yaml.to_str().unwrap().to_string();
     let bad_yaml_error =
         format!("{bad_yaml}:3: parameter 'time_scale' = -1: must lie within 0..1e6");
-    let cases: Vec<(Vec<&str>, Vec<(&str, &str)>, &str)> = vec![
+    // (arguments after `node`, environment, what stderr must say)
+    type Case<'a> = (Vec<&'a str>, Vec<(&'a str, &'a str)>, &'a str);
+    let cases: Vec<Case> = vec![
         (
             vec!["--ros-args", "--bogus"],
             vec![],

@@ -36,8 +36,11 @@ pub struct ParamsError {
 /// appearance; a later value for the same node key and name replaces the earlier one in place.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ParamOverrides {
-    nodes: Vec<(String, Vec<(String, ParameterValue, String)>)>,
+    nodes: Vec<(String, Vec<Override>)>,
 }
+
+/// One override: parameter name, value, and where it came from (`file:line`, `-p rule`).
+type Override = (String, ParameterValue, String);
 
 impl ParamOverrides {
     /// Set `name` for node key `node` (rcl's `rcl_yaml_param_parser` insertion rule).
