@@ -568,3 +568,73 @@ async fn use_sim_time_follows_clock_and_catches_up_in_whole_steps() {
     assert_eq!(fin.header.stamp.to_nanos(), t0 + 41 * step_ns);
     node.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn garbage_on_a_subscribed_topic_is_logged_and_dropped() {
+    if !dds_allowed("garbage_on_a_subscribed_topic_is_logged_and_dropped") {
+        return;
+    }
+    let domain = 46;
+    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
+    let mut peer = Peer::new(domain, "tester");
+    // Writers with the right DDS type names whose payloads are not those types: one byte, too
+    // short for any field.
+    let qos = reliable(10, Durability::Volatile);
+    let garbage_topic = |peer: &mut Peer, topic: &str, ty: &str| {
+        let t = peer
+            .node
+            .create_topic(
+                &Name::parse(topic).unwrap(),
+                MessageTypeName::new("nosecap_msgs", ty),
+                &qos,
+            )
+            .unwrap();
+        peer.node
+            .create_publisher::<u8>(&t, Some(qos.clone()))
+            .unwrap()
+    };
+    let bad_booster = garbage_topic(&mut peer, "/booster_state", "BoosterState");
+    let bad_command = garbage_topic(&mut peer, "/separation_command", "SeparationCommand");
+    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
+    let rosout_qos = reliable(1000, Durability::TransientLocal);
+    let rosout_topic = peer
+        .node
+        .create_topic(
+            &Name::parse("/rosout").unwrap(),
+            MessageTypeName::new("rcl_interfaces", "Log"),
+            &rosout_qos,
+        )
+        .unwrap();
+    let rosout = peer
+        .node
+        .create_subscription::<Log>(&rosout_topic, Some(rosout_qos))
+        .unwrap();
+    peer.wait_matched(&bad_booster, "booster_state").await;
+    peer.wait_matched(&bad_command, "separation_command").await;
+    peer.wait_matched(&commands, "separation_command").await;
+    peer.wait_matched(&booster, "booster_state").await;
+    for i in 0..20u8 {
+        bad_booster.publish(i).unwrap();
+        bad_command.publish(i).unwrap();
+    }
+    let logs = collect_until(&rosout, T, |l| {
+        let dropped = |topic: &str| {
+            l.iter().any(|m| {
+                m.get_msg()
+                    .contains(&format!("dropped an undecodable message on {topic}"))
+            })
+        };
+        dropped("/booster_state") && dropped("/separation_command")
+    })
+    .await;
+    assert!(logs.iter().all(|m| m.get_level() <= Log::WARN));
+    // The node keeps serving.
+    send_booster(&booster, &run0464_booster()).await;
+    commands.publish(command(8, 23.1648, true)).unwrap();
+    let st = collect_until(&status, T, |s| of(s, 8).is_some_and(|m| is_final(&m))).await;
+    assert_eq!(of(&st, 8).unwrap().phase, ClearanceStatus::CLEARED);
+    node.stop().await;
+}
