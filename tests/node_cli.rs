@@ -130,6 +130,38 @@ async fn ros_domain_id_is_honoured() {
     assert!(child.wait().unwrap().success());
 }
 
+/// With `ROS_AUTOMATIC_DISCOVERY_RANGE=OFF` the node runs but nobody discovers it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn discovery_range_off_keeps_the_node_to_itself() {
+    use nosecap::msgs::nosecap_msgs::ClearanceStatus;
+    use ros2_client::qos::Durability;
+    if !support::dds_allowed("discovery_range_off_keeps_the_node_to_itself") {
+        return;
+    }
+    let mut child = nosecap()
+        .args(["node"])
+        .env("ROS_DOMAIN_ID", "67")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("nosecap node starts");
+    let stdout = child.stdout.take().unwrap();
+    let mut lines = BufReader::new(stdout).lines();
+    let ready = lines.next().and_then(Result::ok).unwrap_or_default();
+    assert!(ready.contains("/nosecap ready"), "{ready}");
+    let mut peer = support::Peer::new(67, "looking");
+    let qos = support::reliable(10, Durability::TransientLocal);
+    let s = peer.subscription::<ClearanceStatus>("/clearance_status", qos);
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    assert_eq!(s.get_publisher_count(&peer.node), 0);
+    assert!(s.take().unwrap().is_none());
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    assert!(child.wait().unwrap().success());
+}
+
 #[test]
 fn bad_command_lines_and_environments_exit_2_naming_the_culprit() {
     // These fail before any DDS participant exists, so they need no network namespace.
