@@ -37,6 +37,10 @@ Sharded campaign (any scheduler), then the merge:
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
+    /// Nominal separation velocity increment DV, m/s (overrides the case's; the spec's
+    /// delta_v_mps scatter is drawn around it).
+    #[arg(long, value_name = "M_PER_S", allow_negative_numbers = true)]
+    pub delta_v: Option<f64>,
     /// Dispersion spec (TOML; default: the built-in config/dispersions/default.toml).
     #[arg(long, value_name = "FILE")]
     pub spec: Option<PathBuf>,
@@ -132,7 +136,13 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         emit(args.output.as_deref(), &render(&merged, args.format)?)?;
         return Ok(0);
     }
-    let base = args.case.load()?;
+    let mut base = args.case.load()?;
+    if let Some(dv) = args.delta_v {
+        base.conditions.delta_v_mps = dv;
+        base.conditions
+            .validate()
+            .map_err(|e| InputError(format!("--delta-v {dv}: {e}")))?;
+    }
     let spec = match &args.spec {
         Some(p) => Spec::load(p),
         None => Ok(Spec::builtin()),
