@@ -465,6 +465,12 @@ async fn main() {
             }
         }
     }
+    let within_1ms = node_max.iter().filter(|m| **m <= 1000.0).count();
+    println!(
+        "| real-time runs whose every step was within 1 ms of its deadline (node's own measure) | {within_1ms} of {} runs ({} steps each) | | | |",
+        node_max.len(),
+        41
+    );
     summary(
         "real-time pacing error per run, node's own p50 (time_scale 1)",
         "us",

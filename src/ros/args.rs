@@ -477,4 +477,24 @@ mod tests {
         // After '--' the block is over: '--foo' belongs to the program.
         assert_eq!(parse(&argv("--ros-args -- --foo")).unwrap().user, ["--foo"]);
     }
+
+    proptest::proptest! {
+        /// Any command line is parsed or refused with an error: never a panic.
+        #[test]
+        fn arbitrary_command_lines_never_panic(
+            argv in proptest::collection::vec(
+                proptest::prop_oneof![
+                    proptest::strategy::Just("--ros-args".to_string()),
+                    proptest::strategy::Just("-r".to_string()),
+                    proptest::strategy::Just("-p".to_string()),
+                    proptest::strategy::Just("--log-level".to_string()),
+                    proptest::strategy::Just("--".to_string()),
+                    "[a-z_:=/~{}*.0-9-]{0,12}",
+                ],
+                0..8,
+            )
+        ) {
+            let _ = parse(&argv);
+        }
+    }
 }

@@ -745,4 +745,26 @@ ns:
         let e = parse_param_value("{a: 1}", "t", "t:={a: 1}").unwrap_err();
         assert!(e.to_string().starts_with("-p t:={a: 1}"), "{e}");
     }
+
+    proptest::proptest! {
+        /// Any text is either read or refused with an error naming the source: never a panic.
+        #[test]
+        fn arbitrary_text_never_panics(text in "\\PC{0,200}") {
+            if let Err(e) = parse_params_text(&text, "fuzz.yaml") {
+                proptest::prop_assert!(e.to_string().starts_with("fuzz.yaml"));
+            }
+        }
+
+        /// Text shaped like a params file, with arbitrary keys and scalars.
+        #[test]
+        fn params_shaped_text_never_panics(
+            node in "[/*a-z_]{0,8}",
+            key in "[a-z_.]{0,8}",
+            value in "[ -~]{0,16}",
+        ) {
+            let text = format!("{node}:\n  ros__parameters:\n    {key}: {value}\n");
+            let _ = parse_params_text(&text, "fuzz.yaml");
+            let _ = parse_param_value(&value, "p", "p:=v");
+        }
+    }
 }
