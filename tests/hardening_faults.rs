@@ -1,0 +1,470 @@
+//! Faults around the `nosecap node` binary, over real DDS on loopback:
+//! - participants, subscribers and publishers that come and go during a run do not disturb it:
+//!   a steady subscriber receives every step in order, every command of a passing participant
+//!   is answered, and the node serves the next command;
+//! - the node killed (SIGKILL) mid-run and restarted: the transient-local `clearance_status`
+//!   tells late joiners where things stand before (the final phase of the last run, or the
+//!   running separation) and after (the new node's IDLE), and the new node serves commands;
+//!   SIGTERM mid-run stops it cleanly (exit 0);
+//! - recording (`nosecap node --record DIR`): SIGTERM leaves a complete bag the `rosbags`
+//!   reader opens; SIGKILL leaves one `nosecap bag recover` restores up to its last chunk; a
+//!   full disk is reported and the node keeps publishing.
+
+#[path = "hardening_support.rs"]
+mod hardening;
+#[path = "node_support.rs"]
+mod support;
+
+use hardening::*;
+use nosecap::msgs::geometry_msgs::PoseStamped;
+use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
+use ros2_client::qos::Durability;
+use ros2_client::{Publisher, Subscription};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+use support::*;
+
+const T: Duration = Duration::from_secs(30);
+
+fn is_final(m: &ClearanceStatus) -> bool {
+    matches!(
+        m.phase,
+        ClearanceStatus::CLEARED | ClearanceStatus::CONTACT | ClearanceStatus::REJECTED
+    )
+}
+
+fn long_command(id: u32, duration_s: f64) -> SeparationCommand {
+    SeparationCommand {
+        duration: duration_s,
+        ..command(id, 23.1648, true)
+    }
+}
+
+/// Publish run 0464's booster state at 20 Hz until the returned task is aborted.
+fn keep_booster_coming(p: Publisher<BoosterState>) -> tokio::task::JoinHandle<()> {
+    tokio::spawn(async move {
+        loop {
+            let _ = p.publish(run0464_booster());
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    })
+}
+
+fn status_qos() -> ros2_client::QosProfile {
+    reliable(1000, Durability::TransientLocal)
+}
+
+/// What a new subscriber (reliable, transient local, keep last 1, as `ros2 topic echo` of a
+/// latched topic) holds once the writer's history has arrived: the current phase. RustDDS
+/// trims a writer's history to its depth only every few seconds, so a deeper reader may also
+/// receive older statuses first; the last one is current either way.
+async fn late_join(peer: &mut Peer) -> ClearanceStatus {
+    let sub: Subscription<ClearanceStatus> =
+        peer.subscription("/clearance_status", reliable(1, Durability::TransientLocal));
+    let mut last = collect_until(&sub, T, |s| !s.is_empty()).await[0].clone();
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    while let Ok(Some((m, _))) = sub.take() {
+        last = m;
+    }
+    last
+}
+
+fn log_text(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_default()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
+    if !dds_allowed("endpoints_that_come_and_go_mid_run_do_not_disturb_it") {
+        return;
+    }
+    let domain = 191;
+    let tmp = tempfile::tempdir().unwrap();
+    let log = tmp.path().join("node.log");
+    let mut node = spawn_node(domain, &["-p", "time_scale:=1.0"], &log);
+    let mut peer = Peer::new(domain, "steady");
+    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
+    let poses = peer.subscription::<PoseStamped>("/cap_pose", reliable(2000, Durability::Volatile));
+    peer.wait_matched(&commands, "separation_command").await;
+    peer.wait_matched(&booster, "booster_state").await;
+    peer.wait_publisher(&poses, "cap_pose").await;
+    let booster_task = keep_booster_coming(booster);
+    tokio::time::sleep(Duration::from_millis(200)).await;
+
+    // A 3 s run: 768 steps.
+    commands.publish(long_command(1, 3.0)).unwrap();
+    let pose_reader = tokio::spawn(async move {
+        collect_until(&poses, Duration::from_secs(60), |p| p.len() >= 769).await
+    });
+
+    // Meanwhile: participants that join with readers of every output and a command writer,
+    // send a command (answered REJECTED busy), and leave; and, in one participant, readers
+    // created and dropped every 20 ms.
+    let mut churn = Peer::new(domain, "churn");
+    let mut churn_ids = Vec::new();
+    let t0 = tokio::time::Instant::now();
+    let mut k = 0u32;
+    while t0.elapsed() < Duration::from_millis(2200) {
+        k += 1;
+        let mut passer = Peer::new(domain, &format!("passer_{k}"));
+        let _p: Subscription<PoseStamped> =
+            passer.subscription("/cap_pose", reliable(10, Durability::Volatile));
+        let _s: Subscription<ClearanceStatus> =
+            passer.subscription("/clearance_status", status_qos());
+        let _t: Subscription<nosecap::msgs::tf2_msgs::TFMessage> =
+            passer.subscription("/tf", reliable(10, Durability::Volatile));
+        let w = passer.publisher::<SeparationCommand>(
+            "/separation_command",
+            reliable(10, Durability::Volatile),
+        );
+        passer.wait_matched(&w, "separation_command (passer)").await;
+        let id = 100 + k;
+        w.publish(command(id, 23.1648, true)).unwrap();
+        churn_ids.push(id);
+        for _ in 0..5 {
+            let s: Subscription<PoseStamped> =
+                churn.subscription("/cap_pose", reliable(10, Durability::Volatile));
+            tokio::time::sleep(Duration::from_millis(20)).await;
+            drop(s);
+        }
+        // Stay until the answer is out (a writer deleted before delivery loses its sample).
+        let answered = collect_until(&status, T, |s| {
+            s.iter().any(|m| m.command_id == id && is_final(m))
+        })
+        .await;
+        assert!(answered.iter().any(|m| m.command_id == id
+            && m.phase == ClearanceStatus::REJECTED
+            && m.detail.starts_with("busy")));
+        drop(passer);
+    }
+    assert!(k >= 3, "only {k} participants came and went during the run");
+
+    let p = pose_reader.await.unwrap();
+    assert_eq!(p.len(), 769, "the steady subscriber received every step");
+    let stamps: Vec<i64> = p.iter().map(|p| p.header.stamp.to_nanos()).collect();
+    assert!(
+        stamps.windows(2).all(|w| w[1] - w[0] == 3_906_250),
+        "steps in order, none missing: {stamps:?}"
+    );
+    let st = collect_until(&status, T, |s| {
+        s.iter().any(|m| m.command_id == 1 && is_final(m))
+    })
+    .await;
+    let last = st.iter().rev().find(|m| m.command_id == 1).unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CLEARED, "{last:?}");
+    assert_eq!(last.elapsed, 3.0);
+
+    // And the next command is served.
+    commands.publish(command(2, 23.1648, false)).unwrap();
+    let st = collect_until(&status, T, |s| {
+        s.iter().any(|m| m.command_id == 2 && is_final(m))
+    })
+    .await;
+    let last = st.iter().rev().find(|m| m.command_id == 2).unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CONTACT, "{last:?}");
+    println!(
+        "{k} participants joined and left during a 3 s run ({} command writers, {} reader \
+         creations and deletions); 769 of 769 steps received in order",
+        churn_ids.len(),
+        k * 5 + k * 3
+    );
+    booster_task.abort();
+    assert_eq!(terminate(&mut node), Some(0), "{}", log_text(&log));
+    assert!(!log_text(&log).contains("panicked"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_restarted_node_tells_late_joiners_where_things_stand() {
+    if !dds_allowed("a_restarted_node_tells_late_joiners_where_things_stand") {
+        return;
+    }
+    let domain = 192;
+    let tmp = tempfile::tempdir().unwrap();
+    let log = tmp.path().join("node.log");
+    let args = ["-p", "time_scale:=1.0"];
+    let mut node = spawn_node(domain, &args, &log);
+    let mut peer = Peer::new(domain, "upstream");
+    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
+    peer.wait_matched(&commands, "separation_command").await;
+    peer.wait_matched(&booster, "booster_state").await;
+    let booster_task = keep_booster_coming(booster);
+    tokio::time::sleep(Duration::from_millis(200)).await;
+
+    // A finished run: a late joiner sees its final phase.
+    commands.publish(long_command(1, 0.5)).unwrap();
+    collect_until(&status, T, |s| {
+        s.iter().any(|m| m.command_id == 1 && is_final(m))
+    })
+    .await;
+    let l = late_join(&mut peer).await;
+    assert_eq!(
+        (l.phase, l.command_id),
+        (ClearanceStatus::CLEARED, 1),
+        "{l:?}"
+    );
+
+    // A running separation: a late joiner sees SEPARATING with its id.
+    commands.publish(long_command(2, 30.0)).unwrap();
+    collect_until(&status, T, |s| {
+        s.iter()
+            .any(|m| m.command_id == 2 && m.phase == ClearanceStatus::SEPARATING && m.elapsed > 0.5)
+    })
+    .await;
+    let l = late_join(&mut peer).await;
+    assert_eq!(
+        (l.phase, l.command_id),
+        (ClearanceStatus::SEPARATING, 2),
+        "{l:?}"
+    );
+    assert!(l.elapsed > 0.5);
+
+    // Killed mid-run (no chance to say anything) and restarted.
+    node.kill().unwrap();
+    node.wait().unwrap();
+    let log2 = tmp.path().join("node2.log");
+    let mut node = spawn_node(domain, &args, &log2);
+    // The steady subscriber and a late joiner both hear the new node's IDLE.
+    let st = collect_until(&status, T, |s| {
+        s.iter().any(|m| m.phase == ClearanceStatus::IDLE)
+    })
+    .await;
+    let idle = st
+        .iter()
+        .find(|m| m.phase == ClearanceStatus::IDLE)
+        .unwrap();
+    assert_eq!(idle.command_id, 0);
+    assert!(
+        !st.iter().any(|m| m.command_id == 2 && is_final(m)),
+        "the interrupted run has no final phase"
+    );
+    let l = late_join(&mut peer).await;
+    assert_eq!(l.phase, ClearanceStatus::IDLE, "{l:?}");
+    // The new node serves the sequence on.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    commands.publish(long_command(3, 0.5)).unwrap();
+    let st = collect_until(&status, T, |s| {
+        s.iter().any(|m| m.command_id == 3 && is_final(m))
+    })
+    .await;
+    let last = st.iter().rev().find(|m| m.command_id == 3).unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CLEARED, "{last:?}");
+
+    // SIGTERM mid-run: a clean stop.
+    commands.publish(long_command(4, 30.0)).unwrap();
+    collect_until(&status, T, |s| {
+        s.iter()
+            .any(|m| m.command_id == 4 && m.phase == ClearanceStatus::SEPARATING)
+    })
+    .await;
+    let t = std::time::Instant::now();
+    assert_eq!(terminate(&mut node), Some(0), "{}", log_text(&log2));
+    println!("SIGTERM mid-run: exit 0 after {:?}", t.elapsed());
+    booster_task.abort();
+    for l in [&log, &log2] {
+        assert!(!log_text(l).contains("panicked"), "{}", log_text(l));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Recording
+
+/// `nosecap node --record DIR` exists in this build.
+fn node_records() -> bool {
+    let o = Command::new(env!("CARGO_BIN_EXE_nosecap"))
+        .args(["node", "--help"])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout).contains("--record")
+}
+
+fn rosbags_read(bag: &Path) -> Result<serde_json::Value, String> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
+    let msg = Path::new(env!("CARGO_MANIFEST_DIR")).join("msg/msg");
+    let o = Command::new("python3")
+        .arg(&script)
+        .arg(bag)
+        .arg("--msg-dir")
+        .arg(&msg)
+        .arg("--max-per-topic")
+        .arg("0")
+        .output()
+        .unwrap();
+    if !o.status.success() {
+        return Err(String::from_utf8_lossy(&o.stderr).into_owned());
+    }
+    serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())
+}
+
+/// Message counts per topic as the rosbags reader reports them.
+fn rosbags_counts(v: &serde_json::Value) -> std::collections::BTreeMap<String, u64> {
+    let mut m = std::collections::BTreeMap::new();
+    if let Some(topics) = v.get("topics").and_then(|t| t.as_object()) {
+        for (name, t) in topics {
+            m.insert(
+                name.clone(),
+                t.get("count").and_then(|c| c.as_u64()).unwrap_or(0),
+            );
+        }
+    }
+    m
+}
+
+/// Run a recording node, send `runs` short separations (answered), then stop it with
+/// `signal`; returns (bag dir, statuses received live).
+async fn record_and_stop(
+    domain: u16,
+    dir: &Path,
+    runs: u32,
+    signal: &str,
+) -> (PathBuf, Vec<ClearanceStatus>, String) {
+    let bag = dir.join("rec");
+    let log = dir.join("node.log");
+    let out = std::fs::File::create(&log).unwrap();
+    let mut node = Command::new(env!("CARGO_BIN_EXE_nosecap"))
+        .arg("node")
+        .arg("--record")
+        .arg(&bag)
+        .args(["--ros-args", "-p", "time_scale:=0.0"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(std::process::Stdio::from(out.try_clone().unwrap()))
+        .stderr(std::process::Stdio::from(out))
+        .spawn()
+        .unwrap();
+    let mut peer = Peer::new(domain, "recorder_test");
+    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
+    peer.wait_matched(&commands, "separation_command").await;
+    peer.wait_matched(&booster, "booster_state").await;
+    let booster_task = keep_booster_coming(booster);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let mut got = Vec::new();
+    for id in 1..=runs {
+        commands.publish(command(id, 23.1648, id % 2 == 0)).unwrap();
+        got = collect_until(&status, T, |s| {
+            s.iter().any(|m| m.command_id == id && is_final(m))
+        })
+        .await;
+    }
+    booster_task.abort();
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let _ = Command::new("kill")
+        .args([signal, &node.id().to_string()])
+        .status();
+    let code = node.wait().unwrap();
+    let text = log_text(&log);
+    if signal == "-TERM" {
+        assert_eq!(code.code(), Some(0), "{text}");
+    }
+    (bag, got, text)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs `nosecap node --record DIR` (issue 4); run with --ignored once it exists"]
+async fn sigterm_while_recording_leaves_a_complete_bag() {
+    if !dds_allowed("sigterm_while_recording_leaves_a_complete_bag") {
+        return;
+    }
+    assert!(node_records(), "`nosecap node --help` lists no --record");
+    let tmp = tempfile::tempdir().unwrap();
+    let (bag, statuses, log) = record_and_stop(193, tmp.path(), 6, "-TERM").await;
+    let v = rosbags_read(&bag).unwrap_or_else(|e| panic!("rosbags refuses the bag: {e}\n{log}"));
+    let counts = rosbags_counts(&v);
+    // Every status the live subscriber got is in the bag (the bag may hold more: it is written
+    // before DDS delivery).
+    assert!(
+        counts.get("/clearance_status").copied().unwrap_or(0) >= statuses.len() as u64,
+        "{counts:?}"
+    );
+    assert!(
+        counts.get("/separation_command").copied().unwrap_or(0) >= 6,
+        "{counts:?}"
+    );
+    assert!(
+        counts.get("/booster_state").copied().unwrap_or(0) > 0,
+        "{counts:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs `nosecap node --record DIR` (issue 4); run with --ignored once it exists"]
+async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
+    if !dds_allowed("sigkill_while_recording_leaves_a_bag_recover_restores") {
+        return;
+    }
+    assert!(node_records(), "`nosecap node --help` lists no --record");
+    let tmp = tempfile::tempdir().unwrap();
+    let (bag, _, log) = record_and_stop(194, tmp.path(), 20, "-KILL").await;
+    let out = tmp.path().join("recovered");
+    let o = Command::new(env!("CARGO_BIN_EXE_nosecap"))
+        .args(["bag", "recover"])
+        .arg(&bag)
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{}\n{log}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v = rosbags_read(&out).unwrap_or_else(|e| panic!("rosbags refuses the recovered bag: {e}"));
+    let counts = rosbags_counts(&v);
+    assert!(counts.values().sum::<u64>() > 0, "{counts:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs `nosecap node --record DIR` (issue 4); run with --ignored once it exists"]
+async fn a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing() {
+    if !dds_allowed("a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing") {
+        return;
+    }
+    assert!(node_records(), "`nosecap node --help` lists no --record");
+    // A 256 KiB tmpfs in a private mount namespace (the network namespace is this process's).
+    let tmp = tempfile::tempdir().unwrap();
+    let mnt = tmp.path().join("mnt");
+    std::fs::create_dir(&mnt).unwrap();
+    let log = tmp.path().join("node.log");
+    let domain = 195u16;
+    let script = format!(
+        "mount -t tmpfs -o size=256k tmpfs {m} || exit 90; exec {bin} node --record {m}/bag \
+         --ros-args -p time_scale:=0.0 > {log} 2>&1",
+        m = mnt.display(),
+        bin = env!("CARGO_BIN_EXE_nosecap"),
+        log = log.display()
+    );
+    let mut node = Command::new("unshare")
+        .args(["-m", "sh", "-c", &script])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .spawn()
+        .unwrap();
+    let mut peer = Peer::new(domain, "disk_full_test");
+    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
+    let commands = peer
+        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
+    let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
+    peer.wait_matched(&commands, "separation_command").await;
+    let booster_task = keep_booster_coming(booster);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    // Far more than 256 KiB of outputs: each run publishes ~42 of every stream.
+    for id in 1..=60u32 {
+        commands.publish(command(id, 23.1648, true)).unwrap();
+        collect_until(&status, T, |s| {
+            s.iter().any(|m| m.command_id == id && is_final(m))
+        })
+        .await;
+    }
+    let text = log_text(&log);
+    assert!(text.contains("No space left on device"), "{text}");
+    booster_task.abort();
+    assert_eq!(terminate(&mut node), Some(0), "{text}");
+}
