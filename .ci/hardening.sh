@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# The hardening campaign (docs/hardening.md), longer than `cargo test` runs it:
+#   fuzz       tests/fuzz_inputs.rs with NOSECAP_FUZZ_CASES cases per property (default 10000)
+#   soak       tests/soak_node.rs for NOSECAP_SOAK_S seconds (default 90)
+#   faults     tests/hardening_faults.rs, with the recording tests when `nosecap node --record`
+#              exists
+#   physics    tests/hardening_physics.rs (every input field at extreme values, over DDS)
+#   garbage    tests/peers/garbage_dds.py --count NOSECAP_GARBAGE_COUNT (default 2000)
+#   security   tests/hardening_security.rs, built with `--features security` (needs OpenSSL:
+#              Debian libssl-dev, pkg-config and the openssl command); HARDENING_SECURITY=0
+#              skips it
+#
+# Builds run as invoked (cargo may fetch); every test runs inside a fresh private network
+# namespace with only loopback up (multicast routed to it), so no DDS traffic leaves the
+# machine. Uses the profile of .ci/test (dependencies at opt-level 2; CI_RELEASE=1 for
+# --release) so its builds are reused. Exits non-zero if any stage fails; prints a summary.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+export CARGO_TERM_COLOR=never
+if [[ "${CI_RELEASE:-0}" == 1 ]]; then
+  profile=(--release)
+  bin_dir=target/release
+else
+  profile=(--config 'profile.dev.package."*".opt-level=2')
+  bin_dir=target/debug
+fi
+export NOSECAP_FUZZ_CASES="${NOSECAP_FUZZ_CASES:-10000}"
+export NOSECAP_SOAK_S="${NOSECAP_SOAK_S:-90}"
+garbage_count="${NOSECAP_GARBAGE_COUNT:-2000}"
+log_dir=target/ci/hardening
+mkdir -p "$log_dir"
+
+netns=(unshare -n bash -c 'set -e
+  ip link set lo up
+  ip link set lo multicast on
+  ip route add 224.0.0.0/4 dev lo
+  exec "$@"' netns)
+
+summary=()
+failed=0
+stage() {
+  local name=$1 limit=$2
+  shift 2
+  local start rc
+  echo
+  echo "=== hardening $name: $*"
+  start=$(date +%s)
+  set +e
+  timeout --kill-after=30 "$limit" "$@" 2>&1 | tee "$log_dir/$name.log"
+  rc=${PIPESTATUS[0]}
+  set -e
+  local status=ok
+  [[ $rc -eq 0 ]] || { status="FAILED (exit $rc)"; failed=$((failed + 1)); }
+  summary+=("$(printf '%-10s %6d s  %s' "$name" $(($(date +%s) - start)) "$status")")
+  return 0
+}
+
+# One test binary, built first (outside the namespace), then run inside it.
+test_bin() {
+  cargo test "${profile[@]}" "$@" --no-run --message-format=json 2>/dev/null |
+    python3 -c 'import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["kind"] == ["test"]:
+        print(m["executable"])' | tail -n 1
+}
+
+cargo build "${profile[@]}" --bins
+export NOSECAP_BIN="$PWD/$bin_dir/nosecap"
+export CI=true
+
+fuzz=$(test_bin --test fuzz_inputs)
+stage fuzz 1800 "$fuzz" --test-threads 2
+
+soak=$(test_bin --test soak_node)
+stage soak $((NOSECAP_SOAK_S + 300)) "${netns[@]}" "$soak" --nocapture
+
+faults=$(test_bin --test hardening_faults)
+if "$NOSECAP_BIN" node --help | grep -q -- '--record'; then
+  stage faults 900 "${netns[@]}" "$faults" --nocapture --include-ignored
+else
+  echo "hardening: \`nosecap node --record\` does not exist yet: the recording fault tests are skipped"
+  stage faults 900 "${netns[@]}" "$faults" --nocapture
+fi
+
+physics=$(test_bin --test hardening_physics)
+stage physics 900 "${netns[@]}" "$physics" --nocapture
+
+stage garbage 900 "${netns[@]}" python3 tests/peers/garbage_dds.py --count "$garbage_count"
+
+if [[ "${HARDENING_SECURITY:-1}" == 1 ]]; then
+  security=$(test_bin --features security --test hardening_security)
+  if [[ -n "$security" ]]; then
+    stage security 900 "${netns[@]}" "$security" --nocapture
+  else
+    echo "hardening: the security build failed (see: cargo test --features security --test hardening_security)"
+    summary+=("$(printf '%-10s %6s    %s' security - 'FAILED (build)')")
+    failed=$((failed + 1))
+  fi
+fi
+
+echo
+echo "=== hardening summary (logs in $log_dir)"
+printf '%s\n' "${summary[@]}"
+[[ $failed -eq 0 ]]
