@@ -8,8 +8,11 @@
 # (the same trajectory through `Case::run`, which also builds every sample's forces and checks the
 # pack outline). Both run pinned to one CPU (CPU=1 by default), one after the other.
 #
+# On a shared or loaded machine wall-clock figures drift; INSTRUCTIONS=1 adds a second table of
+# instructions per trajectory counted by valgrind's callgrind (the same count whatever else runs).
+#
 # Usage: benches/fortran_baseline.sh            (N=200000 Fortran trajectories per trial, 5 trials)
-#        N=50000 TRIALS=3 CPU=0 benches/fortran_baseline.sh
+#        N=50000 TRIALS=3 CPU=0 INSTRUCTIONS=1 benches/fortran_baseline.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -32,7 +35,7 @@ echo "pinned to CPU $CPU; load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo
 
 # Fortran: the best of TRIALS trials per mode (the least disturbed by anything else running).
-declare -A fortran
+declare -A fortran fortran_instr
 for mode in proximity sled; do
   best=""
   for _ in $(seq "$TRIALS"); do
@@ -63,3 +66,45 @@ for integrator in legacy rk4; do
 done
 echo
 echo "Fortran: gfortran -O2, best of $TRIALS trials of $N trajectories; crate: criterion median."
+
+[[ "${INSTRUCTIONS:-0}" == 1 ]] || exit 0
+command -v valgrind >/dev/null || { echo "INSTRUCTIONS=1 needs valgrind" >&2; exit 2; }
+bench_bin=$(cargo bench --bench trajectory --no-run --message-format=json 2>/dev/null |
+  python3 -c 'import json,sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "trajectory" and m.get("executable"):
+        print(m["executable"])')
+# Total instructions inside the toggled function, and how many times it was called.
+per_call() {
+  local file=$1 fn=$2
+  python3 - "$file" "$fn" <<'PY'
+import re, subprocess, sys
+path, fn = sys.argv[1], sys.argv[2]
+text = open(path).read()
+total = int(re.search(r"^(?:summary|totals): (\d+)", text, re.M).group(1))
+out = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--tree=calling", path],
+                     capture_output=True, text=True).stdout
+calls = max(int(m.group(1).replace(",", "")) for m in re.finditer(re.escape(fn) + r"[^(\n]*\(([\d,]+)x\)", out))
+print(total // calls)
+PY
+}
+echo
+printf '%-22s %14s %14s %10s\n' "callgrind" "Fortran instr" "crate instr" "ratio"
+for mode in proximity sled; do
+  valgrind --tool=callgrind --callgrind-out-file="$out/cg.fortran.$mode" \
+    --toggle-collect='__nosecap_common_MOD_trajectory' \
+    "$out/nosecap_f90" "$DECK" "$mode" time 200 >/dev/null 2>&1
+  fortran_instr[$mode]=$(per_call "$out/cg.fortran.$mode" __nosecap_common_MOD_trajectory)
+done
+for integrator in legacy rk4; do
+  for mode in proximity sled; do
+    valgrind --tool=callgrind --callgrind-out-file="$out/cg.crate.$integrator.$mode" \
+      --toggle-collect='*Case::run*' \
+      "$bench_bin" --bench --profile-time 1 "trajectory/$integrator/$mode" >/dev/null 2>&1
+    rust_instr=$(per_call "$out/cg.crate.$integrator.$mode" Case::run)
+    python3 -c 'import sys; f, r = int(sys.argv[2]), int(sys.argv[3]); print("%-22s %14d %14d %9.2fx" % (sys.argv[1], f, r, f / r))' \
+      "$integrator/$mode" "${fortran_instr[$mode]}" "$rust_instr"
+  done
+done
+echo "callgrind: instructions per trajectory (Fortran: subroutine TRAJECTORY; crate: Case::run)."
