@@ -214,7 +214,8 @@ impl Spec {
     }
 }
 
-/// The stream number of a parameter: the first 8 bytes of SHA-256 of its canonical name.
+/// The stream number of a parameter: the first 8 bytes (little-endian) of the SHA-256 of
+/// `nosecap dispersion: ` followed by its canonical name.
 pub fn stream_id(quantity: Quantity) -> u64 {
     let digest = Sha256::digest(format!("nosecap dispersion: {}", quantity.canonical()));
     let mut b = [0u8; 8];
@@ -222,10 +223,10 @@ pub fn stream_id(quantity: Quantity) -> u64 {
     u64::from_le_bytes(b)
 }
 
-/// The generator for one parameter of one run.
-pub fn stream(seed: u64, quantity: Quantity, run: u64) -> ChaCha20Rng {
+/// The generator for one parameter (by its stream number) of one run.
+pub fn stream(seed: u64, stream: u64, run: u64) -> ChaCha20Rng {
     let mut rng = ChaCha20Rng::seed_from_u64(seed);
-    rng.set_stream(stream_id(quantity));
+    rng.set_stream(stream);
     rng.set_word_pos(u128::from(run) << 32);
     rng
 }
@@ -238,7 +239,20 @@ pub fn draw(
     nominal: f64,
     run: u64,
 ) -> Result<f64, AnalysisError> {
-    let mut rng = stream(seed, quantity, run);
+    draw_from(
+        stream(seed, stream_id(quantity), run),
+        quantity,
+        dist,
+        nominal,
+    )
+}
+
+fn draw_from(
+    mut rng: ChaCha20Rng,
+    quantity: Quantity,
+    dist: &Distribution,
+    nominal: f64,
+) -> Result<f64, AnalysisError> {
     match *dist {
         Distribution::Normal {
             sigma,
@@ -318,6 +332,7 @@ pub struct Campaign {
     pub seed: u64,
     pub runs: u64,
     nominals: Vec<f64>,
+    streams: Vec<u64>,
     case_digest: String,
 }
 
@@ -338,12 +353,18 @@ impl Campaign {
             })
             .collect::<Result<_, _>>()?;
         let case_digest = hex(&Sha256::digest(format!("{base:?}")));
+        let streams = spec
+            .parameters
+            .iter()
+            .map(|(p, _)| stream_id(p.quantity))
+            .collect();
         Ok(Self {
             base,
             spec,
             seed,
             runs,
             nominals,
+            streams,
             case_digest,
         })
     }
@@ -353,13 +374,22 @@ impl Campaign {
         self.spec
             .parameters
             .iter()
-            .zip(&self.nominals)
-            .map(|((p, d), nominal)| draw(self.seed, p.quantity, d, *nominal, run))
+            .zip(self.nominals.iter().zip(&self.streams))
+            .map(|((p, d), (nominal, id))| {
+                draw_from(stream(self.seed, *id, run), p.quantity, d, *nominal)
+            })
             .collect()
     }
 
-    /// The case of run `run` and its drawn values; the applied values are checked.
+    /// The case of run `run` (named after the run) and its drawn and applied values; the applied
+    /// values are checked against the drawn ones.
     pub fn case_for(&self, run: u64) -> Result<(Case, Vec<f64>, Vec<f64>), AnalysisError> {
+        let (mut case, drawn, applied) = self.build(run)?;
+        case.name = format!("{} dispersion seed {} run {run}", self.base.name, self.seed);
+        Ok((case, drawn, applied))
+    }
+
+    fn build(&self, run: u64) -> Result<(Case, Vec<f64>, Vec<f64>), AnalysisError> {
         let drawn = self.draws(run)?;
         let values: Vec<(Param, f64)> = self
             .spec
@@ -371,7 +401,6 @@ impl Campaign {
         let mut case = params::apply(&self.base, &values)
             .map_err(|e| AnalysisError::input(format!("run {run}: {e}")))?;
         settle(&mut case);
-        case.name = format!("{} dispersion seed {} run {run}", self.base.name, self.seed);
         let applied: Vec<f64> = values
             .iter()
             .map(|(p, v)| p.applied(&case, &self.base, *v))
@@ -391,7 +420,7 @@ impl Campaign {
 
     /// Run one run.
     pub fn run_one(&self, run: u64) -> Result<RunRecord, AnalysisError> {
-        let (case, drawn, applied) = self.case_for(run)?;
+        let (case, drawn, applied) = self.build(run)?;
         let summary = case.run().map_err(|source| AnalysisError::Model {
             context: format!("run {run} ({})", self.describe(&drawn)),
             source,

@@ -91,9 +91,10 @@ fn render(tally: &Tally, format: Format) -> anyhow::Result<String> {
                 v["p_contact_interval"][1].as_f64().unwrap_or(1.0),
             );
             let mut t = format!(
-                "{}: {} runs (seed {}), {} with contact: p_contact = {} ({} % \
+                "{} ({}): {} runs (seed {}), {} with contact: p_contact = {} ({} % \
                  Clopper-Pearson interval {:.6} .. {:.6})\n{}\n",
                 tally.case,
+                plot::mode_name(tally.aero_mode),
                 tally.runs,
                 tally.seed,
                 tally.contacts,
