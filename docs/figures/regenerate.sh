@@ -33,4 +33,6 @@ $n dispersion --proximity --step $step --runs 10000 --seed 1 --format text \
   --plot $out/dispersion_proximity_76fps.png
 $n dispersion --proximity --step $step --runs 10000 --seed 1 --format text --delta-v "$dv_p" \
   --plot $out/dispersion_proximity_min_dv.png
+# With the stated uncertainties, a DV that shows no contact in 10,000 runs.
+$n dispersion --proximity --step $step --runs 10000 --seed 1 --format text --delta-v 30
 echo "wrote $out"
