@@ -289,7 +289,7 @@ fn search(case: &Case, opts: &SearchOptions) -> Result<SearchResult, AnalysisErr
             .iter()
             .map(|t| {
                 format!(
-                    "{} between {} and {} m/s",
+                    "{} between {:.4} and {:.4} m/s",
                     if t.to_clear {
                         "fail -> clear"
                     } else {
