@@ -2,7 +2,7 @@
 //! `nosecap::analysis::dispersion`), with shards that merge into the unsharded answer.
 
 use super::case_args::CaseArgs;
-use super::sweep::{cli_error, emit, pool, pretty, progress};
+use super::sweep::{cli_error, emit, pool, pretty, progress, warn_if_no_font};
 use super::InputError;
 use crate::analysis::dispersion::{self, Campaign, Shard, Spec, Tally};
 use crate::analysis::plot::{self, ScatterPoint};
@@ -235,6 +235,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             v["p_contact_interval"][0].as_f64().unwrap_or(0.0),
             v["p_contact_interval"][1].as_f64().unwrap_or(1.0),
         );
+        warn_if_no_font();
         plot::dispersion_figure(&points, &campaign.spec.parameters[xi].0.name, &title, path)
             .map_err(cli_error)?;
     }

@@ -169,6 +169,16 @@ pub(crate) fn pretty(v: &serde_json::Value) -> String {
     out
 }
 
+/// Say once on standard error when figures will have no text (no font found).
+pub(crate) fn warn_if_no_font() {
+    if plot::font().is_none() {
+        eprintln!(
+            "warning: no font found (install fonts-dejavu-core or set NOSECAP_FONT to a .ttf \
+             file): the figure is drawn without text"
+        );
+    }
+}
+
 /// Write `text` to `path`, or to standard output.
 pub(crate) fn emit(path: Option<&Path>, text: &str) -> anyhow::Result<()> {
     match path {
@@ -224,6 +234,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     };
     emit(args.output.as_deref(), &text)?;
     if let Some(p) = &args.plot {
+        warn_if_no_font();
         plot::sweep_figure(&result, p).map_err(cli_error)?;
     }
     Ok(0)
