@@ -6,7 +6,7 @@
 //! In free flight (the sled test, no afterbody) only the largest-ratio curve is used.
 //! Negative alpha uses the axisymmetric extension: CN and CM odd, CA even.
 
-use super::tables::{interpolate, locate, validate, Clamp};
+use super::tables::{locate, validate, Clamp, Grid};
 use super::ModelError;
 use serde::{Deserialize, Serialize};
 
@@ -34,7 +34,10 @@ pub struct Curve {
 #[derive(Debug, Clone, PartialEq)]
 struct Family {
     ratios: Vec<f64>,
-    curves: Vec<Vec<f64>>,
+    /// The curves, row after row (one row per ratio, one column per alpha breakpoint).
+    flat: Vec<f64>,
+    /// Alpha breakpoints per row.
+    n: usize,
 }
 
 impl Family {
@@ -69,27 +72,46 @@ impl Family {
         }
         Ok(Self {
             ratios,
-            curves: sorted.iter().map(|c| c.values.clone()).collect(),
+            flat: sorted.iter().flat_map(|c| c.values.iter().copied()).collect(),
+            n: alpha_len,
         })
     }
 
     /// Coefficient at a located alpha and a separation ratio.
     #[inline]
     fn eval(&self, ia: usize, fa: f64, ratio: Option<f64>) -> (f64, Clamp) {
-        let last = self.curves.len() - 1;
+        let last = self.ratios.len() - 1;
         let Some(ratio) = ratio else {
-            return (interpolate(&self.curves[last], ia, fa), Clamp::None);
+            return (self.at(last, ia, fa), Clamp::None);
         };
         if last == 0 {
-            return (interpolate(&self.curves[0], ia, fa), Clamp::None);
+            return (self.at(0, ia, fa), Clamp::None);
         }
         let (ir, fr, clamp) = locate(&self.ratios, ratio);
-        let lo = interpolate(&self.curves[ir], ia, fa);
+        if fr == 1.0 {
+            // At or beyond the largest ratio: that curve exactly (the seed's XCHK >= 1 branch).
+            return (self.at(ir + 1, ia, fa), clamp);
+        }
+        let lo = self.at(ir, ia, fa);
         if fr == 0.0 {
             return (lo, clamp);
         }
-        let hi = interpolate(&self.curves[ir + 1], ia, fa);
+        let hi = self.at(ir + 1, ia, fa);
         (lo + fr * (hi - lo), clamp)
+    }
+
+    /// Row `ir` interpolated at a located alpha (as [`interpolate`]; rows have two or more points).
+    #[inline(always)]
+    fn at(&self, ir: usize, ia: usize, fa: f64) -> f64 {
+        let b = ir * self.n + ia;
+        if fa == 0.0 {
+            self.flat[b]
+        } else if fa == 1.0 {
+            self.flat[b + 1]
+        } else {
+            let v0 = self.flat[b];
+            v0 + fa * (self.flat[b + 1] - v0)
+        }
     }
 }
 
@@ -109,7 +131,7 @@ pub struct AeroData {
 /// Validated, ready-to-evaluate aerodynamic tables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AeroTables {
-    alpha_deg: Vec<f64>,
+    alpha_deg: Grid,
     cn: Family,
     ca: Family,
     cm: Family,
@@ -150,7 +172,7 @@ impl AeroTables {
             cn: Family::new("aero normal_force", n, &data.normal_force)?,
             ca: Family::new("aero axial_force", n, &data.axial_force)?,
             cm: Family::new("aero pitching_moment", n, &data.pitching_moment)?,
-            alpha_deg: data.alpha_deg.clone(),
+            alpha_deg: Grid::new(data.alpha_deg.clone()),
             data,
         })
     }
@@ -166,7 +188,7 @@ impl AeroTables {
     pub fn coefficients(&self, alpha_rad: f64, ratio: f64, mode: AeroMode) -> Coefficients {
         let alpha_deg = alpha_rad.to_degrees();
         let sign = if alpha_deg < 0.0 { -1.0 } else { 1.0 };
-        let (ia, fa, alpha_clamp) = locate(&self.alpha_deg, alpha_deg.abs());
+        let (ia, fa, alpha_clamp) = self.alpha_deg.locate(alpha_deg.abs());
         let ratio = match mode {
             AeroMode::Proximity => Some(ratio),
             AeroMode::FreeFlight => None,

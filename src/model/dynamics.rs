@@ -181,6 +181,8 @@ pub struct Dynamics<'a> {
     pub booster_velocity: Vector2<f64>,
     /// Attitude at separation, rad (TH11).
     pub theta0_rad: f64,
+    /// (sin, cos) of `theta0_rad`, computed once per separation.
+    pub theta0_sin_cos: (f64, f64),
 }
 
 impl Dynamics<'_> {
@@ -206,7 +208,8 @@ impl Dynamics<'_> {
     /// Axial separation along the mated cap axis, m: X cos theta0 - Z sin theta0.
     #[inline]
     pub fn axial_separation_m(&self, y: &StateVector) -> f64 {
-        y[idx::X] * self.theta0_rad.cos() - y[idx::Z] * self.theta0_rad.sin()
+        let (s0, c0) = self.theta0_sin_cos;
+        y[idx::X] * c0 - y[idx::Z] * s0
     }
 
     /// The quantities the legacy step holds: dX/D and FP at the state's position.
@@ -219,6 +222,17 @@ impl Dynamics<'_> {
             pressure_n: -dpr * self.vehicle.data.geometry.reference_area_m2,
             axial_separation_m: axial,
             pressure_clamped: clamp != Clamp::None,
+        }
+    }
+
+    /// What the legacy step holds, from forces already evaluated at the step's start.
+    #[inline]
+    pub fn held_from(f: &Forces) -> Held {
+        Held {
+            separation_ratio: f.separation_ratio,
+            pressure_n: f.pressure_n,
+            axial_separation_m: f.axial_separation_m,
+            pressure_clamped: f.pressure_clamped,
         }
     }
 
@@ -277,15 +291,29 @@ impl Dynamics<'_> {
     /// The derivative given precomputed forces.
     #[inline]
     pub fn derivative_with(&self, y: &StateVector, f: &Forces) -> StateVector {
+        self.derivative_parts(y, f, true)
+    }
+
+    /// The derivative of attitude and body velocity only (X' = Z' = 0): the legacy step's
+    /// Runge-Kutta stages, which hold the positions.
+    #[inline]
+    pub fn attitude_velocity_derivative(&self, y: &StateVector, f: &Forces) -> StateVector {
+        self.derivative_parts(y, f, false)
+    }
+
+    #[inline]
+    fn derivative_parts(&self, y: &StateVector, f: &Forces, positions: bool) -> StateVector {
         let m = self.vehicle.mass_kg();
         let (theta, theta_dot) = (y[idx::THETA], y[idx::THETA_DOT]);
         let (u1, w1) = (y[idx::U1], y[idx::W1]);
         let (s, c) = theta.sin_cos();
         let g = self.gravity_mps2;
-        let rel = self.relative_velocity(y);
         let mut d = StateVector::zeros();
-        d[idx::X] = rel.x;
-        d[idx::Z] = rel.y;
+        if positions {
+            // body_to_inertial(theta) with the sine and cosine already at hand.
+            d[idx::X] = u1 * c + w1 * s - self.booster_velocity.x;
+            d[idx::Z] = -u1 * s + w1 * c - self.booster_velocity.y;
+        }
         d[idx::THETA] = theta_dot;
         d[idx::THETA_DOT] = f.moment_nm / self.vehicle.inertia_kg_m2();
         d[idx::U1] = -w1 * theta_dot - g * s + (f.axial_n + f.pressure_n) / m;

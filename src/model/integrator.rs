@@ -1,7 +1,7 @@
 //! Integrators behind one interface. A Runge-Kutta method is data (a Butcher tableau) behind one
 //! step loop; `rk4` and `legacy` differ only in what they integrate with it.
 
-use super::dynamics::{idx, Dynamics, Held, StateVector};
+use super::dynamics::{idx, Dynamics, Forces, StateVector};
 use serde::{Deserialize, Serialize};
 
 /// Which integrator advances the state.
@@ -68,8 +68,23 @@ pub fn rk_step<const S: usize>(
     h: f64,
     f: impl Fn(&StateVector) -> StateVector,
 ) -> StateVector {
+    let k1 = f(y);
+    rk_step_from(tableau, y, h, k1, f)
+}
+
+/// [`rk_step`] given the first stage `k1 = f(y)`, already evaluated (the derivative at the end
+/// of the previous step: first same as last).
+#[inline]
+pub fn rk_step_from<const S: usize>(
+    tableau: &ButcherTableau<S>,
+    y: &StateVector,
+    h: f64,
+    k1: StateVector,
+    f: impl Fn(&StateVector) -> StateVector,
+) -> StateVector {
     let mut k = [StateVector::zeros(); S];
-    for i in 0..S {
+    k[0] = k1;
+    for i in 1..S {
         let mut yi = *y;
         for (j, kj) in k.iter().enumerate().take(i) {
             let a = tableau.a[i][j];
@@ -94,23 +109,35 @@ pub fn advance(
     y: &StateVector,
     h: f64,
 ) -> StateVector {
+    advance_from(integrator, dynamics, y, h, &dynamics.forces(y, None))
+}
+
+/// [`advance`] given the forces at `y` (dX/D and FP from its own position), already evaluated.
+#[inline]
+pub fn advance_from(
+    integrator: Integrator,
+    dynamics: &Dynamics<'_>,
+    y: &StateVector,
+    h: f64,
+    forces: &Forces,
+) -> StateVector {
     match integrator {
-        Integrator::Rk4 => rk_step(&RK4, y, h, |s| dynamics.derivative(s, None)),
-        Integrator::Legacy => legacy_step(dynamics, y, h),
+        Integrator::Rk4 => rk_step_from(&RK4, y, h, dynamics.derivative_with(y, forces), |s| {
+            dynamics.derivative(s, None)
+        }),
+        Integrator::Legacy => legacy_step(dynamics, y, h, forces),
     }
 }
 
 /// The original program's step (reference page, section 5).
-fn legacy_step(dynamics: &Dynamics<'_>, y: &StateVector, h: f64) -> StateVector {
+fn legacy_step(dynamics: &Dynamics<'_>, y: &StateVector, h: f64, forces: &Forces) -> StateVector {
     // (1) dX/D and FP from the position at the start of the step, held through the stages.
-    let held: Held = dynamics.held(y);
+    let held = Dynamics::held_from(forces);
     // (2) RK4 on theta, theta_dot, W1, U1 with the forces re-evaluated at every stage; the
     // positions do not move inside the stages.
-    let mut out = rk_step(&RK4, y, h, |s| {
-        let mut d = dynamics.derivative(s, Some(&held));
-        d[idx::X] = 0.0;
-        d[idx::Z] = 0.0;
-        d
+    let k1 = dynamics.attitude_velocity_derivative(y, forces);
+    let mut out = rk_step_from(&RK4, y, h, k1, |s| {
+        dynamics.attitude_velocity_derivative(s, &dynamics.forces(s, Some(&held)))
     });
     // (3) U, W from the new U1, W1, theta; (4) X, Z by Euler with the end-of-step velocity.
     let rel = dynamics.relative_velocity(&out);

@@ -10,11 +10,11 @@ use super::dynamics::{
     body_to_inertial, idx, inertial_to_body, Conditions, Dynamics, Forces, State, StateVector,
 };
 use super::envelope::{side_of, Envelope, PointFix};
-use super::integrator::{advance, Integrator};
+use super::integrator::{advance, advance_from, Integrator};
 use super::tables::Table1;
 use super::vehicle::Vehicle;
 use super::{require_positive, AeroMode, ModelError};
-use nalgebra::Vector2;
+use nalgebra::{Rotation2, Vector2};
 use std::sync::Arc;
 
 /// The seed's integration step, s (2^-8).
@@ -219,6 +219,9 @@ pub struct Separation {
     envelope: Envelope,
     booster_velocity: Vector2<f64>,
     theta0_rad: f64,
+    theta0_sin_cos: (f64, f64),
+    /// Inertial -> mated body frame (a rotation by theta0), computed once.
+    to_mated: Rotation2<f64>,
     y: StateVector,
     step: u64,
     total_steps: u64,
@@ -243,6 +246,8 @@ impl Separation {
             envelope,
             booster_velocity,
             theta0_rad,
+            theta0_sin_cos: theta0_rad.sin_cos(),
+            to_mated: inertial_to_body(theta0_rad),
             y: state.y,
             step: 0,
             total_steps,
@@ -312,6 +317,7 @@ impl Separation {
             gravity_mps2: self.case.conditions.gravity_mps2,
             booster_velocity: self.booster_velocity,
             theta0_rad: self.theta0_rad,
+            theta0_sin_cos: self.theta0_sin_cos,
         }
     }
 
@@ -323,7 +329,8 @@ impl Separation {
         let h = self.case.options.step_s;
         let integrator = self.case.options.integrator;
         let y0 = self.y;
-        let y1 = advance(integrator, &self.dynamics(), &y0, h);
+        // The forces at y0 are the current sample's: the first stage needs no new evaluation.
+        let y1 = advance_from(integrator, &self.dynamics(), &y0, h, &self.current.forces);
         let step = self.step + 1;
         let elapsed = step as f64 * h;
         if !y1.iter().all(|v| v.is_finite()) {
@@ -347,7 +354,8 @@ impl Separation {
         let (mut crossing, mut contact) = (None, None);
         if sample.checking {
             for i in 0..self.prev.len() {
-                let (c1, k1) = self.check_point(i, &y0, &y1, elapsed);
+                let fix = if i == 0 { sample.corner } else { self.fix(i, &y1) };
+                let (c1, k1) = self.check_point(i, &y0, &y1, elapsed, fix);
                 crossing = crossing.or(c1);
                 contact = contact.or(k1);
             }
@@ -394,16 +402,20 @@ impl Separation {
     }
 
     /// Position of tracked point `i` in the mated body frame at state `y`.
-    fn point_mated(&self, i: usize, y: &StateVector) -> Vector2<f64> {
+    /// `to_inertial` is `body_to_inertial(y[THETA])`.
+    fn point_mated(&self, i: usize, y: &StateVector, to_inertial: &Rotation2<f64>) -> Vector2<f64> {
         let p = &self.case.vehicle.data.tracked_points[i];
-        let seed = Vector2::new(y[idx::X], y[idx::Z])
-            + body_to_inertial(y[idx::THETA]) * Vector2::new(p.x1_m, p.z1_m);
-        inertial_to_body(self.theta0_rad) * seed
+        let seed = Vector2::new(y[idx::X], y[idx::Z]) + to_inertial * Vector2::new(p.x1_m, p.z1_m);
+        self.to_mated * seed
     }
 
     fn fix(&self, i: usize, y: &StateVector) -> PointFix {
+        self.fix_with(i, y, &body_to_inertial(y[idx::THETA]))
+    }
+
+    fn fix_with(&self, i: usize, y: &StateVector, to_inertial: &Rotation2<f64>) -> PointFix {
         let side = side_of(&self.case.vehicle.data.tracked_points[i]);
-        self.envelope.fix(self.point_mated(i, y), side)
+        self.envelope.fix(self.point_mated(i, y, to_inertial), side)
     }
 
     /// Detect and locate the crossing and the contact of point `i` over the step y0 -> y1.
@@ -413,10 +425,10 @@ impl Separation {
         y0: &StateVector,
         y1: &StateVector,
         elapsed: f64,
+        new: PointFix,
     ) -> (Option<CrossingEvent>, Option<ContactEvent>) {
         let h = self.case.options.step_s;
         let t0 = elapsed - h;
-        let new = self.fix(i, y1);
         let prev = self.prev[i];
         self.prev[i] = Some(PrevFix {
             across_m: new.across_m,
@@ -532,21 +544,21 @@ impl Separation {
     fn sample_at(&self, step: u64, y: &StateVector) -> Sample {
         let d = self.dynamics();
         let forces = d.forces(y, None);
-        let inertial = d.inertial_velocity(y);
-        let relative = inertial - self.booster_velocity;
         let theta = y[idx::THETA];
+        let to_inertial = body_to_inertial(theta);
+        let inertial = to_inertial * Vector2::new(y[idx::U1], y[idx::W1]);
+        let relative = inertial - self.booster_velocity;
         let g = &self.case.vehicle.data.geometry;
         let cg = Vector2::new(y[idx::X], y[idx::Z]);
-        let to_inertial = body_to_inertial(theta);
         let point_p = cg + to_inertial * Vector2::new(-g.base_offset_m, -g.base_half_width_m);
         let point_q = cg + to_inertial * Vector2::new(-g.base_offset_m, g.base_half_width_m);
-        let to_mated = inertial_to_body(self.theta0_rad);
+        let to_mated = self.to_mated;
         let pos = to_mated * cg;
         let vel = to_mated * relative;
         let elapsed = step as f64 * self.case.options.step_s;
-        let corner = self.fix(0, y);
+        let corner = self.fix_with(0, y, &to_inertial);
         let clearance = (1..self.prev.len())
-            .map(|i| self.fix(i, y).clearance_m)
+            .map(|i| self.fix_with(i, y, &to_inertial).clearance_m)
             .fold(corner.clearance_m, f64::min);
         Sample {
             step,

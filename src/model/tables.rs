@@ -46,6 +46,54 @@ pub fn locate(breakpoints: &[f64], x: f64) -> (usize, f64, Clamp) {
     (i, frac, Clamp::None)
 }
 
+/// Breakpoints with a constant-time [`locate`] when they are evenly spaced (the aerodynamic
+/// alpha grid), and the same results as [`locate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    points: Vec<f64>,
+    /// 1 / spacing, for evenly spaced points.
+    inv_step: Option<f64>,
+}
+
+impl Grid {
+    /// Points must be ascending (validated by the caller).
+    pub fn new(points: Vec<f64>) -> Self {
+        let n = points.len();
+        let inv_step = (n >= 3)
+            .then(|| {
+                let step = (points[n - 1] - points[0]) / (n - 1) as f64;
+                let tol = 1e-12 * points[n - 1].abs().max(points[0].abs()).max(1.0);
+                let even = points
+                    .iter()
+                    .enumerate()
+                    .all(|(i, &p)| (p - (points[0] + i as f64 * step)).abs() <= tol);
+                (even && step > 0.0).then_some(1.0 / step)
+            })
+            .flatten();
+        Self { points, inv_step }
+    }
+
+    /// As [`locate`] on the points.
+    #[inline]
+    pub fn locate(&self, x: f64) -> (usize, f64, Clamp) {
+        let p = &self.points;
+        let n = p.len();
+        if let Some(inv) = self.inv_step {
+            if x > p[0] && x < p[n - 1] {
+                // The index from the spacing, corrected by one where rounding put it off.
+                let mut i = (((x - p[0]) * inv) as usize).min(n - 2);
+                if x < p[i] {
+                    i -= 1;
+                } else if x >= p[i + 1] {
+                    i += 1;
+                }
+                return (i, (x - p[i]) / (p[i + 1] - p[i]), Clamp::None);
+            }
+        }
+        locate(p, x)
+    }
+}
+
 /// Interpolate `values` at a location from [`locate`].
 #[inline]
 pub fn interpolate(values: &[f64], index: usize, frac: f64) -> f64 {
