@@ -2,7 +2,8 @@
 //!
 //! - `analysis/trajectory/*`: one plain `Case::run` (the unit every sweep and dispersion run
 //!   costs), single-threaded: trajectories per second per core.
-//! - `analysis/dispersion_10000/threads=N`: a whole 10,000-run campaign with the built-in spec
+//! - `analysis/dispersion_10000/threads=N`: a whole 10,000-run campaign (100 runs when
+//!   `cargo test` runs it once as a check) with the built-in spec
 //!   (draws from 10 seeded streams, the vehicle rebuilt and validated, the applied values read
 //!   back, the run, the tally) on 1 thread and on every core: the scaling.
 //! - `analysis/min_delta_v/*`: one checked bisection (scan + bisection, about 37 runs).
@@ -32,7 +33,9 @@ fn analysis(c: &mut Criterion) {
         });
     }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let runs = 10_000u64;
+    // `cargo test` runs each benchmark once, unoptimised, to check it works: a short campaign.
+    let measuring = std::env::args().any(|a| a == "--bench");
+    let runs: u64 = if measuring { 10_000 } else { 100 };
     let campaign = Campaign::new(
         &builtin_case("run0464_sled").expect("built-in case"),
         Spec::builtin(),
@@ -49,7 +52,7 @@ fn analysis(c: &mut Criterion) {
     }
     for t in threads {
         let p = pool(t);
-        g.bench_function(format!("dispersion_10000/threads={t}"), |b| {
+        g.bench_function(format!("dispersion_{runs}/threads={t}"), |b| {
             b.iter(|| {
                 let recs = p.install(|| campaign.run_range(0..runs, &|| {}).expect("runs"));
                 black_box(campaign.tally(&recs, None))
