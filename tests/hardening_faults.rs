@@ -55,11 +55,14 @@ fn status_qos() -> ros2_client::QosProfile {
     reliable(1000, Durability::TransientLocal)
 }
 
-/// What a new subscriber (reliable, transient local, keep last 1, as `ros2 topic echo` of a
-/// latched topic) holds once the writer's history has arrived: the current phase. RustDDS
-/// trims a writer's history to its depth only every few seconds, so a deeper reader may also
-/// receive older statuses first; the last one is current either way.
-async fn late_join(peer: &mut Peer) -> ClearanceStatus {
+/// What a new subscriber in a new participant (reliable, transient local, keep last 1, as a
+/// late `ros2 topic echo` of a latched topic) holds once the writer's history has arrived: the
+/// current phase. (RustDDS trims a writer's history to its depth only every few seconds, so a
+/// deeper reader may also receive older statuses first; and a new reader in a participant that
+/// already had one on the topic also gets what that participant's cache holds, including
+/// samples of a writer that has died: hence a participant of its own.)
+async fn late_join(domain: u16, name: &str) -> ClearanceStatus {
+    let mut peer = Peer::new(domain, name);
     let sub: Subscription<ClearanceStatus> =
         peer.subscription("/clearance_status", reliable(1, Durability::TransientLocal));
     let mut last = collect_until(&sub, T, |s| !s.is_empty()).await[0].clone();
@@ -203,7 +206,7 @@ async fn a_restarted_node_tells_late_joiners_where_things_stand() {
         s.iter().any(|m| m.command_id == 1 && is_final(m))
     })
     .await;
-    let l = late_join(&mut peer).await;
+    let l = late_join(domain, "late_1").await;
     assert_eq!(
         (l.phase, l.command_id),
         (ClearanceStatus::CLEARED, 1),
@@ -217,7 +220,7 @@ async fn a_restarted_node_tells_late_joiners_where_things_stand() {
             .any(|m| m.command_id == 2 && m.phase == ClearanceStatus::SEPARATING && m.elapsed > 0.5)
     })
     .await;
-    let l = late_join(&mut peer).await;
+    let l = late_join(domain, "late_2").await;
     assert_eq!(
         (l.phase, l.command_id),
         (ClearanceStatus::SEPARATING, 2),
@@ -244,7 +247,7 @@ async fn a_restarted_node_tells_late_joiners_where_things_stand() {
         !st.iter().any(|m| m.command_id == 2 && is_final(m)),
         "the interrupted run has no final phase"
     );
-    let l = late_join(&mut peer).await;
+    let l = late_join(domain, "late_3").await;
     assert_eq!(l.phase, ClearanceStatus::IDLE, "{l:?}");
     // The new node serves the sequence on.
     tokio::time::sleep(Duration::from_millis(300)).await;
@@ -369,7 +372,6 @@ async fn record_and_stop(
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "needs `nosecap node --record DIR` (issue 4); run with --ignored once it exists"]
 async fn sigterm_while_recording_leaves_a_complete_bag() {
     if !dds_allowed("sigterm_while_recording_leaves_a_complete_bag") {
         return;
@@ -396,7 +398,6 @@ async fn sigterm_while_recording_leaves_a_complete_bag() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "needs `nosecap node --record DIR` (issue 4); run with --ignored once it exists"]
 async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
     if !dds_allowed("sigkill_while_recording_leaves_a_bag_recover_restores") {
         return;
@@ -422,7 +423,6 @@ async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "needs `nosecap node --record DIR` (issue 4); run with --ignored once it exists"]
 async fn a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing() {
     if !dds_allowed("a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing") {
         return;

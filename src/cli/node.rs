@@ -15,6 +15,10 @@ Parameters: time_scale step duration integrator vehicle frame_id child_frame_id 
             use_sim_time (see config/nosecap.params.yaml)
 Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|SUBNET|OFF, ROS_STATIC_PEERS")]
 pub struct Args {
+    /// Record the node's inputs and outputs into this new rosbag2 bag directory (MCAP); SIGINT or
+    /// SIGTERM closes it; after a SIGKILL, `nosecap bag recover` restores it to its last chunk.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<std::path::PathBuf>,
     /// The ROS 2 command line: `--ros-args ...` blocks.
     #[arg(
         trailing_var_arg = true,
@@ -79,7 +83,17 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         ))
         .into());
     }
-    let setup = NodeSetup::from_ros_args(&parsed.ros).map_err(|e| InputError(e.to_string()))?;
+    let mut setup = NodeSetup::from_ros_args(&parsed.ros).map_err(|e| InputError(e.to_string()))?;
+    if let Some(dir) = &args.record {
+        if dir.exists() {
+            return Err(InputError(format!(
+                "--record {}: already exists (a recording makes a new bag directory)",
+                dir.display()
+            ))
+            .into());
+        }
+        setup.record = Some(dir.clone());
+    }
     let env = DdsEnv::from_env().map_err(|e| InputError(e.to_string()))?;
     external_lib_logs(parsed.ros.external_lib_logs, &[]);
     if let Some(enclave) = &parsed.ros.enclave {

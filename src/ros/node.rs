@@ -9,6 +9,8 @@ use super::names::{node_fqn, remap_node_name, remap_node_namespace, resolve_topi
 use super::params::{NodeParams, ParamError, Typing};
 use super::qos;
 use super::time::{wait_until, Pacer, PacingStats, RosClock, SimSchedule};
+use crate::bag::qos as bag_qos;
+use crate::bag::Recorder;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
 use crate::msgs::nosecap_msgs::{
@@ -62,6 +64,8 @@ pub struct NodeSetup {
     pub level: Severity,
     pub console: Console,
     pub rosout: bool,
+    /// Record the node's inputs and outputs into this new rosbag2 bag directory.
+    pub record: Option<std::path::PathBuf>,
 }
 
 /// The node could not start.
@@ -85,6 +89,8 @@ pub enum NodeError {
     },
     #[error("DDS: {0}")]
     Dds(String),
+    #[error("--record: {0}")]
+    Record(String),
 }
 
 impl NodeSetup {
@@ -115,6 +121,7 @@ impl NodeSetup {
                 Console::Off
             },
             rosout: ros.rosout_logs,
+            record: None,
         })
     }
 
@@ -149,6 +156,7 @@ fn unreachable_setup() -> NodeSetup {
         level: Severity::Info,
         console: Console::Stdout,
         rosout: true,
+        record: None,
     }
 }
 
@@ -193,18 +201,94 @@ pub fn subscription<T: RosMessage>(
     node.create_subscription(&topic, Some(qos)).map_err(dds_err)
 }
 
-/// The node's publishers.
+/// A publisher with its topic name and QoS (what a recording stores).
+struct Topic<T: Serialize> {
+    publisher: Publisher<T>,
+    name: String,
+    qos: QosProfile,
+}
+
+/// The node's publishers, and the recording of everything it sends and receives.
 struct Outputs {
-    cap_pose: Publisher<PoseStamped>,
-    cap_state: Publisher<CapState>,
-    status: Publisher<ClearanceStatus>,
-    contact: Publisher<ContactEvent>,
-    tf: Publisher<TFMessage>,
-    tf_static: Publisher<TFMessage>,
-    markers: Publisher<MarkerArray>,
+    cap_pose: Topic<PoseStamped>,
+    cap_state: Topic<CapState>,
+    status: Topic<ClearanceStatus>,
+    contact: Topic<ContactEvent>,
+    tf: Topic<TFMessage>,
+    tf_static: Topic<TFMessage>,
+    markers: Topic<MarkerArray>,
+    tape: Option<Tape>,
+}
+
+/// `nosecap node --record DIR`: inputs as received and outputs as published, stamped with the
+/// node's ROS time. A write error (disk full) is logged once; the node keeps publishing and the
+/// chunks already written stay readable (`nosecap bag recover`).
+struct Tape {
+    recorder: Mutex<Option<Recorder>>,
+    clock: Arc<RosClock>,
+}
+
+impl Tape {
+    fn note<M: RosMessage>(&self, topic: &str, qos: &QosProfile, msg: &M, log: &Logger) {
+        let mut guard = self.recorder.lock().unwrap_or_else(|e| e.into_inner());
+        let Some(rec) = guard.as_mut() else { return };
+        if rec.failure().is_some() {
+            return;
+        }
+        let t = self.clock.now_ns().max(0) as u64;
+        if let Err(e) = rec.record(topic, &bag_qos::from_dds(qos), t, msg) {
+            log.error(format!(
+                "recording to {} stopped: {e}; the node keeps publishing \
+                 (`nosecap bag recover` restores what was written)",
+                rec.dir().display()
+            ));
+        }
+    }
+
+    fn flush(&self, log: &Logger) {
+        let mut guard = self.recorder.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(rec) = guard.as_mut() {
+            if rec.failure().is_none() {
+                if let Err(e) = rec.flush() {
+                    log.error(format!("recording to {}: {e}", rec.dir().display()));
+                }
+            }
+        }
+    }
+
+    fn close(&self, log: &Logger) {
+        let rec = self
+            .recorder
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take();
+        if let Some(rec) = rec {
+            let dir = rec.dir().display().to_string();
+            match rec.close() {
+                Ok(_) => log.info(format!("recording closed: {dir}")),
+                Err(e) => log.error(format!("recording to {dir} could not be closed: {e}")),
+            }
+        }
+    }
 }
 
 impl Outputs {
+    fn publish<T: RosMessage + Serialize>(&self, t: &Topic<T>, m: T, log: &Logger) {
+        if let Some(tape) = &self.tape {
+            tape.note(&t.name, &t.qos, &m, log);
+        }
+        if let Err(e) = t.publisher.publish(m) {
+            log.warn(format!("publish failed: {e}"));
+        }
+    }
+
+    /// Record a received message (inputs).
+    fn received<M: RosMessage>(&self, topic: &str, qos: &QosProfile, m: &M, log: &Logger) {
+        if let Some(tape) = &self.tape {
+            tape.note(topic, qos, m, log);
+        }
+    }
+
     fn emit(&self, e: StepEmit, log: &Logger) {
         let m = e.messages;
         if let Some(c) = m.contact_event {
@@ -212,22 +296,16 @@ impl Outputs {
                 "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
                 e.command_id, c.point_name, c.elapsed, c.distance_up_pack, c.relative_speed
             ));
-            publish(&self.contact, c, log);
+            self.publish(&self.contact, c, log);
         }
         if !e.publish {
             return;
         }
-        publish(&self.cap_pose, m.cap_pose, log);
-        publish(&self.cap_state, m.cap_state, log);
-        publish(&self.tf, m.tf, log);
-        publish(&self.markers, m.markers, log);
-        publish(&self.status, m.clearance_status, log);
-    }
-}
-
-fn publish<T: Serialize>(p: &Publisher<T>, m: T, log: &Logger) {
-    if let Err(e) = p.publish(m) {
-        log.warn(format!("publish failed: {e}"));
+        self.publish(&self.cap_pose, m.cap_pose, log);
+        self.publish(&self.cap_state, m.cap_state, log);
+        self.publish(&self.tf, m.tf, log);
+        self.publish(&self.markers, m.markers, log);
+        self.publish(&self.status, m.clearance_status, log);
     }
 }
 
@@ -324,18 +402,39 @@ pub async fn run(
     });
 
     let t = |rel: &str| setup.topic(rel);
+    fn topic<T: RosMessage + Serialize>(
+        node: &mut Node,
+        name: String,
+        qos: QosProfile,
+    ) -> Result<Topic<T>, NodeError> {
+        Ok(Topic {
+            publisher: publisher(node, &name, qos.clone())?,
+            name,
+            qos,
+        })
+    }
+    let tape = match &setup.record {
+        Some(dir) => Some(Tape {
+            recorder: Mutex::new(Some(
+                Recorder::open(dir).map_err(|e| NodeError::Record(e.to_string()))?,
+            )),
+            clock: clock.clone(),
+        }),
+        None => None,
+    };
     let out = Outputs {
-        cap_pose: publisher(&mut node, &t(topics::CAP_POSE)?, qos::stream())?,
-        cap_state: publisher(&mut node, &t(topics::CAP_STATE)?, qos::stream())?,
-        status: publisher(
+        cap_pose: topic(&mut node, t(topics::CAP_POSE)?, qos::stream())?,
+        cap_state: topic(&mut node, t(topics::CAP_STATE)?, qos::stream())?,
+        status: topic(
             &mut node,
-            &t(topics::CLEARANCE_STATUS)?,
+            t(topics::CLEARANCE_STATUS)?,
             qos::clearance_status(),
         )?,
-        contact: publisher(&mut node, &t(topics::CONTACT_EVENT)?, qos::contact_event())?,
-        tf: publisher(&mut node, &t(topics::TF)?, qos::tf())?,
-        tf_static: publisher(&mut node, &t(topics::TF_STATIC)?, qos::tf_static())?,
-        markers: publisher(&mut node, &t(topics::MARKERS)?, qos::stream())?,
+        contact: topic(&mut node, t(topics::CONTACT_EVENT)?, qos::contact_event())?,
+        tf: topic(&mut node, t(topics::TF)?, qos::tf())?,
+        tf_static: topic(&mut node, t(topics::TF_STATIC)?, qos::tf_static())?,
+        markers: topic(&mut node, t(topics::MARKERS)?, qos::stream())?,
+        tape,
     };
     let booster_topic = t(topics::BOOSTER_STATE)?;
     let command_topic = t(topics::SEPARATION_COMMAND)?;
@@ -354,8 +453,8 @@ pub async fn run(
     let now = |c: &RosClock| Time::from_nanos(c.now_ns());
     {
         let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-        publish(&out.tf_static, static_transforms(&p, now(&clock)), &log);
-        publish(
+        out.publish(&out.tf_static, static_transforms(&p, now(&clock)), &log);
+        out.publish(
             &out.status,
             outputs::status(ClearanceStatus::IDLE, 0, "", now(&clock), &p.frame_id),
             &log,
@@ -438,11 +537,15 @@ pub async fn run(
             _ = &mut shutdown => break,
             cmd = command_stream.next() => match cmd {
                 Some(Ok((c, _))) => {
+                    out.received(&command_topic, &qos::separation_command(), &c, &log);
                     // Latch the latest booster state: take any that arrived before this command
                     // but are not yet handled.
                     loop {
                         match booster_sub.take() {
-                            Ok(Some((b, _))) => engine.booster_state(b),
+                            Ok(Some((b, _))) => {
+                                out.received(&booster_topic, &qos::booster_state(), &b, &log);
+                                engine.booster_state(b)
+                            }
                             Ok(None) => break,
                             Err(e) => {
                                 booster_errors.note(&log, &booster_topic, e);
@@ -459,7 +562,7 @@ pub async fn run(
                         )),
                         CommandOutcome::Rejected(s) => {
                             log.warn(format!("REJECTED separation_command id {}: {}", s.command_id, s.detail));
-                            publish(&out.status, s, &log);
+                            out.publish(&out.status, s, &log);
                         }
                         CommandOutcome::Accepted(first) => {
                             let (_, step_s) = engine.next_step().unwrap_or((1, p.step_s));
@@ -496,12 +599,16 @@ pub async fn run(
                 }
             },
             b = booster_stream.next() => match b {
-                Some(Ok((b, _))) => engine.booster_state(b),
+                Some(Ok((b, _))) => {
+                    out.received(&booster_topic, &qos::booster_state(), &b, &log);
+                    engine.booster_state(b)
+                }
                 Some(Err(e)) => booster_errors.note(&log, &booster_topic, e),
                 None => break,
             },
             m = clock_msg => match m {
                 Ok((m, _)) => {
+                    out.received(&clock_topic, &qos::clock(), &m, &log);
                     let ns = m.clock.to_nanos();
                     if last_clock_ns.is_some_and(|last| ns < last) {
                         log.warn(format!(
@@ -530,10 +637,18 @@ pub async fn run(
                 let stamp = now(&clock);
                 step_once(&mut engine, stamp, &out, &log, &mut pace);
             },
-            _ = housekeeping.tick() => sync_sim_time(&mut node, &mut clock_sub, &log)?,
+            _ = housekeeping.tick() => {
+                if let Some(tape) = &out.tape {
+                    tape.flush(&log);
+                }
+                sync_sim_time(&mut node, &mut clock_sub, &log)?
+            }
         }
     }
     log.info(format!("{} shutting down", setup.fqn()));
+    if let Some(tape) = &out.tape {
+        tape.close(&log);
+    }
     // Dropping the node stops its spinner and tells the graph the node is gone.
     drop(node);
     let _ = tokio::time::timeout(std::time::Duration::from_secs(1), spin).await;
@@ -552,7 +667,7 @@ fn step_once(
         None => *pace = None,
         Some(Err(s)) => {
             log.error(format!("separation {}: {}", s.command_id, s.detail));
-            publish(&out.status, s, log);
+            out.publish(&out.status, s, log);
             *pace = None;
         }
         Some(Ok(e)) => {
