@@ -240,23 +240,13 @@ impl Replayer<'_> {
             if t_ns.is_some_and(|t| due > t) {
                 break;
             }
-            // The stepper's summary holds the crossing once found; keep it before the step
-            // that may end the run (the engine drops the stepper on its last step).
-            let before = self
-                .engine
-                .separation()
-                .filter(|s| k >= s.total_steps())
-                .cloned();
             match self.engine.step(to_time(due)) {
                 Some(Ok(emit)) => {
                     self.emit(&emit, due)?;
                     if let Some(s) = self.engine.separation() {
                         self.crossing = s.summary().crossing.map(|c| c.distance_up_pack_m);
                     } else if emit.finished {
-                        // Recompute the last step on the copy to read the final summary.
-                        let summary = before
-                            .and_then(|mut sep| sep.step().ok().flatten().map(|_| sep.summary()));
-                        self.finish_run(&emit, summary);
+                        self.finish_run(&emit, emit.summary.clone());
                     }
                 }
                 Some(Err(status)) => {

@@ -34,6 +34,8 @@ pub struct StepEmit {
     pub publish: bool,
     /// The messages of this sample.
     pub messages: StepMessages,
+    /// The run's summary, on its last step.
+    pub summary: Option<crate::model::RunSummary>,
 }
 
 /// What became of a command.
@@ -294,6 +296,7 @@ impl Engine {
             finished: false,
             publish: true,
             messages,
+            summary: None,
         }))
     }
 
@@ -340,6 +343,7 @@ impl Engine {
             finished: out.finished,
             publish,
             messages,
+            summary: out.finished.then(|| run.sep.summary()),
         };
         if publish {
             self.last_status = emit.messages.clearance_status.clone();
