@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The hardening campaign (docs/hardening.md), longer than `cargo test` runs it:
-#   fuzz       tests/fuzz_inputs.rs with NOSECAP_FUZZ_CASES cases per property (default 10000)
+#   fuzz       tests/fuzz_inputs.rs with NOSECAP_FUZZ_CASES cases per property (default 50000)
 #   soak       tests/soak_node.rs for NOSECAP_SOAK_S seconds (default 90)
-#   faults     tests/hardening_faults.rs, with the recording tests when `nosecap node --record`
-#              exists
+#   faults     tests/hardening_faults.rs (endpoints that come and go, restarts, recording under
+#              SIGTERM, SIGKILL and a full disk)
 #   physics    tests/hardening_physics.rs (every input field at extreme values, over DDS)
 #   garbage    tests/peers/garbage_dds.py --count NOSECAP_GARBAGE_COUNT (default 2000)
 #   security   tests/hardening_security.rs, built with `--features security` (needs OpenSSL:
@@ -25,7 +25,7 @@ else
   profile=(--config 'profile.dev.package."*".opt-level=2')
   bin_dir=target/debug
 fi
-export NOSECAP_FUZZ_CASES="${NOSECAP_FUZZ_CASES:-10000}"
+export NOSECAP_FUZZ_CASES="${NOSECAP_FUZZ_CASES:-50000}"
 export NOSECAP_SOAK_S="${NOSECAP_SOAK_S:-90}"
 garbage_count="${NOSECAP_GARBAGE_COUNT:-2000}"
 log_dir=target/ci/hardening
@@ -77,12 +77,7 @@ soak=$(test_bin --test soak_node)
 stage soak $((NOSECAP_SOAK_S + 300)) "${netns[@]}" "$soak" --nocapture
 
 faults=$(test_bin --test hardening_faults)
-if "$NOSECAP_BIN" node --help | grep -q -- '--record'; then
-  stage faults 900 "${netns[@]}" "$faults" --nocapture --include-ignored
-else
-  echo "hardening: \`nosecap node --record\` does not exist yet: the recording fault tests are skipped"
-  stage faults 900 "${netns[@]}" "$faults" --nocapture
-fi
+stage faults 900 "${netns[@]}" "$faults" --nocapture
 
 physics=$(test_bin --test hardening_physics)
 stage physics 900 "${netns[@]}" "$physics" --nocapture

@@ -319,8 +319,30 @@ fn rosbags_counts(v: &serde_json::Value) -> std::collections::BTreeMap<String, u
     m
 }
 
-/// Run a recording node, send `runs` short separations (answered), then stop it with
-/// `signal`; returns (bag dir, statuses received live).
+/// The `/clearance_status` messages of a bag, in order, as (command id, phase, elapsed bits),
+/// read by the project's reader; and the bag's message count per topic.
+fn bag_statuses(bag: &Path) -> (Vec<(u32, u8, u64)>, std::collections::BTreeMap<String, u64>) {
+    let mut r = nosecap::bag::BagReader::open(bag).unwrap();
+    let names: Vec<String> = r.topics().iter().map(|t| t.name.clone()).collect();
+    let mut counts = std::collections::BTreeMap::new();
+    let mut st = Vec::new();
+    for m in r.messages() {
+        let m = m.unwrap();
+        *counts.entry(names[m.topic].clone()).or_default() += 1;
+        if names[m.topic] == "/clearance_status" {
+            let s: ClearanceStatus = nosecap::msgs::decode(&m.data).unwrap();
+            st.push((s.command_id, s.phase, s.elapsed.to_bits()));
+        }
+    }
+    (st, counts)
+}
+
+fn key(s: &ClearanceStatus) -> (u32, u8, u64) {
+    (s.command_id, s.phase, s.elapsed.to_bits())
+}
+
+/// Run a recording node, send `runs` short separations (each answered), then stop it with
+/// `signal`; returns (bag dir, every status received live, in order, the node's log).
 async fn record_and_stop(
     domain: u16,
     dir: &Path,
@@ -348,15 +370,18 @@ async fn record_and_stop(
     let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
     peer.wait_matched(&commands, "separation_command").await;
     peer.wait_matched(&booster, "booster_state").await;
+    peer.wait_publisher(&status, "clearance_status").await;
+    let mut got = collect_until(&status, T, |s| !s.is_empty()).await;
     let booster_task = keep_booster_coming(booster);
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let mut got = Vec::new();
     for id in 1..=runs {
         commands.publish(command(id, 23.1648, id % 2 == 0)).unwrap();
-        got = collect_until(&status, T, |s| {
-            s.iter().any(|m| m.command_id == id && is_final(m))
-        })
-        .await;
+        got.extend(
+            collect_until(&status, T, |s| {
+                s.iter().any(|m| m.command_id == id && is_final(m))
+            })
+            .await,
+        );
     }
     booster_task.abort();
     tokio::time::sleep(Duration::from_millis(200)).await;
@@ -378,23 +403,35 @@ async fn sigterm_while_recording_leaves_a_complete_bag() {
     }
     assert!(node_records(), "`nosecap node --help` lists no --record");
     let tmp = tempfile::tempdir().unwrap();
-    let (bag, statuses, log) = record_and_stop(193, tmp.path(), 6, "-TERM").await;
+    let runs = 6u32;
+    let (bag, live, log) = record_and_stop(193, tmp.path(), runs, "-TERM").await;
     let v = rosbags_read(&bag).unwrap_or_else(|e| panic!("rosbags refuses the bag: {e}\n{log}"));
     let counts = rosbags_counts(&v);
-    // Every status the live subscriber got is in the bag (the bag may hold more: it is written
-    // before DDS delivery).
-    assert!(
-        counts.get("/clearance_status").copied().unwrap_or(0) >= statuses.len() as u64,
+    let (recorded, ours) = bag_statuses(&bag);
+    assert_eq!(counts, ours, "rosbags and nosecap count the same messages");
+    // Nothing lost: the bag holds every status the live subscriber received, in the same
+    // order: IDLE, then per run the 42 statuses of steps 0..=41 (the last CLEARED/CONTACT).
+    let live: Vec<_> = live.iter().map(key).collect();
+    assert_eq!(
+        recorded, live,
+        "the recorded statuses are the ones published"
+    );
+    assert_eq!(recorded.len() as u32, 1 + 42 * runs);
+    assert_eq!(
+        counts.get("/separation_command"),
+        Some(&u64::from(runs)),
         "{counts:?}"
     );
-    assert!(
-        counts.get("/separation_command").copied().unwrap_or(0) >= 6,
+    assert_eq!(
+        counts.get("/cap_pose"),
+        Some(&u64::from(42 * runs)),
         "{counts:?}"
     );
     assert!(
         counts.get("/booster_state").copied().unwrap_or(0) > 0,
         "{counts:?}"
     );
+    println!("SIGTERM while recording: {counts:?}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -404,7 +441,7 @@ async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
     }
     assert!(node_records(), "`nosecap node --help` lists no --record");
     let tmp = tempfile::tempdir().unwrap();
-    let (bag, _, log) = record_and_stop(194, tmp.path(), 20, "-KILL").await;
+    let (bag, live, log) = record_and_stop(194, tmp.path(), 40, "-KILL").await;
     let out = tmp.path().join("recovered");
     let o = Command::new(env!("CARGO_BIN_EXE_nosecap"))
         .args(["bag", "recover"])
@@ -412,6 +449,7 @@ async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
         .arg(&out)
         .output()
         .unwrap();
+    let report = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(
         o.status.success(),
         "{}\n{log}",
@@ -419,7 +457,21 @@ async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
     );
     let v = rosbags_read(&out).unwrap_or_else(|e| panic!("rosbags refuses the recovered bag: {e}"));
     let counts = rosbags_counts(&v);
-    assert!(counts.values().sum::<u64>() > 0, "{counts:?}");
+    let (recorded, ours) = bag_statuses(&out);
+    assert_eq!(counts, ours, "rosbags and nosecap count the same messages");
+    // What survived is the beginning of what was published, without a gap.
+    let live: Vec<_> = live.iter().map(key).collect();
+    assert!(!recorded.is_empty(), "nothing recovered: {report}");
+    assert_eq!(
+        recorded[..],
+        live[..recorded.len()],
+        "the recovered statuses are a prefix"
+    );
+    println!(
+        "SIGKILL while recording: {} of {} statuses recovered ({report}); {counts:?}",
+        recorded.len(),
+        live.len()
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -455,16 +507,33 @@ async fn a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing()
     peer.wait_matched(&commands, "separation_command").await;
     let booster_task = keep_booster_coming(booster);
     tokio::time::sleep(Duration::from_millis(300)).await;
-    // Far more than 256 KiB of outputs: each run publishes ~42 of every stream.
+    // Far more than 256 KiB of outputs (each run publishes 42 of every stream); every command
+    // is answered, before and after the disk fills.
+    let mut full_at = None;
     for id in 1..=60u32 {
         commands.publish(command(id, 23.1648, true)).unwrap();
-        collect_until(&status, T, |s| {
+        let st = collect_until(&status, T, |s| {
             s.iter().any(|m| m.command_id == id && is_final(m))
         })
         .await;
+        let last = st.iter().rev().find(|m| m.command_id == id).unwrap();
+        assert_eq!(last.phase, ClearanceStatus::CLEARED, "{last:?}");
+        if full_at.is_none() && log_text(&log).contains("No space left on device") {
+            full_at = Some(id);
+        }
     }
     let text = log_text(&log);
-    assert!(text.contains("No space left on device"), "{text}");
+    let full_at = full_at.unwrap_or_else(|| panic!("the disk never filled: {text}"));
+    assert!(full_at < 50, "the disk filled only at command {full_at}");
+    assert_eq!(
+        text.matches("No space left on device").count(),
+        1,
+        "the full disk is logged once: {text}"
+    );
     booster_task.abort();
     assert_eq!(terminate(&mut node), Some(0), "{text}");
+    println!(
+        "disk full (256 KiB tmpfs) at command {full_at}; commands {}..=60 answered after it",
+        full_at + 1
+    );
 }
