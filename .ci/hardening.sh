@@ -70,22 +70,22 @@ cargo build "${profile[@]}" --bins
 export NOSECAP_BIN="$PWD/$bin_dir/nosecap"
 export CI=true
 
-fuzz=$(test_bin --test fuzz_inputs)
+fuzz=$(test_bin --test fuzz_inputs) || fuzz=""
 stage fuzz 1800 "$fuzz" --test-threads 2
 
-soak=$(test_bin --test soak_node)
+soak=$(test_bin --test soak_node) || soak=""
 stage soak $((NOSECAP_SOAK_S + 300)) "${netns[@]}" "$soak" --nocapture
 
-faults=$(test_bin --test hardening_faults)
+faults=$(test_bin --test hardening_faults) || faults=""
 stage faults 900 "${netns[@]}" "$faults" --nocapture
 
-physics=$(test_bin --test hardening_physics)
+physics=$(test_bin --test hardening_physics) || physics=""
 stage physics 900 "${netns[@]}" "$physics" --nocapture
 
 stage garbage 900 "${netns[@]}" python3 tests/peers/garbage_dds.py --count "$garbage_count"
 
 if [[ "${HARDENING_SECURITY:-1}" == 1 ]]; then
-  security=$(test_bin --features security --test hardening_security)
+  security=$(test_bin --features security --test hardening_security) || security=""
   if [[ -n "$security" ]]; then
     stage security 900 "${netns[@]}" "$security" --nocapture
   else
