@@ -6,6 +6,8 @@
 //!   `cargo test` runs it once as a check) with the built-in spec
 //!   (draws from 10 seeded streams, the vehicle rebuilt and validated, the applied values read
 //!   back, the run, the tally) on 1 thread and on every core: the scaling.
+//! - `analysis/dispersion_draw_and_build`: what a campaign adds to each trajectory (the draws,
+//!   the vehicle rebuilt and validated, the applied values read back).
 //! - `analysis/min_delta_v/*`: one checked bisection (scan + bisection, about 37 runs).
 //!
 //! Run: `cargo bench --bench analysis`; the numbers quoted in the README came from it.
@@ -59,7 +61,18 @@ fn analysis(c: &mut Criterion) {
             })
         });
     }
+    // The per-run cost a campaign adds to the trajectory: the draws (10 streams), the vehicle
+    // rebuilt and validated, the applied values read back and checked.
     g.throughput(Throughput::Elements(1));
+    g.sample_size(50);
+    g.measurement_time(Duration::from_secs(4));
+    let mut run = 0u64;
+    g.bench_function("dispersion_draw_and_build", |b| {
+        b.iter(|| {
+            run = (run + 1) % runs;
+            black_box(campaign.case_for(run).expect("builds"))
+        })
+    });
     g.sample_size(20);
     for name in ["run0464_proximity", "run0464_sled"] {
         let case = builtin_case(name).expect("built-in case");
