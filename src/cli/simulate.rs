@@ -35,6 +35,9 @@ pub struct Args {
 
 /// Run `nosecap simulate`.
 pub fn run(args: Args) -> anyhow::Result<u8> {
+    if let Some(path) = &args.plot {
+        crate::analysis::plot::format_of(path).map_err(|e| InputError(e.to_string()))?;
+    }
     let mut case = args.case.load()?;
     if let Some(dv) = args.delta_v {
         case.conditions.delta_v_mps = dv;
