@@ -321,7 +321,9 @@ fn rosbags_counts(v: &serde_json::Value) -> std::collections::BTreeMap<String, u
 
 /// The `/clearance_status` messages of a bag, in order, as (command id, phase, elapsed bits),
 /// read by the project's reader; and the bag's message count per topic.
-fn bag_statuses(bag: &Path) -> (Vec<(u32, u8, u64)>, std::collections::BTreeMap<String, u64>) {
+type StatusKey = (u32, u8, u64);
+
+fn bag_statuses(bag: &Path) -> (Vec<StatusKey>, std::collections::BTreeMap<String, u64>) {
     let mut r = nosecap::bag::BagReader::open(bag).unwrap();
     let names: Vec<String> = r.topics().iter().map(|t| t.name.clone()).collect();
     let mut counts = std::collections::BTreeMap::new();
@@ -337,7 +339,7 @@ fn bag_statuses(bag: &Path) -> (Vec<(u32, u8, u64)>, std::collections::BTreeMap<
     (st, counts)
 }
 
-fn key(s: &ClearanceStatus) -> (u32, u8, u64) {
+fn key(s: &ClearanceStatus) -> StatusKey {
     (s.command_id, s.phase, s.elapsed.to_bits())
 }
 

@@ -296,7 +296,10 @@ async fn every_input_field_at_extreme_values_gets_a_defined_outcome() {
         table.push(format!("| `{name}` | {v:e} | {outcome} |"));
     }
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let s = seen.lock().unwrap();
+    let (messages, bad) = {
+        let s = seen.lock().unwrap();
+        (s.messages, s.bad.clone())
+    };
     println!("| field | value | outcome |\n|---|---|---|");
     for r in &table {
         println!("{r}");
@@ -304,14 +307,13 @@ async fn every_input_field_at_extreme_values_gets_a_defined_outcome() {
     println!(
         "{} rows, {} output messages checked field by field",
         table.len(),
-        s.messages
+        messages
     );
     assert!(
-        s.bad.is_empty(),
+        bad.is_empty(),
         "non-finite numbers published: {:?}",
-        &s.bad[..s.bad.len().min(20)]
+        &bad[..bad.len().min(20)]
     );
-    assert!(s.messages > 1000, "{} output messages", s.messages);
-    drop(s);
+    assert!(messages > 1000, "{messages} output messages");
     node.stop().await;
 }

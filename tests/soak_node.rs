@@ -116,6 +116,8 @@ async fn booster_state_at_10_khz_and_command_bursts() {
         })
     };
 
+    // Let the booster state reach the node before the first command.
+    tokio::time::sleep(Duration::from_millis(300)).await;
     // Commands in bursts of 1..=6 every 0.4 s (a run takes 0.16 s in real time), with now and
     // then a repeat of an id already sent.
     let t0 = Instant::now();
@@ -134,7 +136,7 @@ async fn booster_state_at_10_khz_and_command_bursts() {
             sent_ids.push(next_id);
             next_id += 1;
         }
-        if burst % 5 == 0 {
+        if burst.is_multiple_of(5) {
             commands
                 .publish(command(sent_ids[sent_ids.len() / 2], 23.1648, true))
                 .unwrap();
