@@ -12,19 +12,18 @@
 #
 # Builds run as invoked (cargo may fetch); every test runs inside a fresh private network
 # namespace with only loopback up (multicast routed to it), so no DDS traffic leaves the
-# machine. Uses the profile of .ci/test (dependencies at opt-level 2; CI_RELEASE=1 for
+# machine. Uses the profile of .ci/test (CI_PROFILE: debug by default, so its builds are reused; CI_RELEASE=1 for
 # --release) so its builds are reused. Exits non-zero if any stage fails; prints a summary.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 export CARGO_TERM_COLOR=never
-if [[ "${CI_RELEASE:-0}" == 1 ]]; then
-  profile=(--release)
-  bin_dir=target/release
-else
-  profile=(--config 'profile.dev.package."*".opt-level=2')
-  bin_dir=target/debug
-fi
+case "${CI_PROFILE:-debug}" in
+  release) profile=(--release) bin_dir=target/release ;;
+  opt-deps) profile=(--config 'profile.dev.package."*".opt-level=2') bin_dir=target/debug ;;
+  *) profile=() bin_dir=target/debug ;;
+esac
+[[ "${CI_RELEASE:-0}" != 1 ]] || { profile=(--release); bin_dir=target/release; }
 export NOSECAP_FUZZ_CASES="${NOSECAP_FUZZ_CASES:-50000}"
 export NOSECAP_SOAK_S="${NOSECAP_SOAK_S:-90}"
 garbage_count="${NOSECAP_GARBAGE_COUNT:-2000}"
