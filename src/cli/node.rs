@@ -96,12 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
     let env = DdsEnv::from_env().map_err(|e| InputError(e.to_string()))?;
     external_lib_logs(parsed.ros.external_lib_logs, &[]);
-    if let Some(enclave) = &parsed.ros.enclave {
-        eprintln!(
-            "[WARN] enclave '{enclave}' ignored: this build of nosecap has no DDS Security \
-             (ros2-client's `security` feature is off)"
-        );
-    }
+    let security = security_request(parsed.ros.enclave.as_deref(), |k| std::env::var(k).ok())?;
     for note in &env.notes {
         eprintln!("[WARN] {note}");
     }
@@ -112,14 +107,158 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         .context("cannot start the async runtime")?;
     rt.block_on(async {
         let shutdown = shutdown_signal().context("cannot install the SIGINT/SIGTERM handlers")?;
-        let context = env.context().map_err(|e| {
-            anyhow::anyhow!(
-                "cannot create the DDS participant ({}): {e}",
-                env.describe()
-            )
-        })?;
+        let context = match &security {
+            Some(enclave_dir) => secure_context(&env, enclave_dir)?,
+            None => env.context().map_err(|e| {
+                anyhow::anyhow!(
+                    "cannot create the DDS participant ({}): {e}",
+                    env.describe()
+                )
+            })?,
+        };
         ros::run(context, setup, shutdown).await?;
         anyhow::Ok(())
     })?;
     Ok(0)
+}
+
+/// DDS Security as rcl reads it: `ROS_SECURITY_ENABLE=true` turns it on; the enclave is
+/// `ROS_SECURITY_ENCLAVE_OVERRIDE` if set, else `--enclave`, else `/`; its files are in
+/// `$ROS_SECURITY_KEYSTORE/enclaves/<enclave>`; `ROS_SECURITY_STRATEGY=Enforce` refuses to start
+/// without them, anything else (Permissive) warns and runs unsecured. Returns the enclave
+/// directory when the participant must be secured.
+pub(crate) fn security_request(
+    enclave_arg: Option<&str>,
+    get: impl Fn(&str) -> Option<String>,
+) -> anyhow::Result<Option<std::path::PathBuf>> {
+    let enabled = get("ROS_SECURITY_ENABLE").is_some_and(|v| v == "true");
+    let enforce = get("ROS_SECURITY_STRATEGY").is_some_and(|v| v == "Enforce");
+    if !enabled {
+        if let Some(enclave) = enclave_arg {
+            eprintln!(
+                "[WARN] enclave '{enclave}' has no effect: ROS_SECURITY_ENABLE is not 'true'"
+            );
+        }
+        return Ok(None);
+    }
+    let refuse = |why: String| -> anyhow::Result<Option<std::path::PathBuf>> {
+        if enforce {
+            Err(InputError(format!("ROS_SECURITY_STRATEGY=Enforce: {why}")).into())
+        } else {
+            eprintln!(
+                "[WARN] {why}; running without DDS Security (ROS_SECURITY_STRATEGY is not Enforce)"
+            );
+            Ok(None)
+        }
+    };
+    if !cfg!(feature = "security") {
+        return refuse(
+            "ROS_SECURITY_ENABLE=true but this build of nosecap has no DDS Security \
+             (build it with `--features security`)"
+                .into(),
+        );
+    }
+    let enclave = get("ROS_SECURITY_ENCLAVE_OVERRIDE")
+        .or_else(|| enclave_arg.map(str::to_string))
+        .unwrap_or_else(|| "/".into());
+    let Some(keystore) = get("ROS_SECURITY_KEYSTORE") else {
+        return refuse("ROS_SECURITY_ENABLE=true but ROS_SECURITY_KEYSTORE is not set".into());
+    };
+    let dir = std::path::Path::new(&keystore)
+        .join("enclaves")
+        .join(enclave.trim_start_matches('/'));
+    if !dir.is_dir() {
+        return refuse(format!(
+            "enclave '{enclave}': no directory {}",
+            dir.display()
+        ));
+    }
+    Ok(Some(dir))
+}
+
+/// A participant with the node's discovery settings and the enclave's credentials.
+#[cfg(feature = "security")]
+fn secure_context(
+    env: &DdsEnv,
+    enclave_dir: &std::path::Path,
+) -> anyhow::Result<ros2_client::Context> {
+    use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
+    let dp = env
+        .participant_builder()
+        .builtin_security(
+            DomainParticipantSecurityConfigFiles::with_ros_default_names(
+                enclave_dir,
+                String::new(),
+            ),
+        )
+        .build()
+        .map_err(|e| {
+            InputError(format!(
+                "DDS Security with the enclave {}: {e}",
+                enclave_dir.display()
+            ))
+        })?;
+    ros2_client::Context::from_domain_participant(dp)
+        .map_err(|e| anyhow::anyhow!("cannot create the secured DDS context: {e}"))
+}
+
+#[cfg(not(feature = "security"))]
+fn secure_context(
+    _env: &DdsEnv,
+    _enclave_dir: &std::path::Path,
+) -> anyhow::Result<ros2_client::Context> {
+    // security_request() returns no enclave in a build without the feature.
+    Err(InputError("this build of nosecap has no DDS Security".into()).into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::security_request;
+
+    fn env<'a>(pairs: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |k| {
+            pairs
+                .iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
+    }
+
+    #[test]
+    fn security_follows_rcl_rules() {
+        assert_eq!(security_request(Some("/nosecap"), env(&[])).unwrap(), None);
+        let e = security_request(
+            None,
+            env(&[
+                ("ROS_SECURITY_ENABLE", "true"),
+                ("ROS_SECURITY_STRATEGY", "Enforce"),
+            ]),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("Enforce"), "{e}");
+        // Permissive: warns and runs unsecured.
+        assert_eq!(
+            security_request(None, env(&[("ROS_SECURITY_ENABLE", "true")])).unwrap(),
+            None
+        );
+    }
+
+    #[cfg(feature = "security")]
+    #[test]
+    fn the_enclave_directory_is_found_as_rcl_finds_it() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("enclaves/over")).unwrap();
+        let ks = dir.path().to_string_lossy().into_owned();
+        let got = security_request(
+            Some("/nosecap"),
+            env(&[
+                ("ROS_SECURITY_ENABLE", "true"),
+                ("ROS_SECURITY_KEYSTORE", &ks),
+                ("ROS_SECURITY_ENCLAVE_OVERRIDE", "/over"),
+            ]),
+        )
+        .unwrap();
+        assert_eq!(got, Some(dir.path().join("enclaves/over")));
+    }
 }
