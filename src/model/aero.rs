@@ -72,7 +72,10 @@ impl Family {
         }
         Ok(Self {
             ratios,
-            flat: sorted.iter().flat_map(|c| c.values.iter().copied()).collect(),
+            flat: sorted
+                .iter()
+                .flat_map(|c| c.values.iter().copied())
+                .collect(),
             n: alpha_len,
         })
     }

@@ -354,7 +354,11 @@ impl Separation {
         let (mut crossing, mut contact) = (None, None);
         if sample.checking {
             for i in 0..self.prev.len() {
-                let fix = if i == 0 { sample.corner } else { self.fix(i, &y1) };
+                let fix = if i == 0 {
+                    sample.corner
+                } else {
+                    self.fix(i, &y1)
+                };
                 let (c1, k1) = self.check_point(i, &y0, &y1, elapsed, fix);
                 crossing = crossing.or(c1);
                 contact = contact.or(k1);
