@@ -782,8 +782,8 @@ pub fn write_case_file(
             gravity_mps2: Some(c.gravity_mps2),
         },
         pressure: Some(PressureFile {
-            separation_m: case.pressure.x.clone(),
-            pressure_difference_pa: case.pressure.y.clone(),
+            separation_m: case.pressure.x().to_vec(),
+            pressure_difference_pa: case.pressure.y().to_vec(),
         }),
         run: RunFile {
             integrator: case.options.integrator,

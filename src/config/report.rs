@@ -54,8 +54,8 @@ impl LegacyReport {
             out.push('\n');
         };
         let _ = writeln!(out, " NOSE CAP SEPARATION STUDIES   {}", case.name);
-        let a01: Vec<f64> = case.pressure.x.iter().map(|x| x / M_PER_IN).collect();
-        let dpr: Vec<f64> = case.pressure.y.iter().map(|y| y / PA_PER_PSI).collect();
+        let a01: Vec<f64> = case.pressure.x().iter().map(|x| x / M_PER_IN).collect();
+        let dpr: Vec<f64> = case.pressure.y().iter().map(|y| y / PA_PER_PSI).collect();
         for chunk in a01.chunks(6) {
             line(&mut out, chunk);
         }

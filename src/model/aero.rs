@@ -30,7 +30,8 @@ pub struct Curve {
     pub values: Vec<f64>,
 }
 
-/// A family of curves for one coefficient, sorted by ascending separation ratio.
+/// A family of curves for one coefficient, sorted by ascending separation ratio (validation
+/// and resampling only: evaluation goes through [`AeroTables`]' common grid).
 #[derive(Debug, Clone, PartialEq)]
 struct Family {
     ratios: Vec<f64>,
@@ -53,10 +54,9 @@ impl Family {
         let ratios: Vec<f64> = sorted.iter().map(|c| c.separation_ratio).collect();
         validate(&format!("{name} separation ratios"), &ratios, &ratios, true)?;
         for c in &sorted {
-            let label = format!("{name} at dX/D = {}", c.separation_ratio);
             if c.values.len() != alpha_len {
                 return Err(ModelError::InvalidTable {
-                    table: label,
+                    table: format!("{name} at dX/D = {}", c.separation_ratio),
                     rule: format!(
                         "has {} values but the alpha breakpoints are {alpha_len}: the lengths must be equal",
                         c.values.len()
@@ -65,7 +65,7 @@ impl Family {
             }
             if let Some((i, v)) = c.values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Err(ModelError::InvalidTable {
-                    table: label,
+                    table: format!("{name} at dX/D = {}", c.separation_ratio),
                     rule: format!("value {i} ({v}) is not finite"),
                 });
             }
@@ -80,40 +80,19 @@ impl Family {
         })
     }
 
-    /// Coefficient at a located alpha and a separation ratio.
-    #[inline]
-    fn eval(&self, ia: usize, fa: f64, ratio: Option<f64>) -> (f64, Clamp) {
-        let last = self.ratios.len() - 1;
-        let Some(ratio) = ratio else {
-            return (self.at(last, ia, fa), Clamp::None);
-        };
-        if last == 0 {
-            return (self.at(0, ia, fa), Clamp::None);
+    /// The family's value at alpha breakpoint `ia` and separation ratio `ratio`: linear between
+    /// the bracketing curves, the end curve beyond either end.
+    fn at_breakpoint(&self, ia: usize, ratio: f64) -> f64 {
+        let (ir, fr, _) = locate(&self.ratios, ratio);
+        let lo = self.flat[ir * self.n + ia];
+        if self.ratios.len() == 1 || fr == 0.0 {
+            return lo;
         }
-        let (ir, fr, clamp) = locate(&self.ratios, ratio);
+        let hi = self.flat[(ir + 1) * self.n + ia];
         if fr == 1.0 {
-            // At or beyond the largest ratio: that curve exactly (the seed's XCHK >= 1 branch).
-            return (self.at(ir + 1, ia, fa), clamp);
-        }
-        let lo = self.at(ir, ia, fa);
-        if fr == 0.0 {
-            return (lo, clamp);
-        }
-        let hi = self.at(ir + 1, ia, fa);
-        (lo + fr * (hi - lo), clamp)
-    }
-
-    /// Row `ir` interpolated at a located alpha (as [`interpolate`]; rows have two or more points).
-    #[inline(always)]
-    fn at(&self, ir: usize, ia: usize, fa: f64) -> f64 {
-        let b = ir * self.n + ia;
-        if fa == 0.0 {
-            self.flat[b]
-        } else if fa == 1.0 {
-            self.flat[b + 1]
+            hi
         } else {
-            let v0 = self.flat[b];
-            v0 + fa * (self.flat[b + 1] - v0)
+            lo + fr * (hi - lo)
         }
     }
 }
@@ -132,12 +111,23 @@ pub struct AeroData {
 }
 
 /// Validated, ready-to-evaluate aerodynamic tables.
+///
+/// The three families are resampled onto one grid: alpha breakpoints by the union of their dX/D
+/// breakpoints, each node holding (CN, CA, CM). Piecewise-linear curves resampled at a superset of
+/// their breakpoints are the same functions, so one alpha location and one dX/D location serve
+/// all three coefficients.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AeroTables {
-    alpha_deg: Grid,
-    cn: Family,
-    ca: Family,
-    cm: Family,
+    /// Alpha breakpoints, rad.
+    alpha_rad: Grid,
+    /// The union of the families' separation ratios, ascending.
+    ratios: Grid,
+    /// Below this ratio at least one family of two or more curves is off its smallest curve
+    /// (counted as clamped).
+    smallest_common_ratio: f64,
+    /// (CN, CA, CM) at node (ratio row `r`, alpha column `a`): `nodes[r * alpha_len + a]`.
+    nodes: Vec<[f64; 3]>,
+    alpha_len: usize,
     data: AeroData,
 }
 
@@ -171,11 +161,31 @@ impl AeroTables {
             });
         }
         let n = data.alpha_deg.len();
+        let families = [
+            Family::new("aero normal_force", n, &data.normal_force)?,
+            Family::new("aero axial_force", n, &data.axial_force)?,
+            Family::new("aero pitching_moment", n, &data.pitching_moment)?,
+        ];
+        let mut ratios: Vec<f64> = families.iter().flat_map(|f| f.ratios.clone()).collect();
+        ratios.sort_by(f64::total_cmp);
+        ratios.dedup();
+        // A family of one curve does not depend on the ratio: it is never off its table.
+        let smallest_common_ratio = families
+            .iter()
+            .filter(|f| f.ratios.len() > 1)
+            .map(|f| f.ratios[0])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let nodes = ratios
+            .iter()
+            .flat_map(|&r| (0..n).map(move |ia| (r, ia)))
+            .map(|(r, ia)| families.each_ref().map(|f| f.at_breakpoint(ia, r)))
+            .collect();
         Ok(Self {
-            cn: Family::new("aero normal_force", n, &data.normal_force)?,
-            ca: Family::new("aero axial_force", n, &data.axial_force)?,
-            cm: Family::new("aero pitching_moment", n, &data.pitching_moment)?,
-            alpha_deg: Grid::new(data.alpha_deg.clone()),
+            alpha_rad: Grid::new(data.alpha_deg.iter().map(|a| a.to_radians()).collect()),
+            ratios: Grid::new(ratios),
+            smallest_common_ratio,
+            nodes,
+            alpha_len: n,
             data,
         })
     }
@@ -189,22 +199,48 @@ impl AeroTables {
     /// `ratio` (dX/D), in the given mode.
     #[inline]
     pub fn coefficients(&self, alpha_rad: f64, ratio: f64, mode: AeroMode) -> Coefficients {
-        let alpha_deg = alpha_rad.to_degrees();
-        let sign = if alpha_deg < 0.0 { -1.0 } else { 1.0 };
-        let (ia, fa, alpha_clamp) = self.alpha_deg.locate(alpha_deg.abs());
-        let ratio = match mode {
-            AeroMode::Proximity => Some(ratio),
-            AeroMode::FreeFlight => None,
+        let sign = if alpha_rad < 0.0 { -1.0 } else { 1.0 };
+        let (ia, fa, alpha_clamp) = self.alpha_rad.locate(alpha_rad.abs());
+        let last = self.ratios.points().len() - 1;
+        let [cn, ca, cm] = match mode {
+            // Free flight: the largest-ratio curves (the seed's XCHK = 1).
+            AeroMode::FreeFlight => self.row(last, ia, fa),
+            AeroMode::Proximity if last == 0 => self.row(0, ia, fa),
+            AeroMode::Proximity => {
+                let (ir, fr, _) = self.ratios.locate(ratio);
+                if fr == 0.0 {
+                    self.row(ir, ia, fa)
+                } else if fr == 1.0 {
+                    // At or beyond the largest ratio: that curve exactly (the seed's XCHK >= 1).
+                    self.row(ir + 1, ia, fa)
+                } else {
+                    let lo = self.row(ir, ia, fa);
+                    let hi = self.row(ir + 1, ia, fa);
+                    std::array::from_fn(|k| lo[k] + fr * (hi[k] - lo[k]))
+                }
+            }
         };
-        let (cn, rc) = self.cn.eval(ia, fa, ratio);
-        let (ca, _) = self.ca.eval(ia, fa, ratio);
-        let (cm, _) = self.cm.eval(ia, fa, ratio);
         Coefficients {
             cn: sign * cn,
             ca,
             cm: sign * cm,
             alpha_clamped: alpha_clamp != Clamp::None,
-            ratio_below_table: rc == Clamp::Below,
+            ratio_below_table: mode == AeroMode::Proximity && ratio < self.smallest_common_ratio,
+        }
+    }
+
+    /// (CN, CA, CM) of ratio row `ir` at a located alpha, linear between breakpoints and exact at
+    /// them.
+    #[inline(always)]
+    fn row(&self, ir: usize, ia: usize, fa: f64) -> [f64; 3] {
+        let b = ir * self.alpha_len + ia;
+        if fa == 0.0 {
+            self.nodes[b]
+        } else if fa == 1.0 {
+            self.nodes[b + 1]
+        } else {
+            let (v0, v1) = (self.nodes[b], self.nodes[b + 1]);
+            std::array::from_fn(|k| v0[k] + fa * (v1[k] - v0[k]))
         }
     }
 

@@ -10,6 +10,7 @@ use super::tables::{Clamp, Table1};
 use super::vehicle::Vehicle;
 use super::{require_finite, require_positive, require_range, ModelError};
 use nalgebra::{Rotation2, SVector, Vector2};
+use std::sync::Arc;
 
 /// The integrated state as a vector: `[X, Z, theta, theta_dot, U1, W1]` (m, m, rad, rad/s, m/s, m/s).
 pub type StateVector = SVector<f64, 6>;
@@ -156,6 +157,9 @@ pub struct Forces {
     pub separation_ratio: f64,
     /// The pressure table was clamped at this state.
     pub pressure_clamped: bool,
+    /// (sin, cos) of the attitude theta at this state, evaluated once for the derivative, the
+    /// frame rotations and the tracked points.
+    pub attitude_sin_cos: (f64, f64),
 }
 
 /// What the legacy step holds fixed through its Runge-Kutta stages.
@@ -167,25 +171,67 @@ pub struct Held {
     pub pressure_clamped: bool,
 }
 
-/// The right-hand side of the equations of motion for one separation.
+/// The right-hand side of the equations of motion for one separation: the vehicle and its
+/// tables, the conditions, and the constants of the equations evaluated once.
 #[derive(Debug, Clone)]
-pub struct Dynamics<'a> {
-    pub vehicle: &'a Vehicle,
-    pub pressure: &'a Table1,
+pub struct Dynamics {
+    vehicle: Arc<Vehicle>,
+    pressure: Arc<Table1>,
     pub mode: AeroMode,
     /// Aerodynamics on (off only for the analytic tests).
     pub aero_on: bool,
-    pub density_kg_m3: f64,
     pub gravity_mps2: f64,
     /// Booster velocity in the inertial axes, m/s (U1B, W1B).
     pub booster_velocity: Vector2<f64>,
     /// Attitude at separation, rad (TH11).
     pub theta0_rad: f64,
-    /// (sin, cos) of `theta0_rad`, computed once per separation.
+    /// (sin, cos) of `theta0_rad`.
     pub theta0_sin_cos: (f64, f64),
+    /// 1 / mass, 1/kg.
+    inv_mass: f64,
+    /// 1 / pitch inertia, 1/(kg m^2).
+    inv_inertia: f64,
+    /// The normal force's moment arm about the CG (the seed's C1P), m.
+    c1p_m: f64,
+    /// RHO AREA / 2: dynamic pressure times reference area per speed squared, kg/m.
+    half_density_area: f64,
+    reference_area_m2: f64,
+    reference_diameter_m: f64,
+    /// 1 / reference diameter, 1/m.
+    inv_reference_diameter: f64,
 }
 
-impl Dynamics<'_> {
+impl Dynamics {
+    /// The dynamics of a separation from `conditions`, and its initial state.
+    pub fn new(
+        vehicle: Arc<Vehicle>,
+        pressure: Arc<Table1>,
+        conditions: &Conditions,
+        mode: AeroMode,
+        aero_on: bool,
+    ) -> (Self, State) {
+        let (state, booster_velocity, theta0_rad) = Self::initial_state(conditions);
+        let g = &vehicle.data.geometry;
+        let dynamics = Self {
+            mode,
+            aero_on,
+            gravity_mps2: conditions.gravity_mps2,
+            booster_velocity,
+            theta0_rad,
+            theta0_sin_cos: theta0_rad.sin_cos(),
+            inv_mass: 1.0 / vehicle.mass_kg(),
+            inv_inertia: 1.0 / vehicle.inertia_kg_m2(),
+            c1p_m: vehicle.c1p_m(),
+            half_density_area: 0.5 * conditions.air_density_kg_m3 * g.reference_area_m2,
+            reference_area_m2: g.reference_area_m2,
+            reference_diameter_m: g.reference_diameter_m,
+            inv_reference_diameter: 1.0 / g.reference_diameter_m,
+            vehicle,
+            pressure,
+        };
+        (dynamics, state)
+    }
+
     /// Initial state exactly as the seed transforms the inputs (section II.B; listing 57-90):
     /// theta0 = ALPH + GAMMA, V = sqrt(2 DYNPR/RHO), U1I = V cos GAMMA, W1I = -V sin GAMMA,
     /// U1 = U1I cos theta0 - W1I sin theta0 + DV, W1 = U1I sin theta0 + W1I cos theta0.
@@ -218,8 +264,8 @@ impl Dynamics<'_> {
         let axial = self.axial_separation_m(y);
         let (dpr, clamp) = self.pressure.eval(axial);
         Held {
-            separation_ratio: axial / self.vehicle.data.geometry.reference_diameter_m,
-            pressure_n: -dpr * self.vehicle.data.geometry.reference_area_m2,
+            separation_ratio: axial * self.inv_reference_diameter,
+            pressure_n: -dpr * self.reference_area_m2,
             axial_separation_m: axial,
             pressure_clamped: clamp != Clamp::None,
         }
@@ -239,6 +285,17 @@ impl Dynamics<'_> {
     /// Forces at a state, with dX/D and FP either from its position or held.
     #[inline]
     pub fn forces(&self, y: &StateVector, held: Option<&Held>) -> Forces {
+        self.forces_with(y, held, y[idx::THETA].sin_cos())
+    }
+
+    /// [`Self::forces`] given (sin, cos) of the state's attitude, already evaluated.
+    #[inline]
+    pub fn forces_with(
+        &self,
+        y: &StateVector,
+        held: Option<&Held>,
+        attitude_sin_cos: (f64, f64),
+    ) -> Forces {
         let own;
         let h = match held {
             Some(h) => h,
@@ -249,10 +306,9 @@ impl Dynamics<'_> {
         };
         let (u1, w1) = (y[idx::U1], y[idx::W1]);
         let alpha = w1.atan2(u1);
-        let g = &self.vehicle.data.geometry;
         let (q_area, coefficients) = if self.aero_on {
             (
-                0.5 * self.density_kg_m3 * (u1 * u1 + w1 * w1) * g.reference_area_m2,
+                self.half_density_area * (u1 * u1 + w1 * w1),
                 self.vehicle
                     .aero
                     .coefficients(alpha, h.separation_ratio, self.mode),
@@ -262,8 +318,8 @@ impl Dynamics<'_> {
         };
         let normal = -q_area * coefficients.cn;
         let axial = -q_area * coefficients.ca;
-        let aero_moment = q_area * coefficients.cm * g.reference_diameter_m;
-        let moment = self.vehicle.c1p_m() * normal + aero_moment;
+        let aero_moment = q_area * coefficients.cm * self.reference_diameter_m;
+        let moment = self.c1p_m * normal + aero_moment;
         Forces {
             alpha_rad: alpha,
             q_area_n: q_area,
@@ -276,6 +332,7 @@ impl Dynamics<'_> {
             axial_separation_m: h.axial_separation_m,
             separation_ratio: h.separation_ratio,
             pressure_clamped: h.pressure_clamped,
+            attitude_sin_cos,
         }
     }
 
@@ -303,10 +360,9 @@ impl Dynamics<'_> {
 
     #[inline]
     fn derivative_parts(&self, y: &StateVector, f: &Forces, positions: bool) -> StateVector {
-        let m = self.vehicle.mass_kg();
-        let (theta, theta_dot) = (y[idx::THETA], y[idx::THETA_DOT]);
+        let theta_dot = y[idx::THETA_DOT];
         let (u1, w1) = (y[idx::U1], y[idx::W1]);
-        let (s, c) = theta.sin_cos();
+        let (s, c) = f.attitude_sin_cos;
         let g = self.gravity_mps2;
         let mut d = StateVector::zeros();
         if positions {
@@ -315,9 +371,9 @@ impl Dynamics<'_> {
             d[idx::Z] = -u1 * s + w1 * c - self.booster_velocity.y;
         }
         d[idx::THETA] = theta_dot;
-        d[idx::THETA_DOT] = f.moment_nm / self.vehicle.inertia_kg_m2();
-        d[idx::U1] = -w1 * theta_dot - g * s + (f.axial_n + f.pressure_n) / m;
-        d[idx::W1] = u1 * theta_dot + g * c + f.normal_n / m;
+        d[idx::THETA_DOT] = f.moment_nm * self.inv_inertia;
+        d[idx::U1] = -w1 * theta_dot - g * s + (f.axial_n + f.pressure_n) * self.inv_mass;
+        d[idx::W1] = u1 * theta_dot + g * c + f.normal_n * self.inv_mass;
         d
     }
 
@@ -339,6 +395,12 @@ impl Dynamics<'_> {
 #[inline]
 pub fn body_to_inertial(theta: f64) -> Rotation2<f64> {
     Rotation2::new(-theta)
+}
+
+/// [`body_to_inertial`] from (sin theta, cos theta), already evaluated.
+#[inline]
+pub fn body_to_inertial_from((s, c): (f64, f64)) -> Rotation2<f64> {
+    Rotation2::from_matrix_unchecked(nalgebra::Matrix2::new(c, s, -s, c))
 }
 
 /// Inertial -> body, the inverse of [`body_to_inertial`].

@@ -10,7 +10,7 @@ use super::vehicle::{EnvelopeData, TrackedPoint};
 use nalgebra::Vector2;
 
 /// A tracked point's position relative to the envelope.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PointFix {
     /// Position in the mated body frame (x1, z1), m, from the mated CG.
     pub mated: Vector2<f64>,
@@ -30,6 +30,8 @@ pub struct Envelope {
     normal_out: Vector2<f64>,
     /// Outline vertices, counter-clockwise in (x1, z1): base-, top-, top+, base+.
     outline: [Vector2<f64>; 4],
+    /// Edge `i` of the outline (from vertex `i` to the next) and 1 / its squared length.
+    edges: [(Vector2<f64>, f64); 4],
     pub side_length_m: f64,
     pub check_after_s: f64,
 }
@@ -45,11 +47,16 @@ impl Envelope {
             top,
             base,
         ];
+        let edges = std::array::from_fn(|i| {
+            let ab = outline[(i + 1) % 4] - outline[i];
+            (ab, 1.0 / ab.norm_squared())
+        });
         Self {
             base,
             side_dir: Vector2::new(c, -s),
             normal_out: Vector2::new(s, c),
             outline,
+            edges,
             side_length_m: e.side_length_m,
             check_after_s: e.check_after_s,
         }
@@ -75,21 +82,20 @@ impl Envelope {
     }
 
     /// Signed distance from `p` to the outline: positive outside, negative inside.
+    #[inline]
     pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
         let mut inside = true;
-        let mut best = f64::INFINITY;
-        for i in 0..4 {
-            let a = self.outline[i];
-            let b = self.outline[(i + 1) % 4];
-            let ab = b - a;
+        let mut best_squared = f64::INFINITY;
+        for (a, (ab, inv_length_squared)) in self.outline.iter().zip(&self.edges) {
             let ap = p - a;
             // Counter-clockwise outline: inside is to the left of every edge.
             if ab.perp(&ap) < 0.0 {
                 inside = false;
             }
-            let t = (ap.dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-            best = best.min((ap - ab * t).norm());
+            let t = (ap.dot(ab) * inv_length_squared).clamp(0.0, 1.0);
+            best_squared = best_squared.min((ap - ab * t).norm_squared());
         }
+        let best = best_squared.sqrt();
         if inside {
             -best
         } else {

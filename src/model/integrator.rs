@@ -1,7 +1,8 @@
 //! Integrators behind one interface. A Runge-Kutta method is data (a Butcher tableau) behind one
 //! step loop; `rk4` and `legacy` differ only in what they integrate with it.
 
-use super::dynamics::{idx, Dynamics, Forces, StateVector};
+use super::dynamics::{body_to_inertial_from, idx, Dynamics, Forces, StateVector};
+use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 /// Which integrator advances the state.
@@ -101,14 +102,15 @@ pub fn rk_step_from<const S: usize>(
     out
 }
 
-/// Advance `y` by `h` with the chosen integrator.
+/// Advance `y` by `h` with the chosen integrator: the new state and the forces at it (dX/D and
+/// FP from its own position), which are the first stage of the next step.
 #[inline]
 pub fn advance(
     integrator: Integrator,
-    dynamics: &Dynamics<'_>,
+    dynamics: &Dynamics,
     y: &StateVector,
     h: f64,
-) -> StateVector {
+) -> (StateVector, Forces) {
     advance_from(integrator, dynamics, y, h, &dynamics.forces(y, None))
 }
 
@@ -116,21 +118,35 @@ pub fn advance(
 #[inline]
 pub fn advance_from(
     integrator: Integrator,
-    dynamics: &Dynamics<'_>,
+    dynamics: &Dynamics,
     y: &StateVector,
     h: f64,
     forces: &Forces,
-) -> StateVector {
+) -> (StateVector, Forces) {
     match integrator {
-        Integrator::Rk4 => rk_step_from(&RK4, y, h, dynamics.derivative_with(y, forces), |s| {
-            dynamics.derivative(s, None)
-        }),
+        Integrator::Rk4 => {
+            let out = rk4_state(dynamics, y, h, forces);
+            (out, dynamics.forces(&out, None))
+        }
         Integrator::Legacy => legacy_step(dynamics, y, h, forces),
     }
 }
 
+/// The `rk4` state after a step of `h` from `y`, given the forces at `y`.
+#[inline]
+pub fn rk4_state(dynamics: &Dynamics, y: &StateVector, h: f64, forces: &Forces) -> StateVector {
+    rk_step_from(&RK4, y, h, dynamics.derivative_with(y, forces), |s| {
+        dynamics.derivative(s, None)
+    })
+}
+
 /// The original program's step (reference page, section 5).
-fn legacy_step(dynamics: &Dynamics<'_>, y: &StateVector, h: f64, forces: &Forces) -> StateVector {
+fn legacy_step(
+    dynamics: &Dynamics,
+    y: &StateVector,
+    h: f64,
+    forces: &Forces,
+) -> (StateVector, Forces) {
     // (1) dX/D and FP from the position at the start of the step, held through the stages.
     let held = Dynamics::held_from(forces);
     // (2) RK4 on theta, theta_dot, W1, U1 with the forces re-evaluated at every stage; the
@@ -140,8 +156,10 @@ fn legacy_step(dynamics: &Dynamics<'_>, y: &StateVector, h: f64, forces: &Forces
         dynamics.attitude_velocity_derivative(s, &dynamics.forces(s, Some(&held)))
     });
     // (3) U, W from the new U1, W1, theta; (4) X, Z by Euler with the end-of-step velocity.
-    let rel = dynamics.relative_velocity(&out);
+    let attitude_sin_cos = out[idx::THETA].sin_cos();
+    let rel = body_to_inertial_from(attitude_sin_cos) * Vector2::new(out[idx::U1], out[idx::W1])
+        - dynamics.booster_velocity;
     out[idx::X] = y[idx::X] + rel.x * h;
     out[idx::Z] = y[idx::Z] + rel.y * h;
-    out
+    (out, dynamics.forces_with(&out, None, attitude_sin_cos))
 }

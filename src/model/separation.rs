@@ -7,10 +7,11 @@
 //! interpolation between the step ends for `legacy`.
 
 use super::dynamics::{
-    body_to_inertial, idx, inertial_to_body, Conditions, Dynamics, Forces, State, StateVector,
+    body_to_inertial, body_to_inertial_from, idx, inertial_to_body, Conditions, Dynamics, Forces,
+    State, StateVector,
 };
 use super::envelope::{side_of, Envelope, PointFix};
-use super::integrator::{advance, advance_from, Integrator};
+use super::integrator::{advance_from, rk4_state, Integrator};
 use super::tables::Table1;
 use super::vehicle::Vehicle;
 use super::{require_positive, AeroMode, ModelError};
@@ -86,11 +87,12 @@ impl Case {
         Separation::new(self.clone())
     }
 
-    /// Run to the end and summarise.
+    /// Run to the end and summarise. The same steps and checks as [`Separation::step`], without
+    /// building a sample at every step (only the final one).
     pub fn run(&self) -> Result<RunSummary, ModelError> {
-        let mut sep = self.start()?;
-        while sep.step()?.is_some() {}
-        Ok(sep.summary())
+        let mut run = Run::new(self)?;
+        while run.advance(self)?.is_some() {}
+        Ok(run.summary(run.sample(self)))
     }
 }
 
@@ -216,52 +218,16 @@ struct PrevFix {
 #[derive(Debug, Clone)]
 pub struct Separation {
     case: Case,
-    envelope: Envelope,
-    booster_velocity: Vector2<f64>,
-    theta0_rad: f64,
-    theta0_sin_cos: (f64, f64),
-    /// Inertial -> mated body frame (a rotation by theta0), computed once.
-    to_mated: Rotation2<f64>,
-    y: StateVector,
-    step: u64,
-    total_steps: u64,
-    prev: Vec<Option<PrevFix>>,
-    crossing: Option<CrossingEvent>,
-    contact: Option<ContactEvent>,
-    min_clearance_m: f64,
-    min_clearance_elapsed_s: f64,
-    clamps: ClampCounts,
+    run: Run,
     current: Sample,
 }
 
 impl Separation {
     /// Validate the case and set up the initial state.
     pub fn new(case: Case) -> Result<Self, ModelError> {
-        case.conditions.validate()?;
-        let total_steps = case.options.total_steps()?;
-        let (state, booster_velocity, theta0_rad) = Dynamics::initial_state(&case.conditions);
-        let envelope = Envelope::new(&case.vehicle.data.envelope);
-        let n = case.vehicle.data.tracked_points.len();
-        let mut sep = Self {
-            envelope,
-            booster_velocity,
-            theta0_rad,
-            theta0_sin_cos: theta0_rad.sin_cos(),
-            to_mated: inertial_to_body(theta0_rad),
-            y: state.y,
-            step: 0,
-            total_steps,
-            prev: vec![None; n],
-            crossing: None,
-            contact: None,
-            min_clearance_m: f64::INFINITY,
-            min_clearance_elapsed_s: 0.0,
-            clamps: ClampCounts::default(),
-            current: empty_sample(),
-            case,
-        };
-        sep.current = sep.sample_at(0, &state.y);
-        Ok(sep)
+        let run = Run::new(&case)?;
+        let current = run.sample(&case);
+        Ok(Self { case, run, current })
     }
 
     /// The case being run.
@@ -271,17 +237,17 @@ impl Separation {
 
     /// The pack envelope.
     pub fn envelope(&self) -> &Envelope {
-        &self.envelope
+        &self.run.envelope
     }
 
     /// Attitude at separation, rad (the seed's TH11).
     pub fn theta0_rad(&self) -> f64 {
-        self.theta0_rad
+        self.run.dynamics.theta0_rad
     }
 
     /// Booster velocity (U1B, W1B), m/s.
     pub fn booster_velocity(&self) -> Vector2<f64> {
-        self.booster_velocity
+        self.run.dynamics.booster_velocity
     }
 
     /// The latest sample (the initial one before the first step).
@@ -291,88 +257,30 @@ impl Separation {
 
     /// Steps the run takes in all.
     pub fn total_steps(&self) -> u64 {
-        self.total_steps
+        self.run.total_steps
     }
 
     /// Whether the run has taken its last step.
     pub fn is_finished(&self) -> bool {
-        self.step >= self.total_steps
+        self.run.is_finished()
     }
 
     /// The current state.
     pub fn state(&self) -> State {
         State {
             elapsed_s: self.current.elapsed_s,
-            y: self.y,
-        }
-    }
-
-    fn dynamics(&self) -> Dynamics<'_> {
-        Dynamics {
-            vehicle: &self.case.vehicle,
-            pressure: &self.case.pressure,
-            mode: self.case.options.aero_mode,
-            aero_on: self.case.options.aero_on,
-            density_kg_m3: self.case.conditions.air_density_kg_m3,
-            gravity_mps2: self.case.conditions.gravity_mps2,
-            booster_velocity: self.booster_velocity,
-            theta0_rad: self.theta0_rad,
-            theta0_sin_cos: self.theta0_sin_cos,
+            y: self.run.y,
         }
     }
 
     /// Advance one step. `Ok(None)` once the run is finished.
     pub fn step(&mut self) -> Result<Option<StepOutput>, ModelError> {
-        if self.is_finished() {
+        let Some((crossing, contact)) = self.run.advance(&self.case)? else {
             return Ok(None);
-        }
-        let h = self.case.options.step_s;
-        let integrator = self.case.options.integrator;
-        let y0 = self.y;
-        // The forces at y0 are the current sample's: the first stage needs no new evaluation.
-        let y1 = advance_from(integrator, &self.dynamics(), &y0, h, &self.current.forces);
-        let step = self.step + 1;
-        let elapsed = step as f64 * h;
-        if !y1.iter().all(|v| v.is_finite()) {
-            return Err(ModelError::NonFinite {
-                elapsed_s: elapsed,
-                what: "integrated state",
-            });
-        }
-        let sample = self.sample_at(step, &y1);
-        if !sample.forces.moment_nm.is_finite() {
-            return Err(ModelError::NonFinite {
-                elapsed_s: elapsed,
-                what: "forces",
-            });
-        }
-        let f = &sample.forces;
-        self.clamps.alpha += u64::from(f.coefficients.alpha_clamped);
-        self.clamps.separation_ratio += u64::from(f.coefficients.ratio_below_table);
-        self.clamps.pressure += u64::from(f.pressure_clamped);
-
-        let (mut crossing, mut contact) = (None, None);
-        if sample.checking {
-            for i in 0..self.prev.len() {
-                let fix = if i == 0 {
-                    sample.corner
-                } else {
-                    self.fix(i, &y1)
-                };
-                let (c1, k1) = self.check_point(i, &y0, &y1, elapsed, fix);
-                crossing = crossing.or(c1);
-                contact = contact.or(k1);
-            }
-            if sample.clearance_m < self.min_clearance_m {
-                self.min_clearance_m = sample.clearance_m;
-                self.min_clearance_elapsed_s = elapsed;
-            }
-        }
-        self.y = y1;
-        self.step = step;
-        self.current = sample;
+        };
+        self.current = self.run.sample(&self.case);
         Ok(Some(StepOutput {
-            sample,
+            sample: self.current,
             crossing,
             contact,
             finished: self.is_finished(),
@@ -381,6 +289,196 @@ impl Separation {
 
     /// The summary so far (final once the run is finished).
     pub fn summary(&self) -> RunSummary {
+        self.run.summary(self.current)
+    }
+
+    /// The smallest clearance seen while checking, m (infinite before checks start).
+    pub fn min_clearance_m(&self) -> f64 {
+        self.run.min_clearance_m
+    }
+}
+
+/// The integration and the envelope checks of one separation, without the per-step [`Sample`]:
+/// what [`Case::run`] drives directly and [`Separation`] wraps. It holds no reference to its
+/// case; every method is given the same one it was built from.
+#[derive(Debug, Clone)]
+struct Run {
+    dynamics: Dynamics,
+    envelope: Envelope,
+    /// Inertial -> mated body frame (a rotation by theta0), computed once.
+    to_mated: Rotation2<f64>,
+    y: StateVector,
+    /// The forces at `y` (the first stage of the next step).
+    forces: Forces,
+    /// The first tracked point (the thruster-post corner) at `y`.
+    corner: PointFix,
+    /// Smallest signed clearance of any tracked point at `y`, m.
+    clearance_m: f64,
+    step: u64,
+    total_steps: u64,
+    prev: Vec<Option<PrevFix>>,
+    crossing: Option<CrossingEvent>,
+    contact: Option<ContactEvent>,
+    min_clearance_m: f64,
+    min_clearance_elapsed_s: f64,
+    clamps: ClampCounts,
+}
+
+/// The events of one step.
+type StepEvents = (Option<CrossingEvent>, Option<ContactEvent>);
+
+impl Run {
+    fn new(case: &Case) -> Result<Self, ModelError> {
+        case.conditions.validate()?;
+        let total_steps = case.options.total_steps()?;
+        let (dynamics, state) = Dynamics::new(
+            case.vehicle.clone(),
+            case.pressure.clone(),
+            &case.conditions,
+            case.options.aero_mode,
+            case.options.aero_on,
+        );
+        let n = case.vehicle.data.tracked_points.len();
+        let forces = dynamics.forces(&state.y, None);
+        let mut run = Self {
+            envelope: Envelope::new(&case.vehicle.data.envelope),
+            to_mated: inertial_to_body(dynamics.theta0_rad),
+            dynamics,
+            y: state.y,
+            forces,
+            corner: PointFix::default(),
+            clearance_m: f64::INFINITY,
+            step: 0,
+            total_steps,
+            prev: vec![None; n],
+            crossing: None,
+            contact: None,
+            min_clearance_m: f64::INFINITY,
+            min_clearance_elapsed_s: 0.0,
+            clamps: ClampCounts::default(),
+        };
+        (run.corner, run.clearance_m) = run.fixes_at(case, &state.y, &forces, |_, _| ());
+        Ok(run)
+    }
+
+    fn is_finished(&self) -> bool {
+        self.step >= self.total_steps
+    }
+
+    /// Advance one step and check the envelope. `Ok(None)` once the run is finished.
+    fn advance(&mut self, case: &Case) -> Result<Option<StepEvents>, ModelError> {
+        if self.is_finished() {
+            return Ok(None);
+        }
+        let h = case.options.step_s;
+        let (y0, f0) = (self.y, self.forces);
+        let (y1, f1) = advance_from(case.options.integrator, &self.dynamics, &y0, h, &f0);
+        let step = self.step + 1;
+        let elapsed = step as f64 * h;
+        if !y1.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::NonFinite {
+                elapsed_s: elapsed,
+                what: "integrated state",
+            });
+        }
+        if !f1.moment_nm.is_finite() {
+            return Err(ModelError::NonFinite {
+                elapsed_s: elapsed,
+                what: "forces",
+            });
+        }
+        self.clamps.alpha += u64::from(f1.coefficients.alpha_clamped);
+        self.clamps.separation_ratio += u64::from(f1.coefficients.ratio_below_table);
+        self.clamps.pressure += u64::from(f1.pressure_clamped);
+
+        let checking = elapsed > self.envelope.check_after_s;
+        let mut events: StepEvents = (None, None);
+        let step_ends = StepEnds {
+            y0: &y0,
+            f0: &f0,
+            y1: &y1,
+            elapsed,
+        };
+        let (corner, clearance) = self.fixes_at(case, &y1, &f1, |run, (i, fix)| {
+            if checking {
+                let (crossing, contact) = run.check_point(case, i, &step_ends, fix);
+                events = (events.0.or(crossing), events.1.or(contact));
+            }
+        });
+        if checking && clearance < self.min_clearance_m {
+            self.min_clearance_m = clearance;
+            self.min_clearance_elapsed_s = elapsed;
+        }
+        self.y = y1;
+        self.forces = f1;
+        self.corner = corner;
+        self.clearance_m = clearance;
+        self.step = step;
+        Ok(Some(events))
+    }
+
+    /// Fix every tracked point at state `y` (forces `f`), handing each to `each`: the first
+    /// point's fix and the smallest clearance of all.
+    fn fixes_at(
+        &mut self,
+        case: &Case,
+        y: &StateVector,
+        f: &Forces,
+        mut each: impl FnMut(&mut Self, (usize, PointFix)),
+    ) -> (PointFix, f64) {
+        let to_inertial = body_to_inertial_from(f.attitude_sin_cos);
+        let mut corner = PointFix::default();
+        let mut clearance = f64::INFINITY;
+        for i in 0..case.vehicle.data.tracked_points.len() {
+            let fix = self.fix_with(case, i, y, &to_inertial);
+            if i == 0 {
+                corner = fix;
+            }
+            clearance = clearance.min(fix.clearance_m);
+            each(self, (i, fix));
+        }
+        (corner, clearance)
+    }
+
+    /// The sample at the current state.
+    fn sample(&self, case: &Case) -> Sample {
+        let y = &self.y;
+        let theta = y[idx::THETA];
+        let to_inertial = body_to_inertial_from(self.forces.attitude_sin_cos);
+        let inertial = to_inertial * Vector2::new(y[idx::U1], y[idx::W1]);
+        let relative = inertial - self.dynamics.booster_velocity;
+        let g = &case.vehicle.data.geometry;
+        let cg = Vector2::new(y[idx::X], y[idx::Z]);
+        let point_p = cg + to_inertial * Vector2::new(-g.base_offset_m, -g.base_half_width_m);
+        let point_q = cg + to_inertial * Vector2::new(-g.base_offset_m, g.base_half_width_m);
+        let pos = self.to_mated * cg;
+        let vel = self.to_mated * relative;
+        let elapsed = self.step as f64 * case.options.step_s;
+        Sample {
+            step: self.step,
+            elapsed_s: elapsed,
+            y: *y,
+            forces: self.forces,
+            inertial_velocity: inertial,
+            relative_velocity: relative,
+            flight_path_angle_rad: (-inertial.y).atan2(inertial.x),
+            point_p,
+            point_q,
+            booster: BoosterFrame {
+                x_m: pos.x,
+                z_m: -pos.y,
+                vx_mps: vel.x,
+                vz_mps: -vel.y,
+                theta_rad: theta - self.dynamics.theta0_rad,
+            },
+            corner: self.corner,
+            clearance_m: self.clearance_m,
+            checking: elapsed > self.envelope.check_after_s,
+        }
+    }
+
+    /// The summary so far, ending at `final_sample` (the sample at the current state).
+    fn summary(&self, final_sample: Sample) -> RunSummary {
         RunSummary {
             outcome: if self.contact.is_some() {
                 Outcome::Contact
@@ -392,47 +490,54 @@ impl Separation {
             min_clearance_m: if self.min_clearance_m.is_finite() {
                 self.min_clearance_m
             } else {
-                self.current.clearance_m
+                self.clearance_m
             },
             min_clearance_elapsed_s: self.min_clearance_elapsed_s,
-            final_sample: self.current,
+            final_sample,
             clamps: self.clamps,
         }
     }
 
-    /// The smallest clearance seen while checking, m (infinite before checks start).
-    pub fn min_clearance_m(&self) -> f64 {
-        self.min_clearance_m
-    }
-
     /// Position of tracked point `i` in the mated body frame at state `y`.
     /// `to_inertial` is `body_to_inertial(y[THETA])`.
-    fn point_mated(&self, i: usize, y: &StateVector, to_inertial: &Rotation2<f64>) -> Vector2<f64> {
-        let p = &self.case.vehicle.data.tracked_points[i];
+    fn point_mated(
+        &self,
+        case: &Case,
+        i: usize,
+        y: &StateVector,
+        to_inertial: &Rotation2<f64>,
+    ) -> Vector2<f64> {
+        let p = &case.vehicle.data.tracked_points[i];
         let seed = Vector2::new(y[idx::X], y[idx::Z]) + to_inertial * Vector2::new(p.x1_m, p.z1_m);
         self.to_mated * seed
     }
 
-    fn fix(&self, i: usize, y: &StateVector) -> PointFix {
-        self.fix_with(i, y, &body_to_inertial(y[idx::THETA]))
+    fn fix(&self, case: &Case, i: usize, y: &StateVector) -> PointFix {
+        self.fix_with(case, i, y, &body_to_inertial(y[idx::THETA]))
     }
 
-    fn fix_with(&self, i: usize, y: &StateVector, to_inertial: &Rotation2<f64>) -> PointFix {
-        let side = side_of(&self.case.vehicle.data.tracked_points[i]);
-        self.envelope.fix(self.point_mated(i, y, to_inertial), side)
+    fn fix_with(
+        &self,
+        case: &Case,
+        i: usize,
+        y: &StateVector,
+        to_inertial: &Rotation2<f64>,
+    ) -> PointFix {
+        let side = side_of(&case.vehicle.data.tracked_points[i]);
+        self.envelope
+            .fix(self.point_mated(case, i, y, to_inertial), side)
     }
 
-    /// Detect and locate the crossing and the contact of point `i` over the step y0 -> y1.
+    /// Detect and locate the crossing and the contact of point `i` over the step.
     fn check_point(
         &mut self,
+        case: &Case,
         i: usize,
-        y0: &StateVector,
-        y1: &StateVector,
-        elapsed: f64,
+        ends: &StepEnds<'_>,
         new: PointFix,
-    ) -> (Option<CrossingEvent>, Option<ContactEvent>) {
-        let h = self.case.options.step_s;
-        let t0 = elapsed - h;
+    ) -> StepEvents {
+        let h = case.options.step_s;
+        let t0 = ends.elapsed - h;
         let prev = self.prev[i];
         self.prev[i] = Some(PrevFix {
             across_m: new.across_m,
@@ -443,7 +548,7 @@ impl Separation {
             let event = match prev {
                 Some(p) if p.across_m >= 0.0 => {
                     let (tau, fix) =
-                        self.locate(i, y0, y1, p.across_m, new.across_m, |f| f.across_m);
+                        self.locate(case, i, ends, p.across_m, new.across_m, |f| f.across_m);
                     Some(CrossingEvent {
                         elapsed_s: t0 + tau,
                         distance_up_pack_m: fix.along_m,
@@ -453,7 +558,7 @@ impl Separation {
                 }
                 Some(_) => None,
                 None => Some(CrossingEvent {
-                    elapsed_s: elapsed,
+                    elapsed_s: ends.elapsed,
                     distance_up_pack_m: new.along_m,
                     point_index: i,
                     located: false,
@@ -469,20 +574,22 @@ impl Separation {
             let (tau, fix, located) = match prev {
                 Some(p) if p.clearance_m > 0.0 => {
                     let (tau, fix) =
-                        self.locate(i, y0, y1, p.clearance_m, new.clearance_m, |f| f.clearance_m);
+                        self.locate(case, i, ends, p.clearance_m, new.clearance_m, |f| {
+                            f.clearance_m
+                        });
                     (tau, fix, true)
                 }
                 Some(_) => (f64::NAN, new, false),
                 None => (h, new, false),
             };
             if !tau.is_nan() {
-                let y_at = self.state_at(y0, y1, tau);
+                let y_at = self.state_at(case, ends, tau);
                 let event = ContactEvent {
                     elapsed_s: t0 + tau,
                     distance_up_pack_m: fix.along_m,
                     point_index: i,
                     point_booster: Vector2::new(fix.mated.x, -fix.mated.y),
-                    relative_speed_mps: self.point_relative_velocity(i, &y_at).norm(),
+                    relative_speed_mps: self.point_relative_velocity(case, i, &y_at).norm(),
                     located,
                 };
                 self.contact = Some(event);
@@ -494,31 +601,31 @@ impl Separation {
 
     /// The state a fraction of the way through the step: the integrator's own trajectory for
     /// `rk4` (a step of `tau` from y0), linear between the step ends for `legacy`.
-    fn state_at(&self, y0: &StateVector, y1: &StateVector, tau: f64) -> StateVector {
-        let h = self.case.options.step_s;
-        match self.case.options.integrator {
-            Integrator::Rk4 => advance(Integrator::Rk4, &self.dynamics(), y0, tau),
-            Integrator::Legacy => y0 + (y1 - y0) * (tau / h),
+    fn state_at(&self, case: &Case, ends: &StepEnds<'_>, tau: f64) -> StateVector {
+        let h = case.options.step_s;
+        match case.options.integrator {
+            Integrator::Rk4 => rk4_state(&self.dynamics, ends.y0, tau, ends.f0),
+            Integrator::Legacy => ends.y0 + (ends.y1 - ends.y0) * (tau / h),
         }
     }
 
     /// Find where `g` of point `i` crosses zero inside the step, given its end values.
     fn locate(
         &self,
+        case: &Case,
         i: usize,
-        y0: &StateVector,
-        y1: &StateVector,
+        ends: &StepEnds<'_>,
         g0: f64,
         g1: f64,
         g: impl Fn(&PointFix) -> f64,
     ) -> (f64, PointFix) {
-        let h = self.case.options.step_s;
-        match self.case.options.integrator {
+        let h = case.options.step_s;
+        match case.options.integrator {
             Integrator::Legacy => {
                 // The seed's DIST: linear interpolation between the two step ends.
                 let frac = g0 / (g0 - g1);
-                let f0 = self.fix(i, y0);
-                let f1 = self.fix(i, y1);
+                let f0 = self.fix(case, i, ends.y0);
+                let f1 = self.fix(case, i, ends.y1);
                 let lerp = |a: f64, b: f64| a + frac * (b - a);
                 let fix = PointFix {
                     mated: f0.mated + (f1.mated - f0.mated) * frac,
@@ -529,90 +636,35 @@ impl Separation {
                 (frac * h, fix)
             }
             Integrator::Rk4 => {
-                let eval = |tau: f64| g(&self.fix(i, &self.state_at(y0, y1, tau)));
-                let tau = illinois(eval, 0.0, h, g0, g1, 1e-13 * h.max(1e-3));
-                (tau, self.fix(i, &self.state_at(y0, y1, tau)))
+                let fix_at = |tau: f64| self.fix(case, i, &self.state_at(case, ends, tau));
+                let tau = illinois(|tau| g(&fix_at(tau)), 0.0, h, g0, g1, 1e-13 * h.max(1e-3));
+                (tau, fix_at(tau))
             }
         }
     }
 
     /// Velocity of tracked point `i` relative to the booster, seed frame, m/s.
-    fn point_relative_velocity(&self, i: usize, y: &StateVector) -> Vector2<f64> {
-        let p = &self.case.vehicle.data.tracked_points[i];
+    fn point_relative_velocity(&self, case: &Case, i: usize, y: &StateVector) -> Vector2<f64> {
+        let p = &case.vehicle.data.tracked_points[i];
         let r = body_to_inertial(y[idx::THETA]) * Vector2::new(p.x1_m, p.z1_m);
         // d/dt of R(-theta) r_b = -theta_dot J R r_b, with J = [[0, -1], [1, 0]].
         let spin = Vector2::new(r.y, -r.x) * y[idx::THETA_DOT];
-        self.dynamics().relative_velocity(y) + spin
-    }
-
-    fn sample_at(&self, step: u64, y: &StateVector) -> Sample {
-        let d = self.dynamics();
-        let forces = d.forces(y, None);
-        let theta = y[idx::THETA];
-        let to_inertial = body_to_inertial(theta);
-        let inertial = to_inertial * Vector2::new(y[idx::U1], y[idx::W1]);
-        let relative = inertial - self.booster_velocity;
-        let g = &self.case.vehicle.data.geometry;
-        let cg = Vector2::new(y[idx::X], y[idx::Z]);
-        let point_p = cg + to_inertial * Vector2::new(-g.base_offset_m, -g.base_half_width_m);
-        let point_q = cg + to_inertial * Vector2::new(-g.base_offset_m, g.base_half_width_m);
-        let to_mated = self.to_mated;
-        let pos = to_mated * cg;
-        let vel = to_mated * relative;
-        let elapsed = step as f64 * self.case.options.step_s;
-        let corner = self.fix_with(0, y, &to_inertial);
-        let clearance = (1..self.prev.len())
-            .map(|i| self.fix_with(i, y, &to_inertial).clearance_m)
-            .fold(corner.clearance_m, f64::min);
-        Sample {
-            step,
-            elapsed_s: elapsed,
-            y: *y,
-            forces,
-            inertial_velocity: inertial,
-            relative_velocity: relative,
-            flight_path_angle_rad: (-inertial.y).atan2(inertial.x),
-            point_p,
-            point_q,
-            booster: BoosterFrame {
-                x_m: pos.x,
-                z_m: -pos.y,
-                vx_mps: vel.x,
-                vz_mps: -vel.y,
-                theta_rad: theta - self.theta0_rad,
-            },
-            corner,
-            clearance_m: clearance,
-            checking: elapsed > self.envelope.check_after_s,
-        }
+        self.dynamics.relative_velocity(y) + spin
     }
 }
 
-fn empty_sample() -> Sample {
-    Sample {
-        step: 0,
-        elapsed_s: 0.0,
-        y: StateVector::zeros(),
-        forces: Forces::default(),
-        inertial_velocity: Vector2::zeros(),
-        relative_velocity: Vector2::zeros(),
-        flight_path_angle_rad: 0.0,
-        point_p: Vector2::zeros(),
-        point_q: Vector2::zeros(),
-        booster: BoosterFrame::default(),
-        corner: PointFix {
-            mated: Vector2::zeros(),
-            along_m: 0.0,
-            across_m: 0.0,
-            clearance_m: 0.0,
-        },
-        clearance_m: 0.0,
-        checking: false,
-    }
+/// The two ends of the step being checked, and the forces at its start.
+struct StepEnds<'a> {
+    y0: &'a StateVector,
+    f0: &'a Forces,
+    y1: &'a StateVector,
+    /// Elapsed time at the step's end, s.
+    elapsed: f64,
 }
 
 /// The Illinois variant of regula falsi: a bracketed root of `f` on [a, b] with f(a) = fa and
-/// f(b) = fb of opposite signs (or one zero). Superlinear, never leaves the bracket.
+/// f(b) = fb of opposite signs (or one zero), to within `tol` of it. Superlinear, never leaves
+/// the bracket.
 pub fn illinois(
     f: impl Fn(f64) -> f64,
     mut a: f64,
@@ -629,12 +681,19 @@ pub fn illinois(
     }
     let mut side = 0i8;
     let mut c = b;
+    let mut last_evaluated = f64::NAN;
     for _ in 0..100 {
         c = (a * fb - b * fa) / (fb - fa);
         if !(c > a.min(b) && c < a.max(b)) {
             c = 0.5 * (a + b);
         }
+        // Converged when the estimate moves by less than the tolerance (it is returned without
+        // another evaluation) or the bracket is narrower than it.
+        if (c - last_evaluated).abs() < tol {
+            return c;
+        }
         let fc = f(c);
+        last_evaluated = c;
         if fc == 0.0 || (b - a).abs() < tol {
             return c;
         }

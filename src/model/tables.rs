@@ -2,7 +2,6 @@
 //! ends instead of leaving the output unset, with the clamp reported to the caller.
 
 use super::ModelError;
-use serde::{Deserialize, Serialize};
 
 /// Which end of a table an input fell off, if any.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,60 +36,118 @@ pub fn locate(breakpoints: &[f64], x: f64) -> (usize, f64, Clamp) {
         };
         return (n - 2, 1.0, clamp);
     }
-    // Tables here are short (at most a few dozen points): a linear scan beats a binary search.
-    let mut i = 0;
-    while breakpoints[i + 1] <= x {
-        i += 1;
-    }
+    // The last breakpoint at or below x (inside the table: 0 <= i <= n - 2).
+    let i = breakpoints.partition_point(|&b| b <= x) - 1;
     let frac = (x - breakpoints[i]) / (breakpoints[i + 1] - breakpoints[i]);
     (i, frac, Clamp::None)
 }
 
-/// Breakpoints with a constant-time [`locate`] when they are evenly spaced (the aerodynamic
-/// alpha grid), and the same results as [`locate`].
+/// Ascending breakpoints with a constant-time [`locate`]: from the spacing alone when they are
+/// evenly spaced (the aerodynamic alpha grid), else through a map from cells of the smallest
+/// spacing to the interval each starts in, then at most a step or two to the exact interval.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     points: Vec<f64>,
-    /// 1 / spacing, for evenly spaced points.
-    inv_step: Option<f64>,
+    /// 1 / (points[i + 1] - points[i]) for each interval.
+    inv_spacing: Vec<f64>,
+    lookup: Lookup,
 }
+
+#[derive(Debug, Clone, PartialEq)]
+enum Lookup {
+    /// Evenly spaced, with 1 / spacing.
+    Even(f64),
+    /// Cells of width 1 / `inv_cell` from the first point; `interval[c]` is the interval that
+    /// holds the start of cell `c`.
+    Cells { inv_cell: f64, interval: Vec<u32> },
+    /// Too many cells for the span (a very uneven table): binary search.
+    Search,
+}
+
+/// Most cells a [`Grid`] maps before it falls back to a binary search.
+const MAX_CELLS: f64 = 4096.0;
 
 impl Grid {
     /// Points must be ascending (validated by the caller).
     pub fn new(points: Vec<f64>) -> Self {
         let n = points.len();
-        let inv_step = (n >= 3)
-            .then(|| {
-                let step = (points[n - 1] - points[0]) / (n - 1) as f64;
-                let tol = 1e-12 * points[n - 1].abs().max(points[0].abs()).max(1.0);
-                let even = points
-                    .iter()
-                    .enumerate()
-                    .all(|(i, &p)| (p - (points[0] + i as f64 * step)).abs() <= tol);
-                (even && step > 0.0).then_some(1.0 / step)
-            })
-            .flatten();
-        Self { points, inv_step }
+        let inv_spacing: Vec<f64> = points.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        let lookup = if n < 3 {
+            Lookup::Search
+        } else {
+            let span = points[n - 1] - points[0];
+            let step = span / (n - 1) as f64;
+            let tol = 1e-12 * points[n - 1].abs().max(points[0].abs()).max(1.0);
+            let even = points
+                .iter()
+                .enumerate()
+                .all(|(i, &p)| (p - (points[0] + i as f64 * step)).abs() <= tol);
+            let smallest = points
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .fold(f64::INFINITY, f64::min);
+            if even && step > 0.0 {
+                Lookup::Even(1.0 / step)
+            } else if smallest > 0.0 && span / smallest <= MAX_CELLS {
+                let cells = (span / smallest).ceil() as usize + 1;
+                let interval = (0..cells)
+                    .map(|c| {
+                        let start = points[0] + c as f64 * smallest;
+                        let i = points.partition_point(|&p| p <= start).max(1) - 1;
+                        i.min(n - 2) as u32
+                    })
+                    .collect();
+                Lookup::Cells {
+                    inv_cell: 1.0 / smallest,
+                    interval,
+                }
+            } else {
+                Lookup::Search
+            }
+        };
+        Self {
+            points,
+            inv_spacing,
+            lookup,
+        }
     }
 
-    /// As [`locate`] on the points.
+    /// The breakpoints.
+    pub fn points(&self) -> &[f64] {
+        &self.points
+    }
+
+    /// As [`locate`] on the points, without a search. Exact at breakpoints for an uneven grid;
+    /// for an evenly spaced one the location comes from the spacing alone, and the fraction at a
+    /// breakpoint is 0 or 1 to within rounding.
     #[inline]
     pub fn locate(&self, x: f64) -> (usize, f64, Clamp) {
         let p = &self.points;
         let n = p.len();
-        if let Some(inv) = self.inv_step {
-            if x > p[0] && x < p[n - 1] {
-                // The index from the spacing, corrected by one where rounding put it off.
-                let mut i = (((x - p[0]) * inv) as usize).min(n - 2);
-                if x < p[i] {
-                    i -= 1;
-                } else if x >= p[i + 1] {
+        if n < 2 || !(x > p[0] && x < p[n - 1]) {
+            return locate(p, x);
+        }
+        let i = match &self.lookup {
+            Lookup::Even(inv) => {
+                let t = (x - p[0]) * inv;
+                let i = (t as usize).min(n - 2);
+                return (i, t - i as f64, Clamp::None);
+            }
+            Lookup::Cells { inv_cell, interval } => {
+                let c = (((x - p[0]) * inv_cell) as usize).min(interval.len() - 1);
+                let mut i = interval[c] as usize;
+                // The cell's start lies in interval i; x is at most a cell further on.
+                while i + 2 < n && x >= p[i + 1] {
                     i += 1;
                 }
-                return (i, (x - p[i]) / (p[i + 1] - p[i]), Clamp::None);
+                while i > 0 && x < p[i] {
+                    i -= 1;
+                }
+                i
             }
-        }
-        locate(p, x)
+            Lookup::Search => p.partition_point(|&b| b <= x) - 1,
+        };
+        (i, (x - p[i]) * self.inv_spacing[i], Clamp::None)
     }
 }
 
@@ -156,25 +213,35 @@ pub fn validate(
 }
 
 /// A table y(x) with linear interpolation, clamped at the ends.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Table1 {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
+    x: Grid,
+    y: Vec<f64>,
 }
 
 impl Table1 {
     /// Build and validate.
     pub fn new(name: &str, x: Vec<f64>, y: Vec<f64>) -> Result<Self, ModelError> {
         validate(name, &x, &y, true)?;
-        Ok(Self { x, y })
+        Ok(Self { x: Grid::new(x), y })
     }
 
     /// A table that is zero everywhere.
     pub fn zero() -> Self {
         Self {
-            x: vec![0.0],
+            x: Grid::new(vec![0.0]),
             y: vec![0.0],
         }
+    }
+
+    /// The breakpoints.
+    pub fn x(&self) -> &[f64] {
+        self.x.points()
+    }
+
+    /// The values at the breakpoints.
+    pub fn y(&self) -> &[f64] {
+        &self.y
     }
 
     /// Whether every value is zero.
@@ -185,7 +252,7 @@ impl Table1 {
     /// y at x, and whether x fell off the table.
     #[inline]
     pub fn eval(&self, x: f64) -> (f64, Clamp) {
-        let (i, f, c) = locate(&self.x, x);
+        let (i, f, c) = self.x.locate(x);
         (interpolate(&self.y, i, f), c)
     }
 }
@@ -204,6 +271,30 @@ mod tests {
         assert_eq!(t.eval(2.0).0, 1.0);
         assert_eq!(t.eval(-1.0), (2.0, Clamp::Below));
         assert_eq!(t.eval(9.0), (-2.0, Clamp::Above));
+    }
+
+    #[test]
+    fn grids_locate_as_the_search_does() {
+        let uneven = vec![0.0, 0.05, 0.1, 0.2, 0.5, 1.0];
+        let pressure = vec![0.0, 0.127, 0.254, 0.381, 1.27, 7.62];
+        let wide = vec![0.0, 1e-6, 1.0];
+        for points in [uneven, pressure, wide] {
+            let grid = Grid::new(points.clone());
+            let (lo, hi) = (points[0], points[points.len() - 1]);
+            let mut xs: Vec<f64> = (0..=2000)
+                .map(|k| lo - 0.1 + (hi - lo + 0.2) * k as f64 / 2000.0)
+                .collect();
+            xs.extend(&points);
+            for x in xs {
+                let (i, f, c) = locate(&points, x);
+                let (gi, gf, gc) = grid.locate(x);
+                assert_eq!((gi, gc), (i, c), "x = {x} in {points:?}");
+                assert!((gf - f).abs() <= 1e-14, "x = {x}: {gf} vs {f}");
+                if points.contains(&x) && x > lo && x < hi {
+                    assert_eq!(gf, 0.0, "exact at breakpoint {x}");
+                }
+            }
+        }
     }
 
     #[test]
