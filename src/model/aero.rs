@@ -197,7 +197,7 @@ impl AeroTables {
 
     /// Coefficients at angle of attack `alpha_rad` (any sign, within +-pi) and separation ratio
     /// `ratio` (dX/D), in the given mode.
-    #[inline]
+    #[inline(always)]
     pub fn coefficients(&self, alpha_rad: f64, ratio: f64, mode: AeroMode) -> Coefficients {
         let sign = if alpha_rad < 0.0 { -1.0 } else { 1.0 };
         let (ia, fa, alpha_clamp) = self.alpha_rad.locate(alpha_rad.abs());

@@ -6,6 +6,7 @@
 //! in axes that move with the (non-rotating, constant-velocity) booster, parallel to X1I, Z1I.
 
 use super::aero::{AeroMode, Coefficients};
+use super::angles::Reference;
 use super::tables::{Clamp, Table1};
 use super::vehicle::Vehicle;
 use super::{require_finite, require_positive, require_range, ModelError};
@@ -252,14 +253,14 @@ impl Dynamics {
     }
 
     /// Axial separation along the mated cap axis, m: X cos theta0 - Z sin theta0.
-    #[inline]
+    #[inline(always)]
     pub fn axial_separation_m(&self, y: &StateVector) -> f64 {
         let (s0, c0) = self.theta0_sin_cos;
         y[idx::X] * c0 - y[idx::Z] * s0
     }
 
     /// The quantities the legacy step holds: dX/D and FP at the state's position.
-    #[inline]
+    #[inline(always)]
     pub fn held(&self, y: &StateVector) -> Held {
         let axial = self.axial_separation_m(y);
         let (dpr, clamp) = self.pressure.eval(axial);
@@ -272,7 +273,7 @@ impl Dynamics {
     }
 
     /// What the legacy step holds, from forces already evaluated at the step's start.
-    #[inline]
+    #[inline(always)]
     pub fn held_from(f: &Forces) -> Held {
         Held {
             separation_ratio: f.separation_ratio,
@@ -283,18 +284,46 @@ impl Dynamics {
     }
 
     /// Forces at a state, with dX/D and FP either from its position or held.
-    #[inline]
+    #[inline(always)]
     pub fn forces(&self, y: &StateVector, held: Option<&Held>) -> Forces {
-        self.forces_with(y, held, y[idx::THETA].sin_cos())
+        let alpha = y[idx::W1].atan2(y[idx::U1]);
+        self.forces_with(y, held, y[idx::THETA].sin_cos(), alpha)
     }
 
-    /// [`Self::forces`] given (sin, cos) of the state's attitude, already evaluated.
-    #[inline]
+    /// [`Self::forces`] at a state near `reference` (a Runge-Kutta stage near the step's start):
+    /// the attitude's sine and cosine and the angle of attack from their increments.
+    #[inline(always)]
+    pub fn forces_near(
+        &self,
+        y: &StateVector,
+        held: Option<&Held>,
+        reference: &Reference,
+    ) -> Forces {
+        let alpha = reference.alpha(y[idx::U1], y[idx::W1]);
+        self.forces_with(y, held, reference.sin_cos(y[idx::THETA]), alpha)
+    }
+
+    /// The angles of state `y`, whose forces are `f`, as a reference for states near it.
+    #[inline(always)]
+    pub fn reference(y: &StateVector, f: &Forces) -> Reference {
+        Reference {
+            theta_rad: y[idx::THETA],
+            theta_sin_cos: f.attitude_sin_cos,
+            u1_mps: y[idx::U1],
+            w1_mps: y[idx::W1],
+            alpha_rad: f.alpha_rad,
+        }
+    }
+
+    /// [`Self::forces`] given (sin, cos) of the state's attitude and its angle of attack
+    /// atan2(W1, U1), rad, already evaluated.
+    #[inline(always)]
     pub fn forces_with(
         &self,
         y: &StateVector,
         held: Option<&Held>,
         attitude_sin_cos: (f64, f64),
+        alpha: f64,
     ) -> Forces {
         let own;
         let h = match held {
@@ -305,7 +334,6 @@ impl Dynamics {
             }
         };
         let (u1, w1) = (y[idx::U1], y[idx::W1]);
-        let alpha = w1.atan2(u1);
         let (q_area, coefficients) = if self.aero_on {
             (
                 self.half_density_area * (u1 * u1 + w1 * w1),
@@ -336,29 +364,21 @@ impl Dynamics {
         }
     }
 
-    /// Time derivative of the state (section II.B):
+    /// Time derivative of the state given the forces at it (section II.B):
     /// U1' = -W1 theta' - G sin theta + (FA + FP)/m,  W1' = U1 theta' + G cos theta + FN/m,
-    /// theta'' = (C1P FN + XM1)/XI,  X' = U1I - U1B,  Z' = W1I - W1B.
-    #[inline]
-    pub fn derivative(&self, y: &StateVector, held: Option<&Held>) -> StateVector {
-        let f = self.forces(y, held);
-        self.derivative_with(y, &f)
-    }
-
-    /// The derivative given precomputed forces.
-    #[inline]
+    /// theta'' = (C1P FN + XM1)/XI,  X' = U1I - U1B,  Z' = W1I - W1B.    #[inline(always)]
     pub fn derivative_with(&self, y: &StateVector, f: &Forces) -> StateVector {
         self.derivative_parts(y, f, true)
     }
 
     /// The derivative of attitude and body velocity only (X' = Z' = 0): the legacy step's
     /// Runge-Kutta stages, which hold the positions.
-    #[inline]
+    #[inline(always)]
     pub fn attitude_velocity_derivative(&self, y: &StateVector, f: &Forces) -> StateVector {
         self.derivative_parts(y, f, false)
     }
 
-    #[inline]
+    #[inline(always)]
     fn derivative_parts(&self, y: &StateVector, f: &Forces, positions: bool) -> StateVector {
         let theta_dot = y[idx::THETA_DOT];
         let (u1, w1) = (y[idx::U1], y[idx::W1]);
@@ -378,13 +398,13 @@ impl Dynamics {
     }
 
     /// Cap CG velocity in the inertial axes, m/s (U1I, W1I).
-    #[inline]
+    #[inline(always)]
     pub fn inertial_velocity(&self, y: &StateVector) -> Vector2<f64> {
         body_to_inertial(y[idx::THETA]) * Vector2::new(y[idx::U1], y[idx::W1])
     }
 
     /// Cap CG velocity relative to the booster, m/s (U, W).
-    #[inline]
+    #[inline(always)]
     pub fn relative_velocity(&self, y: &StateVector) -> Vector2<f64> {
         self.inertial_velocity(y) - self.booster_velocity
     }
@@ -392,19 +412,19 @@ impl Dynamics {
 
 /// Body -> inertial: U1I = U1 cos theta + W1 sin theta, W1I = -U1 sin theta + W1 cos theta.
 /// (A rotation by -theta in the X-Z plane, Z down.)
-#[inline]
+#[inline(always)]
 pub fn body_to_inertial(theta: f64) -> Rotation2<f64> {
     Rotation2::new(-theta)
 }
 
 /// [`body_to_inertial`] from (sin theta, cos theta), already evaluated.
-#[inline]
+#[inline(always)]
 pub fn body_to_inertial_from((s, c): (f64, f64)) -> Rotation2<f64> {
     Rotation2::from_matrix_unchecked(nalgebra::Matrix2::new(c, s, -s, c))
 }
 
 /// Inertial -> body, the inverse of [`body_to_inertial`].
-#[inline]
+#[inline(always)]
 pub fn inertial_to_body(theta: f64) -> Rotation2<f64> {
     Rotation2::new(theta)
 }

@@ -10,6 +10,7 @@
 //! - [`separation`]: the [`Separation`] stepper every front end drives, and its batch runner.
 
 pub mod aero;
+pub mod angles;
 pub mod atmosphere;
 pub mod dynamics;
 pub mod envelope;

@@ -310,10 +310,9 @@ struct Run {
     y: StateVector,
     /// The forces at `y` (the first stage of the next step).
     forces: Forces,
-    /// The first tracked point (the thruster-post corner) at `y`.
-    corner: PointFix,
-    /// Smallest signed clearance of any tracked point at `y`, m.
-    clearance_m: f64,
+    /// The first tracked point (the thruster-post corner) at `y` and the smallest signed
+    /// clearance of any tracked point, m, once computed.
+    fixes: Option<(PointFix, f64)>,
     step: u64,
     total_steps: u64,
     prev: Vec<Option<PrevFix>>,
@@ -340,14 +339,13 @@ impl Run {
         );
         let n = case.vehicle.data.tracked_points.len();
         let forces = dynamics.forces(&state.y, None);
-        let mut run = Self {
+        Ok(Self {
             envelope: Envelope::new(&case.vehicle.data.envelope),
             to_mated: inertial_to_body(dynamics.theta0_rad),
             dynamics,
             y: state.y,
             forces,
-            corner: PointFix::default(),
-            clearance_m: f64::INFINITY,
+            fixes: None,
             step: 0,
             total_steps,
             prev: vec![None; n],
@@ -356,9 +354,7 @@ impl Run {
             min_clearance_m: f64::INFINITY,
             min_clearance_elapsed_s: 0.0,
             clamps: ClampCounts::default(),
-        };
-        (run.corner, run.clearance_m) = run.fixes_at(case, &state.y, &forces, |_, _| ());
-        Ok(run)
+        })
     }
 
     fn is_finished(&self) -> bool {
@@ -399,45 +395,39 @@ impl Run {
             y1: &y1,
             elapsed,
         };
-        let (corner, clearance) = self.fixes_at(case, &y1, &f1, |run, (i, fix)| {
-            if checking {
-                let (crossing, contact) = run.check_point(case, i, &step_ends, fix);
+        // Before the checks start the tracked points are only needed for a sample (on demand).
+        self.fixes = None;
+        if checking {
+            let to_inertial = body_to_inertial_from(f1.attitude_sin_cos);
+            let mut fixes = (PointFix::default(), f64::INFINITY);
+            for i in 0..case.vehicle.data.tracked_points.len() {
+                let fix = self.fix_with(case, i, &y1, &to_inertial);
+                let (crossing, contact) = self.check_point(case, i, &step_ends, fix);
                 events = (events.0.or(crossing), events.1.or(contact));
+                fixes = merge_fix(fixes, i, fix);
             }
-        });
-        if checking && clearance < self.min_clearance_m {
-            self.min_clearance_m = clearance;
-            self.min_clearance_elapsed_s = elapsed;
+            if fixes.1 < self.min_clearance_m {
+                self.min_clearance_m = fixes.1;
+                self.min_clearance_elapsed_s = elapsed;
+            }
+            self.fixes = Some(fixes);
         }
         self.y = y1;
         self.forces = f1;
-        self.corner = corner;
-        self.clearance_m = clearance;
         self.step = step;
         Ok(Some(events))
     }
 
-    /// Fix every tracked point at state `y` (forces `f`), handing each to `each`: the first
-    /// point's fix and the smallest clearance of all.
-    fn fixes_at(
-        &mut self,
-        case: &Case,
-        y: &StateVector,
-        f: &Forces,
-        mut each: impl FnMut(&mut Self, (usize, PointFix)),
-    ) -> (PointFix, f64) {
-        let to_inertial = body_to_inertial_from(f.attitude_sin_cos);
-        let mut corner = PointFix::default();
-        let mut clearance = f64::INFINITY;
-        for i in 0..case.vehicle.data.tracked_points.len() {
-            let fix = self.fix_with(case, i, y, &to_inertial);
-            if i == 0 {
-                corner = fix;
-            }
-            clearance = clearance.min(fix.clearance_m);
-            each(self, (i, fix));
+    /// The first tracked point's fix and the smallest clearance of all, at the current state.
+    fn fixes(&self, case: &Case) -> (PointFix, f64) {
+        if let Some(fixes) = self.fixes {
+            return fixes;
         }
-        (corner, clearance)
+        let to_inertial = body_to_inertial_from(self.forces.attitude_sin_cos);
+        (0..case.vehicle.data.tracked_points.len())
+            .fold((PointFix::default(), f64::INFINITY), |fixes, i| {
+                merge_fix(fixes, i, self.fix_with(case, i, &self.y, &to_inertial))
+            })
     }
 
     /// The sample at the current state.
@@ -454,6 +444,7 @@ impl Run {
         let pos = self.to_mated * cg;
         let vel = self.to_mated * relative;
         let elapsed = self.step as f64 * case.options.step_s;
+        let (corner, clearance_m) = self.fixes(case);
         Sample {
             step: self.step,
             elapsed_s: elapsed,
@@ -471,14 +462,15 @@ impl Run {
                 vz_mps: -vel.y,
                 theta_rad: theta - self.dynamics.theta0_rad,
             },
-            corner: self.corner,
-            clearance_m: self.clearance_m,
+            corner,
+            clearance_m,
             checking: elapsed > self.envelope.check_after_s,
         }
     }
 
     /// The summary so far, ending at `final_sample` (the sample at the current state).
     fn summary(&self, final_sample: Sample) -> RunSummary {
+        debug_assert_eq!(final_sample.step, self.step);
         RunSummary {
             outcome: if self.contact.is_some() {
                 Outcome::Contact
@@ -490,7 +482,7 @@ impl Run {
             min_clearance_m: if self.min_clearance_m.is_finite() {
                 self.min_clearance_m
             } else {
-                self.clearance_m
+                final_sample.clearance_m
             },
             min_clearance_elapsed_s: self.min_clearance_elapsed_s,
             final_sample,
@@ -651,6 +643,14 @@ impl Run {
         let spin = Vector2::new(r.y, -r.x) * y[idx::THETA_DOT];
         self.dynamics.relative_velocity(y) + spin
     }
+}
+
+/// `fixes` with point `i`'s fix added: the first point's fix, the smallest clearance.
+fn merge_fix((first, clearance): (PointFix, f64), i: usize, fix: PointFix) -> (PointFix, f64) {
+    (
+        if i == 0 { fix } else { first },
+        clearance.min(fix.clearance_m),
+    )
 }
 
 /// The two ends of the step being checked, and the forces at its start.

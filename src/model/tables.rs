@@ -17,7 +17,7 @@ pub enum Clamp {
 /// Locate `x` in ascending `breakpoints`: the lower index and the fraction to the next one.
 ///
 /// Exact at breakpoints (fraction 0 at `breakpoints[i]`), clamped outside the table.
-#[inline]
+#[inline(always)]
 pub fn locate(breakpoints: &[f64], x: f64) -> (usize, f64, Clamp) {
     let n = breakpoints.len();
     if n < 2 || x <= breakpoints[0] {
@@ -48,6 +48,9 @@ pub fn locate(breakpoints: &[f64], x: f64) -> (usize, f64, Clamp) {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     points: Vec<f64>,
+    /// The first and last points (NaN for an empty grid).
+    first: f64,
+    last: f64,
     /// 1 / (points[i + 1] - points[i]) for each interval.
     inv_spacing: Vec<f64>,
     lookup: Lookup,
@@ -106,6 +109,8 @@ impl Grid {
             }
         };
         Self {
+            first: points.first().copied().unwrap_or(f64::NAN),
+            last: points.last().copied().unwrap_or(f64::NAN),
             points,
             inv_spacing,
             lookup,
@@ -120,27 +125,29 @@ impl Grid {
     /// As [`locate`] on the points, without a search. Exact at breakpoints for an uneven grid;
     /// for an evenly spaced one the location comes from the spacing alone, and the fraction at a
     /// breakpoint is 0 or 1 to within rounding.
-    #[inline]
+    #[inline(always)]
     pub fn locate(&self, x: f64) -> (usize, f64, Clamp) {
         let p = &self.points;
         let n = p.len();
-        if n < 2 || !(x > p[0] && x < p[n - 1]) {
+        if !(x > self.first && x < self.last) {
             return locate(p, x);
         }
+        // Inside the table, so n >= 2 and x - first lies in (0, last - first).
         let i = match &self.lookup {
             Lookup::Even(inv) => {
-                let t = (x - p[0]) * inv;
-                let i = (t as usize).min(n - 2);
+                let t = (x - self.first) * inv;
+                let i = (t as u32 as usize).min(n - 2);
                 return (i, t - i as f64, Clamp::None);
             }
             Lookup::Cells { inv_cell, interval } => {
-                let c = (((x - p[0]) * inv_cell) as usize).min(interval.len() - 1);
+                let c = (((x - self.first) * inv_cell) as u32 as usize).min(interval.len() - 1);
+                // The cell's start lies in interval `i`; a cell is no wider than the narrowest
+                // interval, so x is at most one breakpoint further on (or, by rounding at a
+                // cell's edge, one back).
                 let mut i = interval[c] as usize;
-                // The cell's start lies in interval i; x is at most a cell further on.
-                while i + 2 < n && x >= p[i + 1] {
+                if x >= p[i + 1] {
                     i += 1;
-                }
-                while i > 0 && x < p[i] {
+                } else if x < p[i] {
                     i -= 1;
                 }
                 i
@@ -152,7 +159,7 @@ impl Grid {
 }
 
 /// Interpolate `values` at a location from [`locate`].
-#[inline]
+#[inline(always)]
 pub fn interpolate(values: &[f64], index: usize, frac: f64) -> f64 {
     if values.len() < 2 {
         return values.first().copied().unwrap_or(0.0);
@@ -250,7 +257,7 @@ impl Table1 {
     }
 
     /// y at x, and whether x fell off the table.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, x: f64) -> (f64, Clamp) {
         let (i, f, c) = self.x.locate(x);
         (interpolate(&self.y, i, f), c)
@@ -285,6 +292,15 @@ mod tests {
                 .map(|k| lo - 0.1 + (hi - lo + 0.2) * k as f64 / 2000.0)
                 .collect();
             xs.extend(&points);
+            for &p in &points {
+                // One and two ulps either side of every breakpoint.
+                let bits = p.to_bits() as i64;
+                for d in [-2i64, -1, 1, 2] {
+                    if p != 0.0 {
+                        xs.push(f64::from_bits((bits + d) as u64));
+                    }
+                }
+            }
             for x in xs {
                 let (i, f, c) = locate(&points, x);
                 let (gi, gf, gc) = grid.locate(x);
