@@ -84,8 +84,28 @@ impl Envelope {
     /// Signed distance from `p` to the outline: positive outside, negative inside.
     #[inline]
     pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
+        self.closest(p).0
+    }
+
+    /// The gradient of [`Self::signed_distance`] at `p` (a unit vector pointing out of the
+    /// pack), or `None` on the outline itself, where it is undefined.
+    pub fn outline_gradient(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
+        let (d, nearest) = self.closest(p);
+        (d != 0.0).then(|| (p - nearest) / d)
+    }
+
+    /// The unit normal of DIST's line pointing outside, on the point's `side` of the axis: the
+    /// gradient of a fix's `across_m`.
+    pub fn line_normal(&self, side: f64) -> Vector2<f64> {
+        Vector2::new(self.normal_out.x, self.normal_out.y * side)
+    }
+
+    /// The signed distance from `p` to the outline and the outline's point nearest to `p`.
+    #[inline(always)]
+    fn closest(&self, p: Vector2<f64>) -> (f64, Vector2<f64>) {
         let mut inside = true;
         let mut best_squared = f64::INFINITY;
+        let mut nearest = p;
         for (a, (ab, inv_length_squared)) in self.outline.iter().zip(&self.edges) {
             let ap = p - a;
             // Counter-clockwise outline: inside is to the left of every edge.
@@ -93,14 +113,14 @@ impl Envelope {
                 inside = false;
             }
             let t = (ap.dot(ab) * inv_length_squared).clamp(0.0, 1.0);
-            best_squared = best_squared.min((ap - ab * t).norm_squared());
+            let squared = (ap - ab * t).norm_squared();
+            if squared < best_squared {
+                best_squared = squared;
+                nearest = a + ab * t;
+            }
         }
         let best = best_squared.sqrt();
-        if inside {
-            -best
-        } else {
-            best
-        }
+        (if inside { -best } else { best }, nearest)
     }
 }
 
@@ -139,5 +159,35 @@ mod tests {
         assert!((f.along_m - 0.5).abs() < 1e-12 && (f.across_m - 0.25).abs() < 1e-12);
         let m = e.fix(Vector2::new(0.5, -1.25), -1.0);
         assert!((m.along_m - 0.5).abs() < 1e-12 && (m.across_m - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gradients_match_finite_differences() {
+        let e = env();
+        let points = [(1.0, 1.5), (3.0, 2.0), (1.0, 0.2), (-0.5, -0.3), (0.3, 0.9)];
+        for (x, z) in points {
+            let p = Vector2::new(x, z);
+            let g = e.outline_gradient(p).unwrap();
+            let eps = 1e-6;
+            let dx = (e.signed_distance(p + Vector2::new(eps, 0.0))
+                - e.signed_distance(p - Vector2::new(eps, 0.0)))
+                / (2.0 * eps);
+            let dz = (e.signed_distance(p + Vector2::new(0.0, eps))
+                - e.signed_distance(p - Vector2::new(0.0, eps)))
+                / (2.0 * eps);
+            assert!(
+                (g.x - dx).abs() < 1e-6 && (g.y - dz).abs() < 1e-6,
+                "{p:?}: {g:?}"
+            );
+        }
+        assert!(e.outline_gradient(Vector2::new(1.0, 1.0)).is_none());
+        // DIST's line normal is the gradient of `across` on either side.
+        for side in [1.0, -1.0] {
+            let p = Vector2::new(0.5, 1.25 * side);
+            let n = e.line_normal(side);
+            let across = |q: Vector2<f64>| e.fix(q, side).across_m;
+            let d = (across(p + n * 1e-6) - across(p - n * 1e-6)) / 2e-6;
+            assert!((d - 1.0).abs() < 1e-9, "{d}");
+        }
     }
 }

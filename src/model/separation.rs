@@ -539,8 +539,7 @@ impl Run {
         if self.crossing.is_none() && new.across_m < 0.0 {
             let event = match prev {
                 Some(p) if p.across_m >= 0.0 => {
-                    let (tau, fix) =
-                        self.locate(case, i, ends, p.across_m, new.across_m, |f| f.across_m);
+                    let (tau, fix, _) = self.locate(case, i, ends, Boundary::Line, p.across_m, new);
                     Some(CrossingEvent {
                         elapsed_s: t0 + tau,
                         distance_up_pack_m: fix.along_m,
@@ -563,19 +562,15 @@ impl Run {
         }
         let mut contact = None;
         if self.contact.is_none() && new.clearance_m <= 0.0 {
-            let (tau, fix, located) = match prev {
-                Some(p) if p.clearance_m > 0.0 => {
-                    let (tau, fix) =
-                        self.locate(case, i, ends, p.clearance_m, new.clearance_m, |f| {
-                            f.clearance_m
-                        });
-                    (tau, fix, true)
-                }
-                Some(_) => (f64::NAN, new, false),
-                None => (h, new, false),
+            let located = match prev {
+                Some(p) if p.clearance_m > 0.0 => Some((
+                    self.locate(case, i, ends, Boundary::Outline, p.clearance_m, new),
+                    true,
+                )),
+                Some(_) => None,
+                None => Some(((h, new, *ends.y1), false)),
             };
-            if !tau.is_nan() {
-                let y_at = self.state_at(case, ends, tau);
+            if let Some(((tau, fix, y_at), located)) = located {
                 let event = ContactEvent {
                     elapsed_s: t0 + tau,
                     distance_up_pack_m: fix.along_m,
@@ -601,17 +596,20 @@ impl Run {
         }
     }
 
-    /// Find where `g` of point `i` crosses zero inside the step, given its end values.
+    /// Locate where point `i` crosses `boundary` inside the step, given the boundary's value
+    /// at the step's start (`g0`) and the point's fix at its end: the time into the step, the
+    /// fix and the state there.
     fn locate(
         &self,
         case: &Case,
         i: usize,
         ends: &StepEnds<'_>,
+        boundary: Boundary,
         g0: f64,
-        g1: f64,
-        g: impl Fn(&PointFix) -> f64,
-    ) -> (f64, PointFix) {
+        end: PointFix,
+    ) -> (f64, PointFix, StateVector) {
         let h = case.options.step_s;
+        let g1 = boundary.value(&end);
         match case.options.integrator {
             Integrator::Legacy => {
                 // The seed's DIST: linear interpolation between the two step ends.
@@ -625,14 +623,49 @@ impl Run {
                     across_m: lerp(f0.across_m, f1.across_m),
                     clearance_m: lerp(f0.clearance_m, f1.clearance_m),
                 };
-                (frac * h, fix)
+                (frac * h, fix, self.state_at(case, ends, frac * h))
             }
             Integrator::Rk4 => {
-                let fix_at = |tau: f64| self.fix(case, i, &self.state_at(case, ends, tau));
-                let tau = illinois(|tau| g(&fix_at(tau)), 0.0, h, g0, g1, 1e-13 * h.max(1e-3));
-                (tau, fix_at(tau))
+                // Root finding on the integrator's own trajectory (a partial step from y0), by
+                // Newton's method from the root of the cubic through both ends' values and rates.
+                let rate =
+                    |y: &StateVector, fix: &PointFix| self.boundary_rate(case, i, y, fix, boundary);
+                let start = (g0, rate(ends.y0, &self.fix(case, i, ends.y0)));
+                let finish = (g1, rate(ends.y1, &end));
+                let at = |tau: f64| {
+                    let y = self.state_at(case, ends, tau);
+                    let fix = self.fix(case, i, &y);
+                    (boundary.value(&fix), rate(&y, &fix), (fix, y))
+                };
+                let (tau, last) = newton_root(h, start, finish, 1e-13 * h.max(1e-3), at);
+                let (fix, y) = last.unwrap_or_else(|| {
+                    let y = self.state_at(case, ends, tau);
+                    (self.fix(case, i, &y), y)
+                });
+                (tau, fix, y)
             }
         }
+    }
+
+    /// How fast `boundary`'s value for point `i` changes at state `y` (where its fix is `fix`),
+    /// m/s: the point's velocity in the mated frame along the value's gradient. `None` where the
+    /// gradient is undefined (on the outline itself).
+    fn boundary_rate(
+        &self,
+        case: &Case,
+        i: usize,
+        y: &StateVector,
+        fix: &PointFix,
+        boundary: Boundary,
+    ) -> Option<f64> {
+        let velocity = self.to_mated * self.point_relative_velocity(case, i, y);
+        let gradient = match boundary {
+            Boundary::Line => self
+                .envelope
+                .line_normal(side_of(&case.vehicle.data.tracked_points[i])),
+            Boundary::Outline => self.envelope.outline_gradient(fix.mated)?,
+        };
+        Some(gradient.dot(&velocity))
     }
 
     /// Velocity of tracked point `i` relative to the booster, seed frame, m/s.
@@ -660,6 +693,98 @@ struct StepEnds<'a> {
     y1: &'a StateVector,
     /// Elapsed time at the step's end, s.
     elapsed: f64,
+}
+
+/// The boundary an event is located on.
+#[derive(Debug, Clone, Copy)]
+enum Boundary {
+    /// DIST's line: a fix's `across_m`.
+    Line,
+    /// The pack outline: a fix's `clearance_m`.
+    Outline,
+}
+
+impl Boundary {
+    fn value(self, fix: &PointFix) -> f64 {
+        match self {
+            Boundary::Line => fix.across_m,
+            Boundary::Outline => fix.clearance_m,
+        }
+    }
+}
+
+/// A root of g on [0, h], given g and its rate at both ends (of opposite signs, or one zero),
+/// to within `tol`. `eval(tau)` returns g, its rate (if defined) and data kept for the caller.
+///
+/// Newton's method from the root of the cubic Hermite model of g, kept inside the bracket; where
+/// a Newton step would leave it, or a rate is undefined, [`illinois`] finishes on the bracket.
+/// Returns the root and, when the root is the last point evaluated, that point's data.
+pub fn newton_root<T>(
+    h: f64,
+    (g0, rate0): (f64, Option<f64>),
+    (g1, rate1): (f64, Option<f64>),
+    tol: f64,
+    eval: impl Fn(f64) -> (f64, Option<f64>, T),
+) -> (f64, Option<T>) {
+    if g0 == 0.0 {
+        return (0.0, None);
+    }
+    if g1 == 0.0 {
+        return (h, None);
+    }
+    let (mut a, mut ga, mut b, mut gb) = (0.0, g0, h, g1);
+    let mut tau = match (rate0, rate1) {
+        (Some(r0), Some(r1)) => hermite_root(g0, r0 * h, g1, r1 * h) * h,
+        _ => g0 / (g0 - g1) * h,
+    };
+    for _ in 0..8 {
+        let (g, rate, data) = eval(tau);
+        if g == 0.0 {
+            return (tau, Some(data));
+        }
+        if (g > 0.0) == (ga > 0.0) {
+            (a, ga) = (tau, g);
+        } else {
+            (b, gb) = (tau, g);
+        }
+        let step = rate.map(|r| -g / r).filter(|s| s.is_finite());
+        match step {
+            // The correction is below the tolerance: this point is the root.
+            Some(s) if s.abs() < tol => return (tau, Some(data)),
+            Some(s) if tau + s > a.min(b) && tau + s < a.max(b) => tau += s,
+            _ => break,
+        }
+    }
+    let g = |tau: f64| eval(tau).0;
+    (illinois(g, a, b, ga, gb, tol), None)
+}
+
+/// The root in [0, 1] of the cubic Hermite polynomial with values `p0`, `p1` and slopes `m0`,
+/// `m1` at 0 and 1 (p0, p1 of opposite signs); the linear root where Newton's method on the
+/// cubic does not settle inside.
+fn hermite_root(p0: f64, m0: f64, p1: f64, m1: f64) -> f64 {
+    let linear = p0 / (p0 - p1);
+    let mut s = linear;
+    for _ in 0..6 {
+        let (s2, s3) = (s * s, s * s * s);
+        let p = (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+            + (s3 - 2.0 * s2 + s) * m0
+            + (3.0 * s2 - 2.0 * s3) * p1
+            + (s3 - s2) * m1;
+        let dp = (6.0 * s2 - 6.0 * s) * (p0 - p1)
+            + (3.0 * s2 - 4.0 * s + 1.0) * m0
+            + (3.0 * s2 - 2.0 * s) * m1;
+        let next = s - p / dp;
+        if !(next > 0.0 && next < 1.0) {
+            return linear;
+        }
+        let settled = (next - s).abs() < 1e-15;
+        s = next;
+        if settled {
+            break;
+        }
+    }
+    s
 }
 
 /// The Illinois variant of regula falsi: a bracketed root of `f` on [a, b] with f(a) = fa and
@@ -745,6 +870,27 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("step = NaN"));
+    }
+
+    #[test]
+    fn newton_root_converges_from_the_hermite_model() {
+        // g(t) = cos(t) - 0.5 on [0, 2]: root at pi/3, rate -sin(t).
+        let g = |t: f64| (t.cos() - 0.5, Some(-t.sin()), t);
+        let evaluations = std::cell::Cell::new(0);
+        let eval = |t: f64| {
+            evaluations.set(evaluations.get() + 1);
+            g(t)
+        };
+        let end = (2f64.cos() - 0.5, Some(-2f64.sin()));
+        let (root, last) = newton_root(2.0, (0.5, Some(0.0)), end, 1e-14, eval);
+        assert!((root - std::f64::consts::FRAC_PI_3).abs() < 1e-14, "{root}");
+        assert_eq!(last, Some(root));
+        assert!(evaluations.get() <= 4, "{} evaluations", evaluations.get());
+        // Without rates it still converges (regula falsi start, Illinois finish).
+        let (root, _) = newton_root(2.0, (0.5, None), (2f64.cos() - 0.5, None), 1e-14, |t| {
+            (t.cos() - 0.5, None, ())
+        });
+        assert!((root - std::f64::consts::FRAC_PI_3).abs() < 1e-13, "{root}");
     }
 
     #[test]
