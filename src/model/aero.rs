@@ -125,10 +125,34 @@ pub struct AeroTables {
     /// Below this ratio at least one family of two or more curves is off its smallest curve
     /// (counted as clamped).
     smallest_common_ratio: f64,
-    /// (CN, CA, CM) at node (ratio row `r`, alpha column `a`): `nodes[r * alpha_len + a]`.
-    nodes: Vec<[f64; 3]>,
+    /// The cells between ratio rows `r`, `r + 1` and alpha columns `a`, `a + 1`:
+    /// `cells[r * (alpha_len - 1) + a]`.
+    cells: Vec<Cell>,
+    /// The largest-ratio curves (free flight, and any ratio at or beyond the largest), between
+    /// alpha columns `a` and `a + 1`: (CN, CA, CM) = `start + fa * slope`.
+    last_row: Vec<[[f64; 3]; 2]>,
     alpha_len: usize,
     data: AeroData,
+}
+
+/// One (dX/D, alpha) cell of the tables for (CN, CA, CM), as the terms of its bilinear
+/// interpolant: value = (a + fr c) + fa (b + fr d), with fr, fa the fractions across the cell in
+/// dX/D and alpha. At fr = 0 this is the lower curve's linear interpolation in alpha exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cell {
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+    d: [f64; 3],
+}
+
+/// (CN, CA, CM) at |alpha| (CN and CM not yet given the sign of alpha), and which inputs were
+/// clamped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Magnitudes {
+    pub values: [f64; 3],
+    pub alpha_clamped: bool,
+    pub ratio_below_table: bool,
 }
 
 /// The three coefficients at one point, and which inputs were clamped.
@@ -175,16 +199,36 @@ impl AeroTables {
             .filter(|f| f.ratios.len() > 1)
             .map(|f| f.ratios[0])
             .fold(f64::NEG_INFINITY, f64::max);
-        let nodes = ratios
+        let nodes: Vec<[f64; 3]> = ratios
             .iter()
             .flat_map(|&r| (0..n).map(move |ia| (r, ia)))
             .map(|(r, ia)| families.each_ref().map(|f| f.at_breakpoint(ia, r)))
+            .collect();
+        let node = |ir: usize, ia: usize| nodes[ir * n + ia];
+        let diff = |x: [f64; 3], y: [f64; 3]| std::array::from_fn(|k| x[k] - y[k]);
+        let cells = (0..ratios.len() - 1)
+            .flat_map(|ir| (0..n - 1).map(move |ia| (ir, ia)))
+            .map(|(ir, ia)| {
+                let (v00, v01) = (node(ir, ia), node(ir, ia + 1));
+                let (v10, v11) = (node(ir + 1, ia), node(ir + 1, ia + 1));
+                Cell {
+                    a: v00,
+                    b: diff(v01, v00),
+                    c: diff(v10, v00),
+                    d: std::array::from_fn(|k| (v11[k] - v10[k]) - (v01[k] - v00[k])),
+                }
+            })
+            .collect();
+        let last = ratios.len() - 1;
+        let last_row = (0..n - 1)
+            .map(|ia| [node(last, ia), diff(node(last, ia + 1), node(last, ia))])
             .collect();
         Ok(Self {
             alpha_rad: Grid::new(data.alpha_deg.iter().map(|a| a.to_radians()).collect()),
             ratios: Grid::new(ratios),
             smallest_common_ratio,
-            nodes,
+            cells,
+            last_row,
             alpha_len: n,
             data,
         })
@@ -200,48 +244,50 @@ impl AeroTables {
     #[inline(always)]
     pub fn coefficients(&self, alpha_rad: f64, ratio: f64, mode: AeroMode) -> Coefficients {
         let sign = if alpha_rad < 0.0 { -1.0 } else { 1.0 };
-        let (ia, fa, alpha_clamp) = self.alpha_rad.locate(alpha_rad.abs());
-        let last = self.ratios.points().len() - 1;
-        let [cn, ca, cm] = match mode {
+        let m = self.magnitudes(alpha_rad.abs(), ratio, mode);
+        Coefficients {
+            cn: sign * m.values[0],
+            ca: m.values[1],
+            cm: sign * m.values[2],
+            alpha_clamped: m.alpha_clamped,
+            ratio_below_table: m.ratio_below_table,
+        }
+    }
+
+    /// (CN, CA, CM) at |alpha| = `alpha_abs_rad` (0..pi), before the axisymmetric extension
+    /// gives CN and CM the sign of alpha.
+    #[inline(always)]
+    pub fn magnitudes(&self, alpha_abs_rad: f64, ratio: f64, mode: AeroMode) -> Magnitudes {
+        let (ia, fa, alpha_clamp) = self.alpha_rad.locate(alpha_abs_rad);
+        let values = match mode {
             // Free flight: the largest-ratio curves (the seed's XCHK = 1).
-            AeroMode::FreeFlight => self.row(last, ia, fa),
-            AeroMode::Proximity if last == 0 => self.row(0, ia, fa),
+            AeroMode::FreeFlight => self.last_row_at(ia, fa),
+            AeroMode::Proximity if self.cells.is_empty() => self.last_row_at(ia, fa),
             AeroMode::Proximity => {
                 let (ir, fr, _) = self.ratios.locate(ratio);
-                if fr == 0.0 {
-                    self.row(ir, ia, fa)
-                } else if fr == 1.0 {
+                if fr == 1.0 {
                     // At or beyond the largest ratio: that curve exactly (the seed's XCHK >= 1).
-                    self.row(ir + 1, ia, fa)
+                    self.last_row_at(ia, fa)
                 } else {
-                    let lo = self.row(ir, ia, fa);
-                    let hi = self.row(ir + 1, ia, fa);
-                    std::array::from_fn(|k| lo[k] + fr * (hi[k] - lo[k]))
+                    let cell = &self.cells[ir * (self.alpha_len - 1) + ia];
+                    std::array::from_fn(|k| {
+                        (cell.a[k] + fr * cell.c[k]) + fa * (cell.b[k] + fr * cell.d[k])
+                    })
                 }
             }
         };
-        Coefficients {
-            cn: sign * cn,
-            ca,
-            cm: sign * cm,
+        Magnitudes {
+            values,
             alpha_clamped: alpha_clamp != Clamp::None,
             ratio_below_table: mode == AeroMode::Proximity && ratio < self.smallest_common_ratio,
         }
     }
 
-    /// (CN, CA, CM) of ratio row `ir` at a located alpha, linear between breakpoints and exact at
-    /// them.
+    /// (CN, CA, CM) of the largest-ratio curves at a located alpha.
     #[inline(always)]
-    fn row(&self, ir: usize, ia: usize, fa: f64) -> [f64; 3] {
-        let b = ir * self.alpha_len + ia;
-        if fa == 0.0 {
-            self.nodes[b]
-        } else if fa == 1.0 {
-            self.nodes[b + 1]
-        } else {
-            let (v0, v1) = (self.nodes[b], self.nodes[b + 1]);
-            std::array::from_fn(|k| v0[k] + fa * (v1[k] - v0[k]))
-        }
+    fn last_row_at(&self, ia: usize, fa: f64) -> [f64; 3] {
+        let [start, slope] = &self.last_row[ia];
+        std::array::from_fn(|k| start[k] + fa * slope[k])
     }
 
     /// A copy with every coefficient scaled (dispersions): CN, CA, CM factors.

@@ -5,7 +5,7 @@
 //! is nose-up positive from X1I. Positions X, Z are the cap CG relative to its mated position,
 //! in axes that move with the (non-rotating, constant-velocity) booster, parallel to X1I, Z1I.
 
-use super::aero::{AeroMode, Coefficients};
+use super::aero::{AeroMode, Coefficients, Magnitudes};
 use super::angles::Reference;
 use super::tables::{Clamp, Table1};
 use super::vehicle::Vehicle;
@@ -334,20 +334,39 @@ impl Dynamics {
             }
         };
         let (u1, w1) = (y[idx::U1], y[idx::W1]);
-        let (q_area, coefficients) = if self.aero_on {
+        // CN and CM are odd in alpha: the sign is carried by the dynamic-pressure factor (an
+        // exact product), off the table look-up's path.
+        let sign = if alpha < 0.0 { -1.0 } else { 1.0 };
+        let (q_area, m) = if self.aero_on {
             (
                 self.half_density_area * (u1 * u1 + w1 * w1),
                 self.vehicle
                     .aero
-                    .coefficients(alpha, h.separation_ratio, self.mode),
+                    .magnitudes(alpha.abs(), h.separation_ratio, self.mode),
             )
         } else {
-            (0.0, Coefficients::default())
+            (
+                0.0,
+                Magnitudes {
+                    values: [0.0; 3],
+                    alpha_clamped: false,
+                    ratio_below_table: false,
+                },
+            )
         };
-        let normal = -q_area * coefficients.cn;
-        let axial = -q_area * coefficients.ca;
-        let aero_moment = q_area * coefficients.cm * self.reference_diameter_m;
+        let q_signed = q_area * sign;
+        let [cn, ca, cm] = m.values;
+        let normal = -q_signed * cn;
+        let axial = -q_area * ca;
+        let aero_moment = q_signed * cm * self.reference_diameter_m;
         let moment = self.c1p_m * normal + aero_moment;
+        let coefficients = Coefficients {
+            cn: sign * cn,
+            ca,
+            cm: sign * cm,
+            alpha_clamped: m.alpha_clamped,
+            ratio_below_table: m.ratio_below_table,
+        };
         Forces {
             alpha_rad: alpha,
             q_area_n: q_area,
