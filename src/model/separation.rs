@@ -6,9 +6,9 @@
 //! inside its step: by root finding on the integrated trajectory for `rk4`, by the seed's linear
 //! interpolation between the step ends for `legacy`.
 
+use super::angles::Reference;
 use super::dynamics::{
-    body_to_inertial, body_to_inertial_from, idx, inertial_to_body, Conditions, Dynamics, Forces,
-    State, StateVector,
+    body_to_inertial_from, idx, inertial_to_body, Conditions, Dynamics, Forces, State, StateVector,
 };
 use super::envelope::{side_of, Envelope, PointFix};
 use super::integrator::{advance_from, rk4_state, Integrator};
@@ -237,7 +237,7 @@ impl Separation {
 
     /// The pack envelope.
     pub fn envelope(&self) -> &Envelope {
-        &self.run.envelope
+        &self.case.vehicle.envelope
     }
 
     /// Attitude at separation, rad (the seed's TH11).
@@ -304,7 +304,6 @@ impl Separation {
 #[derive(Debug, Clone)]
 struct Run {
     dynamics: Dynamics,
-    envelope: Envelope,
     /// Inertial -> mated body frame (a rotation by theta0), computed once.
     to_mated: Rotation2<f64>,
     y: StateVector,
@@ -340,7 +339,6 @@ impl Run {
         let n = case.vehicle.data.tracked_points.len();
         let forces = dynamics.forces(&state.y, None);
         Ok(Self {
-            envelope: Envelope::new(&case.vehicle.data.envelope),
             to_mated: inertial_to_body(dynamics.theta0_rad),
             dynamics,
             y: state.y,
@@ -387,12 +385,13 @@ impl Run {
         self.clamps.separation_ratio += u64::from(f1.coefficients.ratio_below_table);
         self.clamps.pressure += u64::from(f1.pressure_clamped);
 
-        let checking = elapsed > self.envelope.check_after_s;
+        let checking = elapsed > case.vehicle.envelope.check_after_s;
         let mut events: StepEvents = (None, None);
         let step_ends = StepEnds {
             y0: &y0,
             f0: &f0,
             y1: &y1,
+            near: Dynamics::reference(&y0, &f0),
             elapsed,
         };
         // Before the checks start the tracked points are only needed for a sample (on demand).
@@ -464,7 +463,7 @@ impl Run {
             },
             corner,
             clearance_m,
-            checking: elapsed > self.envelope.check_after_s,
+            checking: elapsed > case.vehicle.envelope.check_after_s,
         }
     }
 
@@ -504,10 +503,6 @@ impl Run {
         self.to_mated * seed
     }
 
-    fn fix(&self, case: &Case, i: usize, y: &StateVector) -> PointFix {
-        self.fix_with(case, i, y, &body_to_inertial(y[idx::THETA]))
-    }
-
     fn fix_with(
         &self,
         case: &Case,
@@ -516,7 +511,8 @@ impl Run {
         to_inertial: &Rotation2<f64>,
     ) -> PointFix {
         let side = side_of(&case.vehicle.data.tracked_points[i]);
-        self.envelope
+        case.vehicle
+            .envelope
             .fix(self.point_mated(case, i, y, to_inertial), side)
     }
 
@@ -576,7 +572,9 @@ impl Run {
                     distance_up_pack_m: fix.along_m,
                     point_index: i,
                     point_booster: Vector2::new(fix.mated.x, -fix.mated.y),
-                    relative_speed_mps: self.point_relative_velocity(case, i, &y_at).norm(),
+                    relative_speed_mps: self
+                        .point_relative_velocity(case, i, &y_at, &ends.rotation(&y_at))
+                        .norm(),
                     located,
                 };
                 self.contact = Some(event);
@@ -614,8 +612,8 @@ impl Run {
             Integrator::Legacy => {
                 // The seed's DIST: linear interpolation between the two step ends.
                 let frac = g0 / (g0 - g1);
-                let f0 = self.fix(case, i, ends.y0);
-                let f1 = self.fix(case, i, ends.y1);
+                let f0 = self.fix_with(case, i, ends.y0, &ends.rotation(ends.y0));
+                let f1 = end;
                 let lerp = |a: f64, b: f64| a + frac * (b - a);
                 let fix = PointFix {
                     mated: f0.mated + (f1.mated - f0.mated) * frac,
@@ -628,19 +626,27 @@ impl Run {
             Integrator::Rk4 => {
                 // Root finding on the integrator's own trajectory (a partial step from y0), by
                 // Newton's method from the root of the cubic through both ends' values and rates.
-                let rate =
-                    |y: &StateVector, fix: &PointFix| self.boundary_rate(case, i, y, fix, boundary);
-                let start = (g0, rate(ends.y0, &self.fix(case, i, ends.y0)));
-                let finish = (g1, rate(ends.y1, &end));
+                let fix_rate = |y: &StateVector| {
+                    let rotation = ends.rotation(y);
+                    let fix = self.fix_with(case, i, y, &rotation);
+                    let rate = self.boundary_rate(case, i, y, &rotation, &fix, boundary);
+                    (fix, rate)
+                };
+                let start = (g0, fix_rate(ends.y0).1);
+                let end_rotation = ends.rotation(ends.y1);
+                let finish = (
+                    g1,
+                    self.boundary_rate(case, i, ends.y1, &end_rotation, &end, boundary),
+                );
                 let at = |tau: f64| {
                     let y = self.state_at(case, ends, tau);
-                    let fix = self.fix(case, i, &y);
-                    (boundary.value(&fix), rate(&y, &fix), (fix, y))
+                    let (fix, rate) = fix_rate(&y);
+                    (boundary.value(&fix), rate, (fix, y))
                 };
                 let (tau, last) = newton_root(h, start, finish, 1e-13 * h.max(1e-3), at);
                 let (fix, y) = last.unwrap_or_else(|| {
                     let y = self.state_at(case, ends, tau);
-                    (self.fix(case, i, &y), y)
+                    (fix_rate(&y).0, y)
                 });
                 (tau, fix, y)
             }
@@ -655,26 +661,36 @@ impl Run {
         case: &Case,
         i: usize,
         y: &StateVector,
+        to_inertial: &Rotation2<f64>,
         fix: &PointFix,
         boundary: Boundary,
     ) -> Option<f64> {
-        let velocity = self.to_mated * self.point_relative_velocity(case, i, y);
+        let velocity = self.to_mated * self.point_relative_velocity(case, i, y, to_inertial);
         let gradient = match boundary {
-            Boundary::Line => self
+            Boundary::Line => case
+                .vehicle
                 .envelope
                 .line_normal(side_of(&case.vehicle.data.tracked_points[i])),
-            Boundary::Outline => self.envelope.outline_gradient(fix.mated)?,
+            Boundary::Outline => case.vehicle.envelope.outline_gradient(fix.mated)?,
         };
         Some(gradient.dot(&velocity))
     }
 
-    /// Velocity of tracked point `i` relative to the booster, seed frame, m/s.
-    fn point_relative_velocity(&self, case: &Case, i: usize, y: &StateVector) -> Vector2<f64> {
+    /// Velocity of tracked point `i` relative to the booster, seed frame, m/s, at state `y`
+    /// (`to_inertial` is `body_to_inertial(y[THETA])`).
+    fn point_relative_velocity(
+        &self,
+        case: &Case,
+        i: usize,
+        y: &StateVector,
+        to_inertial: &Rotation2<f64>,
+    ) -> Vector2<f64> {
         let p = &case.vehicle.data.tracked_points[i];
-        let r = body_to_inertial(y[idx::THETA]) * Vector2::new(p.x1_m, p.z1_m);
+        let r = to_inertial * Vector2::new(p.x1_m, p.z1_m);
         // d/dt of R(-theta) r_b = -theta_dot J R r_b, with J = [[0, -1], [1, 0]].
         let spin = Vector2::new(r.y, -r.x) * y[idx::THETA_DOT];
-        self.dynamics.relative_velocity(y) + spin
+        let cg = to_inertial * Vector2::new(y[idx::U1], y[idx::W1]);
+        cg - self.dynamics.booster_velocity + spin
     }
 }
 
@@ -691,8 +707,17 @@ struct StepEnds<'a> {
     y0: &'a StateVector,
     f0: &'a Forces,
     y1: &'a StateVector,
+    /// The step's start as the reference for the attitude's sine and cosine inside the step.
+    near: Reference,
     /// Elapsed time at the step's end, s.
     elapsed: f64,
+}
+
+impl StepEnds<'_> {
+    /// `body_to_inertial` at a state inside the step.
+    fn rotation(&self, y: &StateVector) -> Rotation2<f64> {
+        body_to_inertial_from(self.near.sin_cos(y[idx::THETA]))
+    }
 }
 
 /// The boundary an event is located on.

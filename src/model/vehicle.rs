@@ -2,6 +2,7 @@
 //! aerodynamic tables, in SI, as read from a vehicle data file (`config/vehicles/*.toml`).
 
 use super::aero::{AeroData, AeroTables};
+use super::envelope::Envelope;
 use super::{require_finite, require_positive, require_range, ModelError};
 use serde::{Deserialize, Serialize};
 
@@ -86,6 +87,8 @@ pub struct VehicleData {
 pub struct Vehicle {
     pub data: VehicleData,
     pub aero: AeroTables,
+    /// The drogue-pack envelope, precomputed from `data.envelope`.
+    pub envelope: Envelope,
 }
 
 impl Vehicle {
@@ -145,7 +148,12 @@ impl Vehicle {
             "must be a finite number, zero or more",
         )?;
         let aero = AeroTables::new(data.aero.clone())?;
-        Ok(Self { data, aero })
+        let envelope = Envelope::new(&data.envelope);
+        Ok(Self {
+            data,
+            aero,
+            envelope,
+        })
     }
 
     /// The built-in SRB nose cap.
