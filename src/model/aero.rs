@@ -270,9 +270,9 @@ impl AeroTables {
                     self.last_row_at(ia, fa)
                 } else {
                     let cell = &self.cells[ir * (self.alpha_len - 1) + ia];
-                    std::array::from_fn(|k| {
-                        (cell.a[k] + fr * cell.c[k]) + fa * (cell.b[k] + fr * cell.d[k])
-                    })
+                    let at =
+                        |k: usize| (cell.a[k] + fr * cell.c[k]) + fa * (cell.b[k] + fr * cell.d[k]);
+                    [at(0), at(1), at(2)]
                 }
             }
         };
@@ -287,7 +287,8 @@ impl AeroTables {
     #[inline(always)]
     fn last_row_at(&self, ia: usize, fa: f64) -> [f64; 3] {
         let [start, slope] = &self.last_row[ia];
-        std::array::from_fn(|k| start[k] + fa * slope[k])
+        let at = |k: usize| start[k] + fa * slope[k];
+        [at(0), at(1), at(2)]
     }
 
     /// A copy with every coefficient scaled (dispersions): CN, CA, CM factors.

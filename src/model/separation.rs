@@ -491,6 +491,7 @@ impl Run {
 
     /// Position of tracked point `i` in the mated body frame at state `y`.
     /// `to_inertial` is `body_to_inertial(y[THETA])`.
+    #[inline(always)]
     fn point_mated(
         &self,
         case: &Case,
@@ -503,6 +504,7 @@ impl Run {
         self.to_mated * seed
     }
 
+    #[inline(always)]
     fn fix_with(
         &self,
         case: &Case,
@@ -586,6 +588,7 @@ impl Run {
 
     /// The state a fraction of the way through the step: the integrator's own trajectory for
     /// `rk4` (a step of `tau` from y0), linear between the step ends for `legacy`.
+    #[inline(always)]
     fn state_at(&self, case: &Case, ends: &StepEnds<'_>, tau: f64) -> StateVector {
         let h = case.options.step_s;
         match case.options.integrator {
@@ -643,11 +646,21 @@ impl Run {
                     let (fix, rate) = fix_rate(&y);
                     (boundary.value(&fix), rate, (fix, y))
                 };
-                let (tau, last) = newton_root(h, start, finish, 1e-13 * h.max(1e-3), at);
-                let (fix, y) = last.unwrap_or_else(|| {
-                    let y = self.state_at(case, ends, tau);
-                    (fix_rate(&y).0, y)
-                });
+                let root = newton_root(h, start, finish, 1e-13 * h.max(1e-3), at);
+                let (fix, y) = match root.last {
+                    Some((fix_y, s)) if s == 0.0 => fix_y,
+                    // The last correction, first order from the evaluated state.
+                    Some(((_, y), s)) => {
+                        let f = self.dynamics.forces_near(&y, None, &ends.near);
+                        let y = y + self.dynamics.derivative_with(&y, &f) * s;
+                        (fix_rate(&y).0, y)
+                    }
+                    None => {
+                        let y = self.state_at(case, ends, root.tau);
+                        (fix_rate(&y).0, y)
+                    }
+                };
+                let tau = root.tau;
                 (tau, fix, y)
             }
         }
@@ -738,24 +751,41 @@ impl Boundary {
     }
 }
 
+/// Largest last Newton correction, as a fraction of the step, applied to the evaluated point by
+/// first-order extrapolation instead of another evaluation: the extrapolation's error, of the
+/// order of the correction squared over the time scale of the motion, is then far below the
+/// root-finding tolerance.
+pub const EXTRAPOLATED_CORRECTION: f64 = 1e-7;
+
+/// A root found by [`newton_root`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Root<T> {
+    /// Where g vanishes, within the tolerance.
+    pub tau: f64,
+    /// The data of the point evaluated last, and the time from it to `tau` (zero when that point
+    /// is the root; at most [`EXTRAPOLATED_CORRECTION`] steps otherwise). `None` when the root
+    /// was not an evaluated point's neighbour (an end of the bracket, or Illinois's finish).
+    pub last: Option<(T, f64)>,
+}
+
 /// A root of g on [0, h], given g and its rate at both ends (of opposite signs, or one zero),
 /// to within `tol`. `eval(tau)` returns g, its rate (if defined) and data kept for the caller.
 ///
 /// Newton's method from the root of the cubic Hermite model of g, kept inside the bracket; where
 /// a Newton step would leave it, or a rate is undefined, [`illinois`] finishes on the bracket.
-/// Returns the root and, when the root is the last point evaluated, that point's data.
 pub fn newton_root<T>(
     h: f64,
     (g0, rate0): (f64, Option<f64>),
     (g1, rate1): (f64, Option<f64>),
     tol: f64,
     eval: impl Fn(f64) -> (f64, Option<f64>, T),
-) -> (f64, Option<T>) {
+) -> Root<T> {
+    let root = |tau: f64, last: Option<(T, f64)>| Root { tau, last };
     if g0 == 0.0 {
-        return (0.0, None);
+        return root(0.0, None);
     }
     if g1 == 0.0 {
-        return (h, None);
+        return root(h, None);
     }
     let (mut a, mut ga, mut b, mut gb) = (0.0, g0, h, g1);
     let mut tau = match (rate0, rate1) {
@@ -765,7 +795,7 @@ pub fn newton_root<T>(
     for _ in 0..8 {
         let (g, rate, data) = eval(tau);
         if g == 0.0 {
-            return (tau, Some(data));
+            return root(tau, Some((data, 0.0)));
         }
         if (g > 0.0) == (ga > 0.0) {
             (a, ga) = (tau, g);
@@ -773,15 +803,19 @@ pub fn newton_root<T>(
             (b, gb) = (tau, g);
         }
         let step = rate.map(|r| -g / r).filter(|s| s.is_finite());
+        let inside = |s: f64| tau + s > a.min(b) && tau + s < a.max(b);
         match step {
             // The correction is below the tolerance: this point is the root.
-            Some(s) if s.abs() < tol => return (tau, Some(data)),
-            Some(s) if tau + s > a.min(b) && tau + s < a.max(b) => tau += s,
+            Some(s) if s.abs() < tol => return root(tau, Some((data, 0.0))),
+            Some(s) if s.abs() < EXTRAPOLATED_CORRECTION * h && inside(s) => {
+                return root(tau + s, Some((data, s)))
+            }
+            Some(s) if inside(s) => tau += s,
             _ => break,
         }
     }
     let g = |tau: f64| eval(tau).0;
-    (illinois(g, a, b, ga, gb, tol), None)
+    root(illinois(g, a, b, ga, gb, tol), None)
 }
 
 /// The root in [0, 1] of the cubic Hermite polynomial with values `p0`, `p1` and slopes `m0`,
@@ -907,15 +941,23 @@ mod tests {
             g(t)
         };
         let end = (2f64.cos() - 0.5, Some(-2f64.sin()));
-        let (root, last) = newton_root(2.0, (0.5, Some(0.0)), end, 1e-14, eval);
-        assert!((root - std::f64::consts::FRAC_PI_3).abs() < 1e-14, "{root}");
-        assert_eq!(last, Some(root));
+        let root = newton_root(2.0, (0.5, Some(0.0)), end, 1e-14, eval);
+        assert!(
+            (root.tau - std::f64::consts::FRAC_PI_3).abs() < 1e-14,
+            "{root:?}"
+        );
+        let (evaluated, offset) = root.last.unwrap();
+        assert_eq!(evaluated + offset, root.tau);
+        assert!(offset.abs() <= EXTRAPOLATED_CORRECTION * 2.0);
         assert!(evaluations.get() <= 4, "{} evaluations", evaluations.get());
         // Without rates it still converges (regula falsi start, Illinois finish).
-        let (root, _) = newton_root(2.0, (0.5, None), (2f64.cos() - 0.5, None), 1e-14, |t| {
+        let root = newton_root(2.0, (0.5, None), (2f64.cos() - 0.5, None), 1e-14, |t| {
             (t.cos() - 0.5, None, ())
         });
-        assert!((root - std::f64::consts::FRAC_PI_3).abs() < 1e-13, "{root}");
+        assert!(
+            (root.tau - std::f64::consts::FRAC_PI_3).abs() < 1e-13,
+            "{root:?}"
+        );
     }
 
     #[test]
