@@ -648,7 +648,7 @@ impl Run {
                 };
                 let root = newton_root(h, start, finish, 1e-13 * h.max(1e-3), at);
                 let (fix, y) = match root.last {
-                    Some((fix_y, s)) if s == 0.0 => fix_y,
+                    Some((fix_y, 0.0)) => fix_y,
                     // The last correction, first order from the evaluated state.
                     Some(((_, y), s)) => {
                         let f = self.dynamics.forces_near(&y, None, &ends.near);
