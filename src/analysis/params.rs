@@ -8,7 +8,7 @@
 
 use super::AnalysisError;
 use crate::config::case::resolve_atmosphere;
-use crate::model::{AeroMode, Case, Vehicle};
+use crate::model::{AeroMode, Case, ModelError, Vehicle};
 use std::sync::Arc;
 
 /// A case input that can be varied.
@@ -357,14 +357,22 @@ pub fn apply(base: &Case, values: &[(Param, f64)]) -> Result<Case, AnalysisError
             Quantity::CmScale => cm = v,
         }
     }
-    if (cn, ca, cm) != (1.0, 1.0, 1.0) {
-        let d = data.get_or_insert_with(|| base.vehicle.data.clone());
-        d.aero = base.vehicle.aero.scaled(cn, ca, cm).data().clone();
-    }
-    if let Some(d) = data {
-        let vehicle = Vehicle::new(d).map_err(|e| {
-            AnalysisError::input(format!("{}: vehicle data: {e}", describe(values)))
-        })?;
+    let vehicle_error =
+        |e: ModelError| AnalysisError::input(format!("{}: vehicle data: {e}", describe(values)));
+    let tables = if (cn, ca, cm) != (1.0, 1.0, 1.0) {
+        Some(
+            base.vehicle
+                .aero
+                .scaled(cn, ca, cm)
+                .map_err(vehicle_error)?,
+        )
+    } else {
+        None
+    };
+    if data.is_some() || tables.is_some() {
+        let d = data.unwrap_or_else(|| base.vehicle.data.clone());
+        let tables = tables.unwrap_or_else(|| base.vehicle.aero.clone());
+        let vehicle = Vehicle::with_tables(d, tables).map_err(vehicle_error)?;
         case.vehicle = Arc::new(vehicle);
     }
     case.conditions

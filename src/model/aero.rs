@@ -52,7 +52,8 @@ impl Family {
         let mut sorted: Vec<&Curve> = curves.iter().collect();
         sorted.sort_by(|a, b| a.separation_ratio.total_cmp(&b.separation_ratio));
         let ratios: Vec<f64> = sorted.iter().map(|c| c.separation_ratio).collect();
-        validate(&format!("{name} separation ratios"), &ratios, &ratios, true)?;
+        validate("", &ratios, &ratios, true)
+            .map_err(|e| e.in_table(|| format!("{name} separation ratios")))?;
         for c in &sorted {
             if c.values.len() != alpha_len {
                 return Err(ModelError::InvalidTable {
@@ -291,25 +292,27 @@ impl AeroTables {
         [at(0), at(1), at(2)]
     }
 
-    /// A copy with every coefficient scaled (dispersions): CN, CA, CM factors.
-    pub fn scaled(&self, cn: f64, ca: f64, cm: f64) -> Self {
-        let scale = |curves: &[Curve], k: f64| -> Vec<Curve> {
-            curves
-                .iter()
-                .map(|c| Curve {
-                    separation_ratio: c.separation_ratio,
-                    values: c.values.iter().map(|v| v * k).collect(),
-                })
-                .collect()
-        };
-        let data = AeroData {
-            alpha_deg: self.data.alpha_deg.clone(),
-            normal_force: scale(&self.data.normal_force, cn),
-            axial_force: scale(&self.data.axial_force, ca),
-            pitching_moment: scale(&self.data.pitching_moment, cm),
-        };
-        // Scaling keeps every validated property (lengths, ordering); finite factors keep values finite.
-        Self::new(data).unwrap_or_else(|_| self.clone())
+    /// A copy with every coefficient scaled (dispersions) by the CN, CA, CM factors: the tables
+    /// of the scaled data, exactly as [`Self::new`] builds them from it (a case file written
+    /// from a dispersed run reproduces it bit for bit).
+    pub fn scaled(&self, cn: f64, ca: f64, cm: f64) -> Result<Self, ModelError> {
+        for (name, factor) in ["cn_scale", "ca_scale", "cm_scale"]
+            .iter()
+            .zip([cn, ca, cm])
+        {
+            super::require_finite(name, factor)?;
+        }
+        let mut data = self.data.clone();
+        for (curves, factor) in [
+            (&mut data.normal_force, cn),
+            (&mut data.axial_force, ca),
+            (&mut data.pitching_moment, cm),
+        ] {
+            for v in curves.iter_mut().flat_map(|c| c.values.iter_mut()) {
+                *v *= factor;
+            }
+        }
+        Self::new(data)
     }
 }
 

@@ -50,6 +50,20 @@ pub enum ModelError {
     NonFinite { elapsed_s: f64, what: &'static str },
 }
 
+impl ModelError {
+    /// The error with the table named by `table` (for checks that name their table only when
+    /// they fail).
+    pub fn in_table(self, table: impl FnOnce() -> String) -> Self {
+        match self {
+            ModelError::InvalidTable { rule, .. } => ModelError::InvalidTable {
+                table: table(),
+                rule,
+            },
+            other => other,
+        }
+    }
+}
+
 /// Check that `value` is finite and strictly positive.
 pub fn require_positive(field: &str, value: f64) -> Result<f64, ModelError> {
     if value.is_finite() && value > 0.0 {

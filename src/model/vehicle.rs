@@ -94,6 +94,14 @@ pub struct Vehicle {
 impl Vehicle {
     /// Validate vehicle data: every dimension finite and positive where it must be, tables sound.
     pub fn new(data: VehicleData) -> Result<Self, ModelError> {
+        let aero = AeroTables::new(data.aero.clone())?;
+        Self::with_tables(data, aero)
+    }
+
+    /// A vehicle from `data` with aerodynamic tables already built (a dispersed vehicle's scaled
+    /// tables): everything but the tables is validated as by [`Self::new`], and the tables' data
+    /// replaces `data.aero`.
+    pub fn with_tables(mut data: VehicleData, aero: AeroTables) -> Result<Self, ModelError> {
         let m = &data.mass_properties;
         require_positive("mass_properties.mass_kg", m.mass_kg)?;
         require_positive("mass_properties.pitch_inertia_kg_m2", m.pitch_inertia_kg_m2)?;
@@ -125,8 +133,11 @@ impl Vehicle {
             });
         }
         for (i, p) in data.tracked_points.iter().enumerate() {
-            require_finite(&format!("tracked_points[{i}].x1_m"), p.x1_m)?;
-            require_finite(&format!("tracked_points[{i}].z1_m"), p.z1_m)?;
+            for (axis, value) in [("x1_m", p.x1_m), ("z1_m", p.z1_m)] {
+                if !value.is_finite() {
+                    require_finite(&format!("tracked_points[{i}].{axis}"), value)?;
+                }
+            }
         }
         let e = &data.envelope;
         require_finite("envelope.base_corner_x1_m", e.base_corner_x1_m)?;
@@ -147,7 +158,9 @@ impl Vehicle {
             f64::MAX,
             "must be a finite number, zero or more",
         )?;
-        let aero = AeroTables::new(data.aero.clone())?;
+        if &data.aero != aero.data() {
+            data.aero = aero.data().clone();
+        }
         let envelope = Envelope::new(&data.envelope);
         Ok(Self {
             data,
