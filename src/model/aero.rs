@@ -81,19 +81,19 @@ impl Family {
         })
     }
 
-    /// The family's value at alpha breakpoint `ia` and separation ratio `ratio`: linear between
-    /// the bracketing curves, the end curve beyond either end.
-    fn at_breakpoint(&self, ia: usize, ratio: f64) -> f64 {
+    /// The family's values at every alpha breakpoint for separation ratio `ratio`, into `out`
+    /// (one per breakpoint): linear between the bracketing curves, the end curve beyond either
+    /// end.
+    fn row_at(&self, ratio: f64, mut out: impl FnMut(usize, f64)) {
         let (ir, fr, _) = locate(&self.ratios, ratio);
-        let lo = self.flat[ir * self.n + ia];
+        let lo = &self.flat[ir * self.n..(ir + 1) * self.n];
         if self.ratios.len() == 1 || fr == 0.0 {
-            return lo;
+            lo.iter().enumerate().for_each(|(ia, &v)| out(ia, v));
+            return;
         }
-        let hi = self.flat[(ir + 1) * self.n + ia];
-        if fr == 1.0 {
-            hi
-        } else {
-            lo + fr * (hi - lo)
+        let hi = &self.flat[(ir + 1) * self.n..(ir + 2) * self.n];
+        for (ia, (&lo, &hi)) in lo.iter().zip(hi).enumerate() {
+            out(ia, if fr == 1.0 { hi } else { lo + fr * (hi - lo) });
         }
     }
 }
@@ -200,11 +200,12 @@ impl AeroTables {
             .filter(|f| f.ratios.len() > 1)
             .map(|f| f.ratios[0])
             .fold(f64::NEG_INFINITY, f64::max);
-        let nodes: Vec<[f64; 3]> = ratios
-            .iter()
-            .flat_map(|&r| (0..n).map(move |ia| (r, ia)))
-            .map(|(r, ia)| families.each_ref().map(|f| f.at_breakpoint(ia, r)))
-            .collect();
+        let mut nodes = vec![[0.0; 3]; ratios.len() * n];
+        for (ir, &r) in ratios.iter().enumerate() {
+            for (k, family) in families.iter().enumerate() {
+                family.row_at(r, |ia, v| nodes[ir * n + ia][k] = v);
+            }
+        }
         let node = |ir: usize, ia: usize| nodes[ir * n + ia];
         let diff = |x: [f64; 3], y: [f64; 3]| std::array::from_fn(|k| x[k] - y[k]);
         let cells = (0..ratios.len() - 1)
