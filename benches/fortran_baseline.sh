@@ -5,8 +5,9 @@
 # listing; the same program the test suite checks the `legacy` integrator against), compiled with
 # gfortran -O2 and timed by its own `time N` mode: run 0464, one 0.16 s trajectory at 2^-8 s,
 # N times, without printing. The crate is timed by the criterion benchmark benches/trajectory.rs
-# (the same trajectory through `Case::run`, which also builds every sample's forces and checks the
-# pack outline). Both run pinned to one CPU (CPU=1 by default), one after the other.
+# (the same trajectory through `Case::run`, which also locates the crossing and the contact on
+# its trajectory and checks the pack outline). Both run pinned to one CPU (CPU=1 by default), one
+# after the other.
 #
 # On a shared or loaded machine wall-clock figures drift; INSTRUCTIONS=1 adds a second table of
 # instructions per trajectory counted by valgrind's callgrind (the same count whatever else runs).

@@ -1,5 +1,6 @@
-//! One trajectory of run 0464 (0.16 s at 2^-8 s: 41 steps, with DIST, the contact check and every
-//! sample's forces), per integrator and aerodynamic mode, single-threaded. The seed's algorithm
+//! One trajectory of run 0464 (0.16 s at 2^-8 s: 41 steps, with DIST, the located crossing and
+//! contact, the minimum clearance and the final sample), per integrator and aerodynamic mode,
+//! single-threaded. The seed's algorithm
 //! compiled from Fortran is timed the same way by `benches/fortran_baseline.sh`, which runs this
 //! benchmark too and prints both side by side.
 
