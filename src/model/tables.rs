@@ -36,6 +36,10 @@ pub fn locate(breakpoints: &[f64], x: f64) -> (usize, f64, Clamp) {
         };
         return (n - 2, 1.0, clamp);
     }
+    if x.is_nan() {
+        // Not a location: NaN propagates to the caller, which reports the non-finite state.
+        return (0, f64::NAN, Clamp::None);
+    }
     // The last breakpoint at or below x (inside the table: 0 <= i <= n - 2).
     let i = breakpoints.partition_point(|&b| b <= x) - 1;
     let frac = (x - breakpoints[i]) / (breakpoints[i + 1] - breakpoints[i]);
@@ -278,6 +282,9 @@ mod tests {
         assert_eq!(t.eval(2.0).0, 1.0);
         assert_eq!(t.eval(-1.0), (2.0, Clamp::Below));
         assert_eq!(t.eval(9.0), (-2.0, Clamp::Above));
+        // NaN is not a location: it propagates, it does not panic.
+        assert!(t.eval(f64::NAN).0.is_nan());
+        assert!(Grid::new(vec![0.0, 0.1, 0.5]).locate(f64::NAN).1.is_nan());
     }
 
     #[test]
