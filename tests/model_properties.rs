@@ -1,5 +1,7 @@
 //! Out-of-range physics (issue 6): any accepted input runs to the end with finite outputs, any
-//! refused input is refused with a reason, and a tumbling cap stays well defined.
+//! refused input is refused with a reason, and a tumbling cap stays well defined. The batch run
+//! (`Case::run`, no per-step samples) and the stepper (`Separation::step`, what the node and
+//! replay drive) give the same summary, bit for bit, whatever the input.
 
 use nosecap::config::builtin_case;
 use nosecap::model::{AeroMode, Case, Integrator, ModelError};
@@ -27,6 +29,11 @@ fn run_all(case: &Case) -> Result<(), ModelError> {
     }
     let summary = sep.summary();
     assert!(summary.min_clearance_m.is_finite());
+    assert_eq!(
+        case.run()?,
+        summary,
+        "the batch run and the stepper disagree"
+    );
     Ok(())
 }
 
