@@ -6,6 +6,8 @@
 //! - [`atmosphere`]: US Standard Atmosphere 1976 density and inverse-square gravity.
 //! - [`dynamics`]: the state, the seed's equations of motion (section II.B) and initial conditions.
 //! - [`integrator`]: `rk4` (full-state classical RK4) and `legacy` (the original program's step).
+//! - [`angles`]: the attitude's sine and cosine and the angle of attack inside a step, from their
+//!   increments over the step's start.
 //! - [`envelope`]: subroutine DIST, the pack outline and the signed clearance.
 //! - [`separation`]: the [`Separation`] stepper every front end drives, and its batch runner.
 
