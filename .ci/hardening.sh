@@ -48,6 +48,12 @@ stage() {
   set +e
   timeout --kill-after=30 "$limit" "$@" 2>&1 | tee "$log_dir/$name.log"
   rc=${PIPESTATUS[0]}
+  if [[ ($rc -eq 124 || $rc -eq 137) && "${RETRY_ON_HANG:-0}" == 1 ]]; then
+    # No result within the limit (not a failed assertion): see docs/hardening.md, F11.
+    echo "=== hardening $name: no result within $limit s; retrying once (docs/hardening.md F11)"
+    timeout --kill-after=30 "$limit" "$@" 2>&1 | tee "$log_dir/$name.retry.log"
+    rc=${PIPESTATUS[0]}
+  fi
   set -e
   local status=ok
   [[ $rc -eq 0 ]] || { status="FAILED (exit $rc)"; failed=$((failed + 1)); }
@@ -86,7 +92,8 @@ stage garbage 900 "${netns[@]}" python3 tests/peers/garbage_dds.py --count "$gar
 if [[ "${HARDENING_SECURITY:-1}" == 1 ]]; then
   security=$(test_bin --features security --test hardening_security) || security=""
   if [[ -n "$security" ]]; then
-    stage security 900 "${netns[@]}" "$security" --nocapture
+    # The stage takes about 15 s; a hang inside the DDS Security handshake gets one retry.
+    RETRY_ON_HANG=1 stage security 240 "${netns[@]}" "$security" --nocapture
   else
     echo "hardening: the security build failed (see: cargo test --features security --test hardening_security)"
     summary+=("$(printf '%-10s %6s    %s' security - 'FAILED (build)')")
