@@ -416,16 +416,17 @@ impl Dynamics {
         d
     }
 
-    /// Cap CG velocity in the inertial axes, m/s (U1I, W1I).
+    /// Cap CG velocity in the inertial axes, m/s (U1I, W1I), at state `y`; `to_inertial` is
+    /// `body_to_inertial(y[THETA])`, already at hand.
     #[inline(always)]
-    pub fn inertial_velocity(&self, y: &StateVector) -> Vector2<f64> {
-        body_to_inertial(y[idx::THETA]) * Vector2::new(y[idx::U1], y[idx::W1])
+    pub fn inertial_velocity(&self, y: &StateVector, to_inertial: &Rotation2<f64>) -> Vector2<f64> {
+        to_inertial * Vector2::new(y[idx::U1], y[idx::W1])
     }
 
-    /// Cap CG velocity relative to the booster, m/s (U, W).
+    /// Cap CG velocity relative to the booster, m/s (U, W), as [`Self::inertial_velocity`].
     #[inline(always)]
-    pub fn relative_velocity(&self, y: &StateVector) -> Vector2<f64> {
-        self.inertial_velocity(y) - self.booster_velocity
+    pub fn relative_velocity(&self, y: &StateVector, to_inertial: &Rotation2<f64>) -> Vector2<f64> {
+        self.inertial_velocity(y, to_inertial) - self.booster_velocity
     }
 }
 
@@ -456,6 +457,10 @@ mod tests {
     fn rotations_match_the_seed_formulas() {
         let (u1, w1, th) = (3.0, -2.0, 0.7f64);
         let v = body_to_inertial(th) * Vector2::new(u1, w1);
+        assert_eq!(
+            body_to_inertial_from(th.sin_cos()) * Vector2::new(u1, w1),
+            v
+        );
         assert!((v.x - (u1 * th.cos() + w1 * th.sin())).abs() < 1e-14);
         assert!((v.y - (-u1 * th.sin() + w1 * th.cos())).abs() < 1e-14);
     }

@@ -2,7 +2,6 @@
 //! what they integrate with it.
 
 use super::dynamics::{body_to_inertial_from, idx, Dynamics, Forces, StateVector};
-use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 /// Which integrator advances the state.
@@ -127,8 +126,7 @@ fn legacy_step(
     );
     // (3) U, W from the new U1, W1, theta; (4) X, Z by Euler with the end-of-step velocity.
     let attitude_sin_cos = near.sin_cos(out[idx::THETA]);
-    let rel = body_to_inertial_from(attitude_sin_cos) * Vector2::new(out[idx::U1], out[idx::W1])
-        - dynamics.booster_velocity;
+    let rel = dynamics.relative_velocity(&out, &body_to_inertial_from(attitude_sin_cos));
     out[idx::X] = y[idx::X] + rel.x * h;
     out[idx::Z] = y[idx::Z] + rel.y * h;
     let alpha = near.alpha(out[idx::U1], out[idx::W1]);

@@ -434,7 +434,7 @@ impl Run {
         let y = &self.y;
         let theta = y[idx::THETA];
         let to_inertial = body_to_inertial_from(self.forces.attitude_sin_cos);
-        let inertial = to_inertial * Vector2::new(y[idx::U1], y[idx::W1]);
+        let inertial = self.dynamics.inertial_velocity(y, &to_inertial);
         let relative = inertial - self.dynamics.booster_velocity;
         let g = &case.vehicle.data.geometry;
         let cg = Vector2::new(y[idx::X], y[idx::Z]);
@@ -702,8 +702,7 @@ impl Run {
         let r = to_inertial * Vector2::new(p.x1_m, p.z1_m);
         // d/dt of R(-theta) r_b = -theta_dot J R r_b, with J = [[0, -1], [1, 0]].
         let spin = Vector2::new(r.y, -r.x) * y[idx::THETA_DOT];
-        let cg = to_inertial * Vector2::new(y[idx::U1], y[idx::W1]);
-        cg - self.dynamics.booster_velocity + spin
+        self.dynamics.relative_velocity(y, to_inertial) + spin
     }
 }
 
