@@ -21,7 +21,6 @@ mod support;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
 use nosecap::msgs::RosMessage;
 use nosecap::ros::dds::DdsEnv;
-use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
 use ros2_client::qos::Durability;
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
@@ -258,17 +257,9 @@ fn secure_root(keystore: &Path, enclave: &str) -> PathBuf {
 
 /// A loopback-only participant with the credentials of `enclave_dir`.
 fn secure_context(domain: u16, enclave_dir: &Path) -> Result<Context, String> {
-    let dp = DdsEnv::localhost(domain)
-        .participant_builder()
-        .builtin_security(
-            DomainParticipantSecurityConfigFiles::with_ros_default_names(
-                enclave_dir,
-                String::new(),
-            ),
-        )
-        .build()
-        .map_err(|e| e.to_string())?;
-    Context::from_domain_participant(dp).map_err(|e| e.to_string())
+    DdsEnv::localhost(domain)
+        .secure_context(enclave_dir)
+        .map_err(|e| e.to_string())
 }
 
 fn type_name<T: RosMessage>() -> MessageTypeName {

@@ -182,24 +182,12 @@ fn secure_context(
     env: &DdsEnv,
     enclave_dir: &std::path::Path,
 ) -> anyhow::Result<ros2_client::Context> {
-    use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
-    let dp = env
-        .participant_builder()
-        .builtin_security(
-            DomainParticipantSecurityConfigFiles::with_ros_default_names(
-                enclave_dir,
-                String::new(),
-            ),
-        )
-        .build()
-        .map_err(|e| {
-            InputError(format!(
-                "DDS Security with the enclave {}: {e}",
-                enclave_dir.display()
-            ))
-        })?;
-    ros2_client::Context::from_domain_participant(dp)
-        .map_err(|e| anyhow::anyhow!("cannot create the secured DDS context: {e}"))
+    use crate::ros::dds::SecurityError;
+    env.secure_context(enclave_dir).map_err(|e| match e {
+        // Refused credentials are the user's input: exit status 2.
+        SecurityError::Credentials { .. } => InputError(e.to_string()).into(),
+        SecurityError::Context(_) => anyhow::Error::new(e),
+    })
 }
 
 #[cfg(not(feature = "security"))]

@@ -54,6 +54,18 @@ pub struct DdsEnv {
     pub notes: Vec<String>,
 }
 
+/// Why a secured participant could not be created.
+#[cfg(feature = "security")]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SecurityError {
+    /// The enclave's credentials were refused (missing, unreadable or not verifying).
+    #[error("DDS Security with the enclave {enclave}: {reason}")]
+    Credentials { enclave: String, reason: String },
+    /// The participant was created but the ROS 2 context on it was not.
+    #[error("cannot create the secured DDS context: {0}")]
+    Context(String),
+}
+
 /// An environment variable with a value the ROS 2 tools would refuse.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("environment variable {var}='{value}': {rule}")]
@@ -185,6 +197,27 @@ impl DdsEnv {
     pub fn context(&self) -> Result<Context, ros2_client::CreateError> {
         let dp = self.participant_builder().build()?;
         Context::from_domain_participant(dp)
+    }
+
+    /// A ros2-client context on a participant built for these settings with DDS Security from
+    /// the enclave directory `enclave_dir` (rcl's file names: identity, permissions, governance).
+    #[cfg(feature = "security")]
+    pub fn secure_context(&self, enclave_dir: &std::path::Path) -> Result<Context, SecurityError> {
+        use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
+        let dp = self
+            .participant_builder()
+            .builtin_security(
+                DomainParticipantSecurityConfigFiles::with_ros_default_names(
+                    enclave_dir,
+                    String::new(),
+                ),
+            )
+            .build()
+            .map_err(|e| SecurityError::Credentials {
+                enclave: enclave_dir.display().to_string(),
+                reason: e.to_string(),
+            })?;
+        Context::from_domain_participant(dp).map_err(|e| SecurityError::Context(e.to_string()))
     }
 
     /// One line describing the settings (for the startup log).
