@@ -220,11 +220,14 @@ fn phases_and_contact_events_follow_the_run_summary() {
                 let e = events[0];
                 assert_eq!(e.distance_up_pack, contact.distance_up_pack_m);
                 assert_eq!(e.elapsed, contact.elapsed_s);
-                assert_eq!(e.point_name, "thruster_post_corner");
+                let vehicle = &r.sep.case().vehicle;
+                assert_eq!(e.point_name, contact.point_name(vehicle));
+                assert_eq!(e.pack_feature, contact.pack_feature_name(vehicle));
+                assert_eq!(e.impact_energy, contact.impact_energy_j);
                 assert_eq!(e.command_id, 3);
                 assert_eq!(e.header.frame_id, "booster");
                 // The contact point lies on the pack outline (booster frame, y = 0).
-                let outline = r.sep.envelope().outline();
+                let outline = r.sep.envelope().outline().vertices();
                 let d = (0..4)
                     .map(|i| {
                         let (a, b) = (outline[i], outline[(i + 1) % 4]);

@@ -345,6 +345,9 @@ pub fn apply(base: &Case, values: &[(Param, f64)]) -> Result<Case, AnalysisError
                 for p in &mut d.tracked_points {
                     p.x1_m += shift;
                 }
+                for p in d.cap_outline.iter_mut().chain(&mut d.pack_outline) {
+                    p.x1_m += shift;
+                }
                 d.envelope.base_corner_x1_m += shift;
             }
             Quantity::CpFraction => {

@@ -20,7 +20,7 @@
 
 use super::sweep::Sweep;
 use super::AnalysisError;
-use crate::model::dynamics::{body_to_inertial, idx, inertial_to_body};
+use crate::model::{booster_point, cap_outline_booster};
 use crate::model::{Case, RunSummary, Sample};
 use nalgebra::Vector2;
 use plotters::coord::Shift;
@@ -259,14 +259,6 @@ pub struct TrajectoryData {
     pub min_clearance: (f64, f64),
 }
 
-/// Booster-frame (z, x) of a body point (x1, z1 from the CG) at a sample.
-fn body_point(s: &Sample, theta0: f64, p: Vector2<f64>) -> (f64, f64) {
-    let cg = Vector2::new(s.y[idx::X], s.y[idx::Z]);
-    let seed = cg + body_to_inertial(s.y[idx::THETA]) * p;
-    let mated = inertial_to_body(theta0) * seed;
-    (-mated.y, mated.x)
-}
-
 /// How many cap positions Figure 3 draws at most.
 pub const SNAPSHOTS: usize = 9;
 
@@ -287,26 +279,14 @@ impl TrajectoryData {
             source,
         })?;
         let theta0 = sep.theta0_rad();
-        let mut pack: Vec<(f64, f64)> = sep
-            .envelope()
-            .outline()
-            .iter()
-            .map(|v| (-v.y, v.x))
-            .collect();
+        let vehicle = &case.vehicle;
+        // (z, x) of a booster-frame (x, z) point: the figure's axes.
+        let zx = |p: Vector2<f64>| (p.y, p.x);
+        let mut pack: Vec<(f64, f64)> =
+            vehicle.pack_outline_booster().into_iter().map(zx).collect();
         pack.push(pack[0]);
-        let d = &case.vehicle.data;
+        let d = &vehicle.data;
         let g = &d.geometry;
-        // Schematic outline: a frustum from the base edges, walls parallel to the pack side
-        // (the SRB nose cone), to the nose plane one body length ahead of the base.
-        let nose_x1 = g.length_m - g.base_offset_m;
-        let nose_half = (g.base_half_width_m - g.length_m * d.envelope.side_angle_rad.tan())
-            .max(0.05 * g.base_half_width_m);
-        let outline_body = [
-            Vector2::new(-g.base_offset_m, g.base_half_width_m),
-            Vector2::new(nose_x1, nose_half),
-            Vector2::new(nose_x1, -nose_half),
-            Vector2::new(-g.base_offset_m, -g.base_half_width_m),
-        ];
         let corner_body = d
             .tracked_points
             .first()
@@ -314,6 +294,8 @@ impl TrajectoryData {
             .unwrap_or_else(Vector2::zeros);
         let p_body = Vector2::new(-g.base_offset_m, -g.base_half_width_m);
         let q_body = Vector2::new(-g.base_offset_m, g.base_half_width_m);
+        let body_point =
+            |s: &Sample, _theta0: f64, p: Vector2<f64>| zx(booster_point(theta0, s, p));
         let n = samples.len();
         let stride = (n - 1).div_ceil(SNAPSHOTS - 1).max(1);
         let mut picks: Vec<usize> = (0..n).step_by(stride).collect();
@@ -327,9 +309,9 @@ impl TrajectoryData {
                 Snapshot {
                     elapsed_s: s.elapsed_s,
                     base: [body_point(s, theta0, p_body), body_point(s, theta0, q_body)],
-                    outline: outline_body
-                        .iter()
-                        .map(|p| body_point(s, theta0, *p))
+                    outline: cap_outline_booster(vehicle, theta0, s)
+                        .into_iter()
+                        .map(zx)
                         .collect(),
                     corner: body_point(s, theta0, corner_body),
                 }

@@ -5,7 +5,8 @@ use crate::model::{AeroMode, Case, Integrator};
 use std::path::PathBuf;
 
 /// Which case to run and how: `--case FILE` or `--dcap FILE` (default: the built-in run 0464,
-/// afterbody present), the aerodynamic mode, the integrator, the step and the stop time.
+/// afterbody present), the vehicle, the aerodynamic mode, the integrator, the step and the stop
+/// time.
 #[derive(Debug, Clone, clap::Args)]
 pub struct CaseArgs {
     /// Case file (TOML, SI; see config/cases/run0464_proximity.toml).
@@ -29,6 +30,10 @@ pub struct CaseArgs {
     /// Stop time, s (default 0.16): the run ends at the first step at or after it.
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
+    /// Vehicle file (TOML; see config/vehicles/), overriding the case's vehicle: e.g.
+    /// config/vehicles/srb_nose_cap_dist.toml for the report's single-corner DIST geometry.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
 }
 
 impl CaseArgs {
@@ -40,6 +45,9 @@ impl CaseArgs {
             (None, None) => config::builtin_case("run0464_proximity")
                 .ok_or_else(|| anyhow::anyhow!("the built-in case is missing"))?,
         };
+        if let Some(p) = &self.vehicle {
+            case.vehicle = config::load_vehicle(p)?;
+        }
         if self.free_flight {
             case.options.aero_mode = AeroMode::FreeFlight;
         }

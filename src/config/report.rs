@@ -203,7 +203,8 @@ impl LegacyReport {
 
 /// The JSON summary of a run (the `simulate --format json` contract): `outcome`,
 /// `envelope_crossing` (null or {elapsed, distance_up_pack}), `contact` (null or {elapsed,
-/// distance_up_pack, point, point_name, relative_speed}), `min_clearance`, `final`
+/// distance_up_pack, point, point_name, pack_feature, relative_speed, normal, normal_velocity,
+/// tangential_velocity, effective_mass, impact_energy, located}), `min_clearance`, `final`
 /// {elapsed, x, z, theta, theta_dot}; SI, booster frame.
 pub fn summary_json(case: &Case, s: &crate::model::RunSummary) -> serde_json::Value {
     use crate::model::dynamics::idx;
@@ -228,8 +229,14 @@ pub fn summary_json(case: &Case, s: &crate::model::RunSummary) -> serde_json::Va
             "elapsed": c.elapsed_s,
             "distance_up_pack": c.distance_up_pack_m,
             "point": {"x": c.point_booster.x, "y": 0.0, "z": c.point_booster.y},
-            "point_name": points[c.point_index].name,
+            "point_name": c.point_name(&case.vehicle),
+            "pack_feature": c.pack_feature_name(&case.vehicle),
             "relative_speed": c.relative_speed_mps,
+            "normal": {"x": c.normal_booster.x, "y": 0.0, "z": c.normal_booster.y},
+            "normal_velocity": c.normal_velocity_mps,
+            "tangential_velocity": c.tangential_velocity_mps,
+            "effective_mass": c.effective_mass_kg,
+            "impact_energy": c.impact_energy_j,
             "located": c.located,
         })),
         "min_clearance": s.min_clearance_m,

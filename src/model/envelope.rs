@@ -4,10 +4,13 @@
 //! perpendicular, the seed's sign), fixed to the booster. DIST's line runs from the pack's base
 //! corner at `side_angle` to the axis, converging forward; a point's `across` coordinate (DIST's
 //! ZZ7) is positive outside the line and its `along` coordinate (XX7) is the distance up the side.
-//! The pack outline is the trapezoid: base, both sides, flat top.
+//! The pack outline is the trapezoid (base, both sides, flat top) unless the vehicle file gives
+//! its own.
 
-use super::vehicle::{EnvelopeData, TrackedPoint};
+use super::geometry::{Outline, OutlinePoint};
+use super::ModelError;
 use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
 
 /// A tracked point's position relative to the envelope.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -22,48 +25,91 @@ pub struct PointFix {
     pub clearance_m: f64,
 }
 
-/// The pack geometry, precomputed.
+/// The drogue-pack envelope, in the cap's initial (mated) body frame, as the vehicle file gives
+/// it (section `[envelope]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvelopeData {
+    /// Base corner of the pack side, body x1, m (XX2).
+    pub base_corner_x1_m: f64,
+    /// Base corner of the pack side, body z1, m (ZZ2).
+    pub base_corner_z1_m: f64,
+    /// Angle of the pack side to the cap axis, rad (PP), converging toward the axis forward.
+    pub side_angle_rad: f64,
+    /// Length of the pack side, m (FLEN).
+    pub side_length_m: f64,
+    /// Width of the pack's flat top across the axis, m (TLEN).
+    pub top_width_m: f64,
+    /// Clearance checks start after this elapsed time, s (DIST's first call).
+    pub check_after_s: f64,
+}
+
+impl EnvelopeData {
+    /// The pack outline DIST's geometry implies: the trapezoid of the base, both sides of
+    /// `side_length_m` at `side_angle_rad` from the base corners at `+-base_corner_z1_m`, and
+    /// the flat top; mated body frame, counter-clockwise in (x1, z1).
+    pub fn trapezoid(&self) -> Vec<OutlinePoint> {
+        let (s, c) = self.side_angle_rad.sin_cos();
+        let base = Vector2::new(self.base_corner_x1_m, self.base_corner_z1_m);
+        let top = base + Vector2::new(c, -s) * self.side_length_m;
+        let point = |name: &str, p: Vector2<f64>, edge: &str| OutlinePoint {
+            name: name.into(),
+            x1_m: p.x,
+            z1_m: p.y,
+            edge: Some(edge.into()),
+        };
+        vec![
+            point(
+                "base_corner_minus_z1",
+                Vector2::new(base.x, -base.y),
+                "side_minus_z1",
+            ),
+            point("top_corner_minus_z1", Vector2::new(top.x, -top.y), "top"),
+            point("top_corner_plus_z1", top, "side_plus_z1"),
+            point("base_corner_plus_z1", base, "base"),
+        ]
+    }
+}
+
+/// The pack, precomputed: DIST's line and the pack outline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
     base: Vector2<f64>,
     side_dir: Vector2<f64>,
     normal_out: Vector2<f64>,
-    /// Outline vertices, counter-clockwise in (x1, z1): base-, top-, top+, base+.
-    outline: [Vector2<f64>; 4],
-    /// Edge `i` of the outline (from vertex `i` to the next) and 1 / its squared length.
-    edges: [(Vector2<f64>, f64); 4],
+    /// The pack outline, mated body frame.
+    outline: Outline,
     pub side_length_m: f64,
     pub check_after_s: f64,
 }
 
 impl Envelope {
-    pub fn new(e: &EnvelopeData) -> Self {
+    /// DIST's line from `e`, and the pack outline: `outline` when the vehicle file gives one,
+    /// otherwise [`EnvelopeData::trapezoid`].
+    pub fn new(e: &EnvelopeData, outline: Option<&[OutlinePoint]>) -> Result<Self, ModelError> {
         let (s, c) = e.side_angle_rad.sin_cos();
-        let base = Vector2::new(e.base_corner_x1_m, e.base_corner_z1_m);
-        let top = base + Vector2::new(c, -s) * e.side_length_m;
-        let outline = [
-            Vector2::new(base.x, -base.y),
-            Vector2::new(top.x, -top.y),
-            top,
-            base,
-        ];
-        let edges = std::array::from_fn(|i| {
-            let ab = outline[(i + 1) % 4] - outline[i];
-            (ab, 1.0 / ab.norm_squared())
-        });
-        Self {
-            base,
+        let outline = match outline {
+            Some(points) => Outline::new("pack_outline", points)?,
+            None => Outline::new("envelope (pack trapezoid)", &e.trapezoid())?,
+        };
+        if !outline.is_region() {
+            return Err(ModelError::InvalidTable {
+                table: "pack_outline".into(),
+                rule: "needs at least three points (the pack is a region)".into(),
+            });
+        }
+        Ok(Self {
+            base: Vector2::new(e.base_corner_x1_m, e.base_corner_z1_m),
             side_dir: Vector2::new(c, -s),
             normal_out: Vector2::new(s, c),
             outline,
-            edges,
             side_length_m: e.side_length_m,
             check_after_s: e.check_after_s,
-        }
+        })
     }
 
-    /// The outline's vertices (base-, top-, top+, base+), counter-clockwise, mated body frame, m.
-    pub fn outline(&self) -> &[Vector2<f64>; 4] {
+    /// The pack outline, mated body frame (x1, z1), m.
+    pub fn outline(&self) -> &Outline {
         &self.outline
     }
 
@@ -71,27 +117,37 @@ impl Envelope {
     /// (+1 for z1 >= 0 as the seed's corner, -1 mirrors DIST's line to the other side).
     #[inline]
     pub fn fix(&self, mated: Vector2<f64>, side: f64) -> PointFix {
-        let mirror = |v: Vector2<f64>| Vector2::new(v.x, v.y * side);
-        let rel = mated - mirror(self.base);
+        let (along_m, across_m) = self.along_across(mated, side);
         PointFix {
             mated,
-            along_m: rel.dot(&mirror(self.side_dir)),
-            across_m: rel.dot(&mirror(self.normal_out)),
+            along_m,
+            across_m,
             clearance_m: self.signed_distance(mated),
         }
     }
 
-    /// Signed distance from `p` to the outline: positive outside, negative inside.
+    /// DIST's coordinates of a mated-frame point: distance up the side from the base corner and
+    /// distance outside the line, on the point's `side` of the axis.
+    #[inline]
+    pub fn along_across(&self, mated: Vector2<f64>, side: f64) -> (f64, f64) {
+        let mirror = |v: Vector2<f64>| Vector2::new(v.x, v.y * side);
+        let rel = mated - mirror(self.base);
+        (
+            rel.dot(&mirror(self.side_dir)),
+            rel.dot(&mirror(self.normal_out)),
+        )
+    }
+
+    /// Signed distance from `p` to the pack outline: positive outside, negative inside.
     #[inline]
     pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
-        self.closest(p).0
+        self.outline.signed_distance(p)
     }
 
     /// The gradient of [`Self::signed_distance`] at `p` (a unit vector pointing out of the
     /// pack), or `None` on the outline itself, where it is undefined.
     pub fn outline_gradient(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
-        let (d, nearest) = self.closest(p);
-        (d != 0.0).then(|| (p - nearest) / d)
+        self.outline.gradient(p)
     }
 
     /// The unit normal of DIST's line pointing outside, on the point's `side` of the axis: the
@@ -99,34 +155,11 @@ impl Envelope {
     pub fn line_normal(&self, side: f64) -> Vector2<f64> {
         Vector2::new(self.normal_out.x, self.normal_out.y * side)
     }
-
-    /// The signed distance from `p` to the outline and the outline's point nearest to `p`.
-    #[inline(always)]
-    fn closest(&self, p: Vector2<f64>) -> (f64, Vector2<f64>) {
-        let mut inside = true;
-        let mut best_squared = f64::INFINITY;
-        let mut nearest = p;
-        for (a, (ab, inv_length_squared)) in self.outline.iter().zip(&self.edges) {
-            let ap = p - a;
-            // Counter-clockwise outline: inside is to the left of every edge.
-            if ab.perp(&ap) < 0.0 {
-                inside = false;
-            }
-            let t = (ap.dot(ab) * inv_length_squared).clamp(0.0, 1.0);
-            let squared = (ap - ab * t).norm_squared();
-            if squared < best_squared {
-                best_squared = squared;
-                nearest = a + ab * t;
-            }
-        }
-        let best = best_squared.sqrt();
-        (if inside { -best } else { best }, nearest)
-    }
 }
 
-/// Which side of the axis a tracked point is on.
-pub fn side_of(point: &TrackedPoint) -> f64 {
-    if point.z1_m < 0.0 {
+/// Which side of the axis a point at body `z1_m` is on (+1 or -1).
+pub fn side_of(z1_m: f64) -> f64 {
+    if z1_m < 0.0 {
         -1.0
     } else {
         1.0
@@ -138,14 +171,18 @@ mod tests {
     use super::*;
 
     fn env() -> Envelope {
-        Envelope::new(&EnvelopeData {
-            base_corner_x1_m: 0.0,
-            base_corner_z1_m: 1.0,
-            side_angle_rad: 0.0,
-            side_length_m: 2.0,
-            top_width_m: 2.0,
-            check_after_s: 0.0,
-        })
+        Envelope::new(
+            &EnvelopeData {
+                base_corner_x1_m: 0.0,
+                base_corner_z1_m: 1.0,
+                side_angle_rad: 0.0,
+                side_length_m: 2.0,
+                top_width_m: 2.0,
+                check_after_s: 0.0,
+            },
+            None,
+        )
+        .unwrap()
     }
 
     #[test]

@@ -8,15 +8,21 @@
 //! - [`integrator`]: `rk4` (full-state classical RK4) and `legacy` (the original program's step).
 //! - [`angles`]: the attitude's sine and cosine and the angle of attack inside a step, from their
 //!   increments over the step's start.
-//! - [`envelope`]: subroutine DIST, the pack outline and the signed clearance.
+//! - [`geometry`]: outlines (vertex-in-polygon, signed distance, convex parts and their bound).
+//! - [`envelope`]: subroutine DIST's line and the pack outline.
+//! - [`contact`]: the continuous contact check of the cap outline against the pack outline.
+//! - [`roots`]: the root finders events are located with.
 //! - [`separation`]: the [`Separation`] stepper every front end drives, and its batch runner.
 
 pub mod aero;
 pub mod angles;
 pub mod atmosphere;
+pub mod contact;
 pub mod dynamics;
 pub mod envelope;
+pub mod geometry;
 pub mod integrator;
+pub mod roots;
 pub mod separation;
 pub mod tables;
 pub mod units;
@@ -25,6 +31,7 @@ pub mod vehicle;
 pub use aero::{AeroMode, AeroTables};
 pub use dynamics::{Conditions, State};
 pub use integrator::Integrator;
+pub use separation::{booster_point, cap_outline_booster};
 pub use separation::{
     Case, ClampCounts, ContactEvent, CrossingEvent, Outcome, RunOptions, RunSummary, Sample,
     Separation, StepOutput,

@@ -7,11 +7,14 @@
 //! interpolation between the step ends for `legacy`.
 
 use super::angles::Reference;
+pub use super::contact::ContactEvent;
+use super::contact::{ContactCheck, Frames, Kinematics, Step};
 use super::dynamics::{
     body_to_inertial_from, idx, inertial_to_body, Conditions, Dynamics, Forces, State, StateVector,
 };
 use super::envelope::{side_of, Envelope, PointFix};
 use super::integrator::{advance_from, rk4_state, Integrator};
+use super::roots::newton_root;
 use super::tables::Table1;
 use super::vehicle::Vehicle;
 use super::{require_positive, AeroMode, ModelError};
@@ -152,20 +155,6 @@ pub struct CrossingEvent {
     pub located: bool,
 }
 
-/// The first entry of a tracked point into the pack outline.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContactEvent {
-    pub elapsed_s: f64,
-    /// Distance up the pack side from its base corner, m.
-    pub distance_up_pack_m: f64,
-    pub point_index: usize,
-    /// Contact point in the booster frame (x, z), m, from the mated CG.
-    pub point_booster: Vector2<f64>,
-    /// Speed of the point relative to the booster, m/s.
-    pub relative_speed_mps: f64,
-    pub located: bool,
-}
-
 /// What one step yields.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutput {
@@ -208,12 +197,6 @@ pub struct RunSummary {
     pub clamps: ClampCounts,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct PrevFix {
-    across_m: f64,
-    clearance_m: f64,
-}
-
 /// One separation in progress.
 #[derive(Debug, Clone)]
 pub struct Separation {
@@ -248,6 +231,11 @@ impl Separation {
     /// Booster velocity (U1B, W1B), m/s.
     pub fn booster_velocity(&self) -> Vector2<f64> {
         self.run.dynamics.booster_velocity
+    }
+
+    /// The cap outline in the booster frame (x, z), m, at the current state.
+    pub fn cap_outline_booster(&self) -> Vec<Vector2<f64>> {
+        self.run.cap_outline_booster(&self.case)
     }
 
     /// The latest sample (the initial one before the first step).
@@ -294,7 +282,7 @@ impl Separation {
 
     /// The smallest clearance seen while checking, m (infinite before checks start).
     pub fn min_clearance_m(&self) -> f64 {
-        self.run.min_clearance_m
+        self.run.check.min_clearance_m
     }
 }
 
@@ -309,16 +297,15 @@ struct Run {
     y: StateVector,
     /// The forces at `y` (the first stage of the next step).
     forces: Forces,
-    /// The first tracked point (the thruster-post corner) at `y` and the smallest signed
-    /// clearance of any tracked point, m, once computed.
-    fixes: Option<(PointFix, f64)>,
     step: u64,
     total_steps: u64,
-    prev: Vec<Option<PrevFix>>,
+    /// Each tracked point's DIST `across` at the previous check (None before the first).
+    prev: Vec<Option<f64>>,
     crossing: Option<CrossingEvent>,
-    contact: Option<ContactEvent>,
-    min_clearance_m: f64,
-    min_clearance_elapsed_s: f64,
+    /// The continuous contact check of the outlines (the contact, the run's minimum clearance).
+    check: ContactCheck,
+    /// The cap's kinematics at `y`, once the checks have started.
+    kinematics: Option<Kinematics>,
     clamps: ClampCounts,
 }
 
@@ -343,14 +330,12 @@ impl Run {
             dynamics,
             y: state.y,
             forces,
-            fixes: None,
             step: 0,
             total_steps,
             prev: vec![None; n],
             crossing: None,
-            contact: None,
-            min_clearance_m: f64::INFINITY,
-            min_clearance_elapsed_s: 0.0,
+            check: ContactCheck::new(&case.vehicle),
+            kinematics: None,
             clamps: ClampCounts::default(),
         })
     }
@@ -387,29 +372,47 @@ impl Run {
 
         let checking = elapsed > case.vehicle.envelope.check_after_s;
         let mut events: StepEvents = (None, None);
-        let step_ends = StepEnds {
-            y0: &y0,
-            f0: &f0,
-            y1: &y1,
-            near: Dynamics::reference(&y0, &f0),
-            elapsed,
-        };
-        // Before the checks start the tracked points are only needed for a sample (on demand).
-        self.fixes = None;
         if checking {
+            let step_ends = StepEnds {
+                y0: &y0,
+                f0: &f0,
+                y1: &y1,
+                near: Dynamics::reference(&y0, &f0),
+                elapsed,
+            };
             let to_inertial = body_to_inertial_from(f1.attitude_sin_cos);
-            let mut fixes = (PointFix::default(), f64::INFINITY);
             for i in 0..case.vehicle.data.tracked_points.len() {
-                let fix = self.fix_with(case, i, &y1, &to_inertial);
-                let (crossing, contact) = self.check_point(case, i, &step_ends, fix);
-                events = (events.0.or(crossing), events.1.or(contact));
-                fixes = merge_fix(fixes, i, fix);
+                let across = self.across_with(case, i, &y1, &to_inertial);
+                let crossing = self.check_crossing(case, i, &step_ends, across);
+                events.0 = events.0.or(crossing);
             }
-            if fixes.1 < self.min_clearance_m {
-                self.min_clearance_m = fixes.1;
-                self.min_clearance_elapsed_s = elapsed;
-            }
-            self.fixes = Some(fixes);
+            let end = self.kinematics_of(&y1, &f1);
+            let start = match self.kinematics {
+                Some(k) => k,
+                None => self.kinematics_of(&y0, &f0),
+            };
+            let frames = Frames {
+                to_mated: self.to_mated,
+            };
+            let step = Step {
+                start: &start,
+                end: &end,
+                t0: elapsed - h,
+                h,
+            };
+            events.1 = match case.options.integrator {
+                Integrator::Rk4 => {
+                    let dynamics = &self.dynamics;
+                    let refine = |tau: f64| {
+                        let y = rk4_state(dynamics, &y0, tau, &f0);
+                        kinematics_at(dynamics, &y, &step_ends.rotation(&y))
+                    };
+                    self.check
+                        .step(&case.vehicle, &frames, &step, Some(&refine))
+                }
+                Integrator::Legacy => self.check.step(&case.vehicle, &frames, &step, None),
+            };
+            self.kinematics = Some(end);
         }
         self.y = y1;
         self.forces = f1;
@@ -417,16 +420,54 @@ impl Run {
         Ok(Some(events))
     }
 
-    /// The first tracked point's fix and the smallest clearance of all, at the current state.
-    fn fixes(&self, case: &Case) -> (PointFix, f64) {
-        if let Some(fixes) = self.fixes {
-            return fixes;
+    /// The cap's kinematics at state `y` with the forces `f` there.
+    #[inline(always)]
+    fn kinematics_of(&self, y: &StateVector, f: &Forces) -> Kinematics {
+        let rotation = body_to_inertial_from(f.attitude_sin_cos);
+        let d = self.dynamics.derivative_with(y, f);
+        let body_velocity = Vector2::new(y[idx::U1], y[idx::W1]);
+        Kinematics {
+            acceleration: Vector2::new(d[idx::U1], d[idx::W1]).norm()
+                + y[idx::THETA_DOT].abs() * body_velocity.norm(),
+            angular_acceleration: d[idx::THETA_DOT],
+            ..self.kinematics_at(y, &rotation)
         }
+    }
+
+    #[inline(always)]
+    fn kinematics_at(&self, y: &StateVector, rotation: &Rotation2<f64>) -> Kinematics {
+        kinematics_at(&self.dynamics, y, rotation)
+    }
+
+    /// The first tracked point's fix and the smallest clearance of the outlines, at the current
+    /// state.
+    fn fixes(&self, case: &Case) -> (PointFix, f64) {
         let to_inertial = body_to_inertial_from(self.forces.attitude_sin_cos);
-        (0..case.vehicle.data.tracked_points.len())
-            .fold((PointFix::default(), f64::INFINITY), |fixes, i| {
-                merge_fix(fixes, i, self.fix_with(case, i, &self.y, &to_inertial))
-            })
+        let first = if case.vehicle.data.tracked_points.is_empty() {
+            PointFix::default()
+        } else {
+            self.fix_with(case, 0, &self.y, &to_inertial)
+        };
+        let frames = Frames {
+            to_mated: self.to_mated,
+        };
+        let k = self.kinematics_at(&self.y, &to_inertial);
+        (
+            first,
+            ContactCheck::clearance_at(&case.vehicle, &frames, &k),
+        )
+    }
+
+    /// The cap outline in the booster frame (x, z), m, at the current state.
+    fn cap_outline_booster(&self, case: &Case) -> Vec<Vector2<f64>> {
+        let to_inertial = body_to_inertial_from(self.forces.attitude_sin_cos);
+        let frames = Frames {
+            to_mated: self.to_mated,
+        };
+        frames.cap_outline_booster(
+            &case.vehicle.cap,
+            &self.kinematics_at(&self.y, &to_inertial),
+        )
     }
 
     /// The sample at the current state.
@@ -471,19 +512,19 @@ impl Run {
     fn summary(&self, final_sample: Sample) -> RunSummary {
         debug_assert_eq!(final_sample.step, self.step);
         RunSummary {
-            outcome: if self.contact.is_some() {
+            outcome: if self.check.contact.is_some() {
                 Outcome::Contact
             } else {
                 Outcome::Cleared
             },
             crossing: self.crossing,
-            contact: self.contact,
-            min_clearance_m: if self.min_clearance_m.is_finite() {
-                self.min_clearance_m
+            contact: self.check.contact,
+            min_clearance_m: if self.check.min_clearance_m.is_finite() {
+                self.check.min_clearance_m
             } else {
                 final_sample.clearance_m
             },
-            min_clearance_elapsed_s: self.min_clearance_elapsed_s,
+            min_clearance_elapsed_s: self.check.min_clearance_elapsed_s,
             final_sample,
             clamps: self.clamps,
         }
@@ -512,78 +553,74 @@ impl Run {
         y: &StateVector,
         to_inertial: &Rotation2<f64>,
     ) -> PointFix {
-        let side = side_of(&case.vehicle.data.tracked_points[i]);
+        let side = side_of(case.vehicle.data.tracked_points[i].z1_m);
         case.vehicle
             .envelope
             .fix(self.point_mated(case, i, y, to_inertial), side)
     }
 
-    /// Detect and locate the crossing and the contact of point `i` over the step.
-    fn check_point(
+    /// Tracked point `i`'s DIST coordinates (along, across) at state `y`.
+    #[inline(always)]
+    fn along_across_with(
+        &self,
+        case: &Case,
+        i: usize,
+        y: &StateVector,
+        to_inertial: &Rotation2<f64>,
+    ) -> (f64, f64) {
+        let side = side_of(case.vehicle.data.tracked_points[i].z1_m);
+        case.vehicle
+            .envelope
+            .along_across(self.point_mated(case, i, y, to_inertial), side)
+    }
+
+    #[inline(always)]
+    fn across_with(
+        &self,
+        case: &Case,
+        i: usize,
+        y: &StateVector,
+        to_inertial: &Rotation2<f64>,
+    ) -> (f64, f64) {
+        self.along_across_with(case, i, y, to_inertial)
+    }
+
+    /// Detect and locate DIST's crossing of point `i` over the step; `new` is its (along,
+    /// across) at the step's end.
+    fn check_crossing(
         &mut self,
         case: &Case,
         i: usize,
         ends: &StepEnds<'_>,
-        new: PointFix,
-    ) -> StepEvents {
+        new: (f64, f64),
+    ) -> Option<CrossingEvent> {
         let h = case.options.step_s;
         let t0 = ends.elapsed - h;
         let prev = self.prev[i];
-        self.prev[i] = Some(PrevFix {
-            across_m: new.across_m,
-            clearance_m: new.clearance_m,
-        });
-        let mut crossing = None;
-        if self.crossing.is_none() && new.across_m < 0.0 {
-            let event = match prev {
-                Some(p) if p.across_m >= 0.0 => {
-                    let (tau, fix, _) = self.locate(case, i, ends, Boundary::Line, p.across_m, new);
-                    Some(CrossingEvent {
-                        elapsed_s: t0 + tau,
-                        distance_up_pack_m: fix.along_m,
-                        point_index: i,
-                        located: true,
-                    })
-                }
-                Some(_) => None,
-                None => Some(CrossingEvent {
-                    elapsed_s: ends.elapsed,
-                    distance_up_pack_m: new.along_m,
-                    point_index: i,
-                    located: false,
-                }),
-            };
-            if event.is_some() {
-                self.crossing = event;
-                crossing = event;
-            }
+        self.prev[i] = Some(new.1);
+        if self.crossing.is_some() || new.1 >= 0.0 {
+            return None;
         }
-        let mut contact = None;
-        if self.contact.is_none() && new.clearance_m <= 0.0 {
-            let located = match prev {
-                Some(p) if p.clearance_m > 0.0 => Some((
-                    self.locate(case, i, ends, Boundary::Outline, p.clearance_m, new),
-                    true,
-                )),
-                Some(_) => None,
-                None => Some(((h, new, *ends.y1), false)),
-            };
-            if let Some(((tau, fix, y_at), located)) = located {
-                let event = ContactEvent {
+        let event = match prev {
+            Some(p) if p >= 0.0 => {
+                let (tau, along) = self.locate(case, i, ends, p, new);
+                Some(CrossingEvent {
                     elapsed_s: t0 + tau,
-                    distance_up_pack_m: fix.along_m,
+                    distance_up_pack_m: along,
                     point_index: i,
-                    point_booster: Vector2::new(fix.mated.x, -fix.mated.y),
-                    relative_speed_mps: self
-                        .point_relative_velocity(case, i, &y_at, &ends.rotation(&y_at))
-                        .norm(),
-                    located,
-                };
-                self.contact = Some(event);
-                contact = Some(event);
+                    located: true,
+                })
             }
-        }
-        (crossing, contact)
+            Some(_) => None,
+            None => Some(CrossingEvent {
+                elapsed_s: ends.elapsed,
+                distance_up_pack_m: new.0,
+                point_index: i,
+                located: false,
+            }),
+        };
+        self.crossing = event;
+        event
     }
 
     /// The state a fraction of the way through the step: the integrator's own trajectory for
@@ -597,96 +634,66 @@ impl Run {
         }
     }
 
-    /// Locate where point `i` crosses `boundary` inside the step, given the boundary's value
-    /// at the step's start (`g0`) and the point's fix at its end: the time into the step, the
-    /// fix and the state there.
+    /// Locate where point `i` crosses DIST's line inside the step, given its `across` at the
+    /// step's start (`g0`) and its (along, across) at the end: the time into the step and the
+    /// distance up the side there.
     fn locate(
         &self,
         case: &Case,
         i: usize,
         ends: &StepEnds<'_>,
-        boundary: Boundary,
         g0: f64,
-        end: PointFix,
-    ) -> (f64, PointFix, StateVector) {
+        end: (f64, f64),
+    ) -> (f64, f64) {
         let h = case.options.step_s;
-        let g1 = boundary.value(&end);
+        let g1 = end.1;
         match case.options.integrator {
             Integrator::Legacy => {
                 // The seed's DIST: linear interpolation between the two step ends.
                 let frac = g0 / (g0 - g1);
-                let f0 = self.fix_with(case, i, ends.y0, &ends.rotation(ends.y0));
-                let f1 = end;
-                let lerp = |a: f64, b: f64| a + frac * (b - a);
-                let fix = PointFix {
-                    mated: f0.mated + (f1.mated - f0.mated) * frac,
-                    along_m: lerp(f0.along_m, f1.along_m),
-                    across_m: lerp(f0.across_m, f1.across_m),
-                    clearance_m: lerp(f0.clearance_m, f1.clearance_m),
-                };
-                (frac * h, fix, self.state_at(case, ends, frac * h))
+                let a0 = self
+                    .along_across_with(case, i, ends.y0, &ends.rotation(ends.y0))
+                    .0;
+                (frac * h, a0 + frac * (end.0 - a0))
             }
             Integrator::Rk4 => {
                 // Root finding on the integrator's own trajectory (a partial step from y0), by
                 // Newton's method from the root of the cubic through both ends' values and rates.
+                let normal = case
+                    .vehicle
+                    .envelope
+                    .line_normal(side_of(case.vehicle.data.tracked_points[i].z1_m));
                 let fix_rate = |y: &StateVector| {
                     let rotation = ends.rotation(y);
-                    let fix = self.fix_with(case, i, y, &rotation);
-                    let rate = self.boundary_rate(case, i, y, &rotation, &fix, boundary);
-                    (fix, rate)
+                    let fix = self.along_across_with(case, i, y, &rotation);
+                    let velocity =
+                        self.to_mated * self.point_relative_velocity(case, i, y, &rotation);
+                    (fix, Some(normal.dot(&velocity)))
                 };
                 let start = (g0, fix_rate(ends.y0).1);
-                let end_rotation = ends.rotation(ends.y1);
-                let finish = (
-                    g1,
-                    self.boundary_rate(case, i, ends.y1, &end_rotation, &end, boundary),
-                );
+                let finish = (g1, fix_rate(ends.y1).1);
                 let at = |tau: f64| {
                     let y = self.state_at(case, ends, tau);
                     let (fix, rate) = fix_rate(&y);
-                    (boundary.value(&fix), rate, (fix, y))
+                    (fix.1, rate, (fix, y))
                 };
                 let root = newton_root(h, start, finish, 1e-13 * h.max(1e-3), at);
-                let (fix, y) = match root.last {
-                    Some((fix_y, 0.0)) => fix_y,
+                let along = match root.last {
+                    Some(((fix, _), 0.0)) => fix.0,
                     // The last correction, first order from the evaluated state.
                     Some(((_, y), s)) => {
                         let f = self.dynamics.forces_near(&y, None, &ends.near);
                         let y = y + self.dynamics.derivative_with(&y, &f) * s;
-                        (fix_rate(&y).0, y)
+                        fix_rate(&y).0 .0
                     }
                     None => {
                         let y = self.state_at(case, ends, root.tau);
-                        (fix_rate(&y).0, y)
+                        fix_rate(&y).0 .0
                     }
                 };
-                let tau = root.tau;
-                (tau, fix, y)
+                (root.tau, along)
             }
         }
-    }
-
-    /// How fast `boundary`'s value for point `i` changes at state `y` (where its fix is `fix`),
-    /// m/s: the point's velocity in the mated frame along the value's gradient. `None` where the
-    /// gradient is undefined (on the outline itself).
-    fn boundary_rate(
-        &self,
-        case: &Case,
-        i: usize,
-        y: &StateVector,
-        to_inertial: &Rotation2<f64>,
-        fix: &PointFix,
-        boundary: Boundary,
-    ) -> Option<f64> {
-        let velocity = self.to_mated * self.point_relative_velocity(case, i, y, to_inertial);
-        let gradient = match boundary {
-            Boundary::Line => case
-                .vehicle
-                .envelope
-                .line_normal(side_of(&case.vehicle.data.tracked_points[i])),
-            Boundary::Outline => case.vehicle.envelope.outline_gradient(fix.mated)?,
-        };
-        Some(gradient.dot(&velocity))
     }
 
     /// Velocity of tracked point `i` relative to the booster, seed frame, m/s, at state `y`
@@ -706,12 +713,41 @@ impl Run {
     }
 }
 
-/// `fixes` with point `i`'s fix added: the first point's fix, the smallest clearance.
-fn merge_fix((first, clearance): (PointFix, f64), i: usize, fix: PointFix) -> (PointFix, f64) {
-    (
-        if i == 0 { fix } else { first },
-        clearance.min(fix.clearance_m),
-    )
+/// The cap's position and velocity at state `y` (no accelerations); `rotation` is
+/// `body_to_inertial(y[THETA])`.
+#[inline(always)]
+fn kinematics_at(dynamics: &Dynamics, y: &StateVector, rotation: &Rotation2<f64>) -> Kinematics {
+    Kinematics {
+        cg: Vector2::new(y[idx::X], y[idx::Z]),
+        rotation: *rotation,
+        velocity: dynamics.relative_velocity(y, rotation),
+        rate: y[idx::THETA_DOT],
+        acceleration: 0.0,
+        angular_acceleration: 0.0,
+    }
+}
+
+/// A cap body point (x1, z1 from the CG, m) in the booster frame (x, z), m, at `sample`, for
+/// a separation whose attitude at separation is `theta0_rad`.
+pub fn booster_point(theta0_rad: f64, sample: &Sample, body: Vector2<f64>) -> Vector2<f64> {
+    let cg = Vector2::new(sample.y[idx::X], sample.y[idx::Z]);
+    let seed = cg + body_to_inertial_from(sample.forces.attitude_sin_cos) * body;
+    let mated = inertial_to_body(theta0_rad) * seed;
+    Vector2::new(mated.x, -mated.y)
+}
+
+/// The cap outline in the booster frame (x, z), m, at `sample` (see [`booster_point`]).
+pub fn cap_outline_booster(
+    vehicle: &Vehicle,
+    theta0_rad: f64,
+    sample: &Sample,
+) -> Vec<Vector2<f64>> {
+    vehicle
+        .cap
+        .vertices()
+        .iter()
+        .map(|b| booster_point(theta0_rad, sample, *b))
+        .collect()
 }
 
 /// The two ends of the step being checked, and the forces at its start.
@@ -730,173 +766,6 @@ impl StepEnds<'_> {
     fn rotation(&self, y: &StateVector) -> Rotation2<f64> {
         body_to_inertial_from(self.near.sin_cos(y[idx::THETA]))
     }
-}
-
-/// The boundary an event is located on.
-#[derive(Debug, Clone, Copy)]
-enum Boundary {
-    /// DIST's line: a fix's `across_m`.
-    Line,
-    /// The pack outline: a fix's `clearance_m`.
-    Outline,
-}
-
-impl Boundary {
-    fn value(self, fix: &PointFix) -> f64 {
-        match self {
-            Boundary::Line => fix.across_m,
-            Boundary::Outline => fix.clearance_m,
-        }
-    }
-}
-
-/// Largest last Newton correction, as a fraction of the step, applied to the evaluated point by
-/// first-order extrapolation instead of another evaluation: the extrapolation's error, of the
-/// order of the correction squared over the time scale of the motion, is then far below the
-/// root-finding tolerance.
-pub const EXTRAPOLATED_CORRECTION: f64 = 1e-7;
-
-/// A root found by [`newton_root`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Root<T> {
-    /// Where g vanishes, within the tolerance.
-    pub tau: f64,
-    /// The data of the point evaluated last, and the time from it to `tau` (zero when that point
-    /// is the root; at most [`EXTRAPOLATED_CORRECTION`] steps otherwise). `None` when the root
-    /// was not an evaluated point's neighbour (an end of the bracket, or Illinois's finish).
-    pub last: Option<(T, f64)>,
-}
-
-/// A root of g on [0, h], given g and its rate at both ends (of opposite signs, or one zero),
-/// to within `tol`. `eval(tau)` returns g, its rate (if defined) and data kept for the caller.
-///
-/// Newton's method from the root of the cubic Hermite model of g, kept inside the bracket; where
-/// a Newton step would leave it, or a rate is undefined, [`illinois`] finishes on the bracket.
-pub fn newton_root<T>(
-    h: f64,
-    (g0, rate0): (f64, Option<f64>),
-    (g1, rate1): (f64, Option<f64>),
-    tol: f64,
-    eval: impl Fn(f64) -> (f64, Option<f64>, T),
-) -> Root<T> {
-    let root = |tau: f64, last: Option<(T, f64)>| Root { tau, last };
-    if g0 == 0.0 {
-        return root(0.0, None);
-    }
-    if g1 == 0.0 {
-        return root(h, None);
-    }
-    let (mut a, mut ga, mut b, mut gb) = (0.0, g0, h, g1);
-    let mut tau = match (rate0, rate1) {
-        (Some(r0), Some(r1)) => hermite_root(g0, r0 * h, g1, r1 * h) * h,
-        _ => g0 / (g0 - g1) * h,
-    };
-    for _ in 0..8 {
-        let (g, rate, data) = eval(tau);
-        if g == 0.0 {
-            return root(tau, Some((data, 0.0)));
-        }
-        if (g > 0.0) == (ga > 0.0) {
-            (a, ga) = (tau, g);
-        } else {
-            (b, gb) = (tau, g);
-        }
-        let step = rate.map(|r| -g / r).filter(|s| s.is_finite());
-        let inside = |s: f64| tau + s > a.min(b) && tau + s < a.max(b);
-        match step {
-            // The correction is below the tolerance: this point is the root.
-            Some(s) if s.abs() < tol => return root(tau, Some((data, 0.0))),
-            Some(s) if s.abs() < EXTRAPOLATED_CORRECTION * h && inside(s) => {
-                return root(tau + s, Some((data, s)))
-            }
-            Some(s) if inside(s) => tau += s,
-            _ => break,
-        }
-    }
-    let g = |tau: f64| eval(tau).0;
-    root(illinois(g, a, b, ga, gb, tol), None)
-}
-
-/// The root in [0, 1] of the cubic Hermite polynomial with values `p0`, `p1` and slopes `m0`,
-/// `m1` at 0 and 1 (p0, p1 of opposite signs); the linear root where Newton's method on the
-/// cubic does not settle inside.
-fn hermite_root(p0: f64, m0: f64, p1: f64, m1: f64) -> f64 {
-    let linear = p0 / (p0 - p1);
-    let mut s = linear;
-    for _ in 0..6 {
-        let (s2, s3) = (s * s, s * s * s);
-        let p = (2.0 * s3 - 3.0 * s2 + 1.0) * p0
-            + (s3 - 2.0 * s2 + s) * m0
-            + (3.0 * s2 - 2.0 * s3) * p1
-            + (s3 - s2) * m1;
-        let dp = (6.0 * s2 - 6.0 * s) * (p0 - p1)
-            + (3.0 * s2 - 4.0 * s + 1.0) * m0
-            + (3.0 * s2 - 2.0 * s) * m1;
-        let next = s - p / dp;
-        if !(next > 0.0 && next < 1.0) {
-            return linear;
-        }
-        let settled = (next - s).abs() < 1e-15;
-        s = next;
-        if settled {
-            break;
-        }
-    }
-    s
-}
-
-/// The Illinois variant of regula falsi: a bracketed root of `f` on [a, b] with f(a) = fa and
-/// f(b) = fb of opposite signs (or one zero), to within `tol` of it. Superlinear, never leaves
-/// the bracket.
-pub fn illinois(
-    f: impl Fn(f64) -> f64,
-    mut a: f64,
-    mut b: f64,
-    mut fa: f64,
-    mut fb: f64,
-    tol: f64,
-) -> f64 {
-    if fa == 0.0 {
-        return a;
-    }
-    if fb == 0.0 {
-        return b;
-    }
-    let mut side = 0i8;
-    let mut c = b;
-    let mut last_evaluated = f64::NAN;
-    for _ in 0..100 {
-        c = (a * fb - b * fa) / (fb - fa);
-        if !(c > a.min(b) && c < a.max(b)) {
-            c = 0.5 * (a + b);
-        }
-        // Converged when the estimate moves by less than the tolerance (it is returned without
-        // another evaluation) or the bracket is narrower than it.
-        if (c - last_evaluated).abs() < tol {
-            return c;
-        }
-        let fc = f(c);
-        last_evaluated = c;
-        if fc == 0.0 || (b - a).abs() < tol {
-            return c;
-        }
-        if (fc > 0.0) == (fb > 0.0) {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        } else {
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    c
 }
 
 #[cfg(test)]
@@ -928,42 +797,5 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("step = NaN"));
-    }
-
-    #[test]
-    fn newton_root_converges_from_the_hermite_model() {
-        // g(t) = cos(t) - 0.5 on [0, 2]: root at pi/3, rate -sin(t).
-        let g = |t: f64| (t.cos() - 0.5, Some(-t.sin()), t);
-        let evaluations = std::cell::Cell::new(0);
-        let eval = |t: f64| {
-            evaluations.set(evaluations.get() + 1);
-            g(t)
-        };
-        let end = (2f64.cos() - 0.5, Some(-2f64.sin()));
-        let root = newton_root(2.0, (0.5, Some(0.0)), end, 1e-14, eval);
-        assert!(
-            (root.tau - std::f64::consts::FRAC_PI_3).abs() < 1e-14,
-            "{root:?}"
-        );
-        let (evaluated, offset) = root.last.unwrap();
-        assert_eq!(evaluated + offset, root.tau);
-        assert!(offset.abs() <= EXTRAPOLATED_CORRECTION * 2.0);
-        assert!(evaluations.get() <= 4, "{} evaluations", evaluations.get());
-        // Without rates it still converges (regula falsi start, Illinois finish).
-        let root = newton_root(2.0, (0.5, None), (2f64.cos() - 0.5, None), 1e-14, |t| {
-            (t.cos() - 0.5, None, ())
-        });
-        assert!(
-            (root.tau - std::f64::consts::FRAC_PI_3).abs() < 1e-13,
-            "{root:?}"
-        );
-    }
-
-    #[test]
-    fn illinois_finds_roots_inside_the_bracket() {
-        let r = illinois(|x| x * x - 2.0, 0.0, 2.0, -2.0, 2.0, 1e-15);
-        assert!((r - 2f64.sqrt()).abs() < 1e-12, "{r}");
-        let r = illinois(|x| (x - 0.3f64).powi(3), 0.0, 1.0, -0.027, 0.343, 1e-15);
-        assert!((r - 0.3).abs() < 1e-4, "{r}");
     }
 }

@@ -1,8 +1,10 @@
-//! The vehicle: mass properties, geometry, tracked points, the drogue-pack envelope and the
-//! aerodynamic tables, in SI, as read from a vehicle data file (`config/vehicles/*.toml`).
+//! The vehicle: mass properties, geometry, tracked points, the cap and pack outlines, the
+//! drogue-pack envelope and the aerodynamic tables, in SI, as read from a vehicle data file (`config/vehicles/*.toml`).
 
 use super::aero::{AeroData, AeroTables};
 use super::envelope::Envelope;
+pub use super::envelope::EnvelopeData;
+use super::geometry::{Outline, OutlinePoint};
 use super::{require_finite, require_positive, require_range, ModelError};
 use serde::{Deserialize, Serialize};
 
@@ -51,24 +53,6 @@ pub struct TrackedPoint {
     pub z1_m: f64,
 }
 
-/// The drogue-pack envelope, in the cap's initial (mated) body frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EnvelopeData {
-    /// Base corner of the pack side, body x1, m (XX2).
-    pub base_corner_x1_m: f64,
-    /// Base corner of the pack side, body z1, m (ZZ2).
-    pub base_corner_z1_m: f64,
-    /// Angle of the pack side to the cap axis, rad (PP), converging toward the axis forward.
-    pub side_angle_rad: f64,
-    /// Length of the pack side, m (FLEN).
-    pub side_length_m: f64,
-    /// Width of the pack's flat top across the axis, m (TLEN).
-    pub top_width_m: f64,
-    /// Clearance checks start after this elapsed time, s (DIST's first call).
-    pub check_after_s: f64,
-}
-
 /// A vehicle data file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -78,7 +62,15 @@ pub struct VehicleData {
     pub mass_properties: MassProperties,
     pub geometry: Geometry,
     pub tracked_points: Vec<TrackedPoint>,
+    /// The cap's outline in the pitch plane, body frame from the CG, checked for contact against
+    /// the pack outline (every vertex of each against the other). Absent: the tracked points
+    /// (points only, as the report's DIST).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cap_outline: Vec<OutlinePoint>,
     pub envelope: EnvelopeData,
+    /// The pack's outline, mated body frame. Absent: the trapezoid `envelope` describes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pack_outline: Vec<OutlinePoint>,
     pub aero: AeroData,
 }
 
@@ -87,8 +79,10 @@ pub struct VehicleData {
 pub struct Vehicle {
     pub data: VehicleData,
     pub aero: AeroTables,
-    /// The drogue-pack envelope, precomputed from `data.envelope`.
+    /// The drogue-pack envelope (DIST's line and the pack outline), precomputed.
     pub envelope: Envelope,
+    /// The cap outline, body frame from the CG (m), precomputed.
+    pub cap: Outline,
 }
 
 impl Vehicle {
@@ -161,11 +155,30 @@ impl Vehicle {
         if &data.aero != aero.data() {
             data.aero = aero.data().clone();
         }
-        let envelope = Envelope::new(&data.envelope);
+        let envelope = Envelope::new(
+            &data.envelope,
+            (!data.pack_outline.is_empty()).then_some(&data.pack_outline[..]),
+        )?;
+        let cap = if data.cap_outline.is_empty() {
+            let points: Vec<OutlinePoint> = data
+                .tracked_points
+                .iter()
+                .map(|p| OutlinePoint {
+                    name: p.name.clone(),
+                    x1_m: p.x1_m,
+                    z1_m: p.z1_m,
+                    edge: None,
+                })
+                .collect();
+            Outline::new("tracked_points (as the cap outline)", &points)?
+        } else {
+            Outline::new("cap_outline", &data.cap_outline)?
+        };
         Ok(Self {
             data,
             aero,
             envelope,
+            cap,
         })
     }
 
@@ -175,6 +188,16 @@ impl Vehicle {
         let data: VehicleData =
             toml::from_str(BUILTIN_SRB_NOSE_CAP).expect("built-in vehicle file parses");
         Self::new(data).expect("built-in vehicle file is valid")
+    }
+
+    /// The pack outline in the booster frame (REP-103 x, z = x1, -z1 of the mated frame), m.
+    pub fn pack_outline_booster(&self) -> Vec<nalgebra::Vector2<f64>> {
+        flip_z(self.envelope.outline().vertices())
+    }
+
+    /// The cap outline in the cap's own frame (REP-103 x, z = x1, -z1 from the CG), m.
+    pub fn cap_outline_cap_frame(&self) -> Vec<nalgebra::Vector2<f64>> {
+        flip_z(self.cap.vertices())
     }
 
     /// Mass, kg.
@@ -192,6 +215,13 @@ impl Vehicle {
         let g = &self.data.geometry;
         -g.length_m * (g.cg_fraction_from_nose - g.cp_fraction_from_nose)
     }
+}
+
+/// The seed's (x1, z1) as REP-103 (x, z): z up is -z1.
+fn flip_z(v: &[nalgebra::Vector2<f64>]) -> Vec<nalgebra::Vector2<f64>> {
+    v.iter()
+        .map(|p| nalgebra::Vector2::new(p.x, -p.y))
+        .collect()
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The `nosecap_msgs` interface package as Rust types. The definitions (with units and frames)
 //! are `msg/msg/*.msg`; each field here is that file's field, in its order.
 
-use super::geometry_msgs::Point;
+use super::geometry_msgs::{Point, Vector3};
 use super::ros_message;
 use super::std_msgs::Header;
 use serde::{Deserialize, Serialize};
@@ -79,7 +79,7 @@ impl ClearanceStatus {
     }
 }
 
-/// `nosecap_msgs/msg/ContactEvent`: a tracked point struck the pack envelope.
+/// `nosecap_msgs/msg/ContactEvent`: the cap outline met the pack outline.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ContactEvent {
     pub header: Header,
@@ -95,6 +95,17 @@ pub struct ContactEvent {
     pub point_name: String,
     /// Located inside the step (false: values at the end of the first checked step).
     pub located: bool,
+    /// The pack feature in contact.
+    pub pack_feature: String,
+    /// Contact normal, out of the pack, booster frame.
+    pub normal: Vector3,
+    /// Normal and tangential velocity of the cap point, m/s.
+    pub normal_velocity: f64,
+    pub tangential_velocity: f64,
+    /// Effective mass at the point along the normal, kg.
+    pub effective_mass: f64,
+    /// Normal impact energy, J.
+    pub impact_energy: f64,
 }
 
 /// `nosecap_msgs/msg/CapState`: the report's Table 3 quantities, SI (see `CapState.msg` for

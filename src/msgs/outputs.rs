@@ -208,14 +208,7 @@ pub fn contact_event(
     stamp: Time,
     frames: &FrameIds,
 ) -> ContactEvent {
-    let point_name = sep
-        .case()
-        .vehicle
-        .data
-        .tracked_points
-        .get(contact.point_index)
-        .map(|p| p.name.clone())
-        .unwrap_or_else(|| format!("point_{}", contact.point_index));
+    let vehicle = &sep.case().vehicle;
     ContactEvent {
         header: Header::new(stamp, &frames.booster),
         command_id,
@@ -223,8 +216,14 @@ pub fn contact_event(
         distance_up_pack: contact.distance_up_pack_m,
         point: Point::new(contact.point_booster.x, 0.0, contact.point_booster.y),
         relative_speed: contact.relative_speed_mps,
-        point_name,
+        point_name: contact.point_name(vehicle).to_string(),
         located: contact.located,
+        pack_feature: contact.pack_feature_name(vehicle).to_string(),
+        normal: Vector3::new(contact.normal_booster.x, 0.0, contact.normal_booster.y),
+        normal_velocity: contact.normal_velocity_mps,
+        tangential_velocity: contact.tangential_velocity_mps,
+        effective_mass: contact.effective_mass_kg,
+        impact_energy: contact.impact_energy_j,
     }
 }
 
@@ -324,23 +323,18 @@ pub fn markers(
     stamp: Time,
     frames: &FrameIds,
 ) -> MarkerArray {
-    let data = &sep.case().vehicle.data;
-    let mut pack: Vec<Point> = sep
-        .envelope()
-        .outline()
-        .iter()
-        .map(|v| from_mated(*v))
-        .collect();
-    pack.push(pack[0]);
-    let g = &data.geometry;
-    let nose_x = g.cg_fraction_from_nose * g.length_m;
-    // P (report's -Z1, so +z here), the nose, Q, back to P.
-    let cap = vec![
-        Point::new(-g.base_offset_m, 0.0, g.base_half_width_m),
-        Point::new(nose_x, 0.0, 0.0),
-        Point::new(-g.base_offset_m, 0.0, -g.base_half_width_m),
-        Point::new(-g.base_offset_m, 0.0, g.base_half_width_m),
-    ];
+    let vehicle = &sep.case().vehicle;
+    let data = &vehicle.data;
+    let closed = |v: Vec<nalgebra::Vector2<f64>>| -> Vec<Point> {
+        let mut out: Vec<Point> = v.iter().map(|p| Point::new(p.x, 0.0, p.y)).collect();
+        if out.len() > 2 {
+            out.push(out[0]);
+        }
+        out
+    };
+    // Both outlines from the model: the pack in the booster frame, the cap in its own.
+    let pack = closed(vehicle.pack_outline_booster());
+    let cap = closed(vehicle.cap_outline_cap_frame());
     let tracked = data
         .tracked_points
         .iter()

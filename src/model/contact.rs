@@ -1,0 +1,635 @@
+//! Continuous contact of the cap outline with the pack outline.
+//!
+//! Contact is an overlap of the two outlines in the pitch plane; it first happens where a vertex
+//! of one meets the other (in 2-D vertex-edge contacts cover edge-edge ones), so the check follows
+//! every vertex of the cap outline against the pack outline (in the booster-fixed mated frame)
+//! and, when the cap outline is a region, every vertex of the pack outline against the cap outline
+//! (in the cap's body frame). The clearance is the smallest of these signed distances.
+//!
+//! Between step ends a point follows the integrator's own continuous trajectory: the cubic
+//! Hermite curve through its positions and velocities at both ends (the dense output of the step),
+//! refined, for `rk4`, by partial RK4 steps from the step's start where a contact is located.
+//! Per step and point, cheapest first:
+//! 1. a running lower bound of the point's clearance, lowered each step by the most the point
+//!    can move in a step (speed bound times the step); a point far from the other outline is
+//!    passed over without computing anything about it;
+//! 2. the convex parts' supporting lines: each line's value is linear in the position, so over
+//!    the step it is at least the smaller end value less `h^2/8` times the point's acceleration
+//!    bound; the smallest over the parts of the largest over their lines bounds the clearance
+//!    from below over the whole step;
+//! 3. where neither bound clears the point (above zero and above the run's minimum so far), the
+//!    Hermite curve is sampled, every interval the Lipschitz bound cannot clear is searched for
+//!    its minimum (golden section), and a negative minimum is a contact whose first instant is
+//!    located by [`newton_root`] on the integrator's trajectory.
+//!
+//! The speed and acceleration bounds take the larger of the two ends' values plus their change
+//! over the step: they assume the accelerations do not reverse inside a step, which holds when
+//! the forces vary on the time scale of the flow (tens of ms) rather than of the step.
+
+use super::geometry::{Feature, Outline};
+use super::roots::newton_root;
+use super::vehicle::Vehicle;
+use nalgebra::{Rotation2, Vector2};
+
+/// The motion of the cap at one instant, booster-relative, in the seed's frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    /// CG position relative to the mated CG, seed frame (X, Z), m.
+    pub cg: Vector2<f64>,
+    /// Body -> seed frame.
+    pub rotation: Rotation2<f64>,
+    /// CG velocity relative to the booster, seed frame, m/s.
+    pub velocity: Vector2<f64>,
+    /// Pitch rate theta', rad/s.
+    pub rate: f64,
+    /// Bound of the CG's acceleration relative to the booster, m/s^2.
+    pub acceleration: f64,
+    /// Pitch acceleration theta'', rad/s^2.
+    pub angular_acceleration: f64,
+}
+
+impl Kinematics {
+    /// `omega x r` in the seed's sign convention (theta nose-up, Z down).
+    #[inline(always)]
+    fn spin(&self, r: Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(r.y, -r.x) * self.rate
+    }
+
+    /// A body point's velocity relative to the booster, seed frame, m/s.
+    #[inline(always)]
+    pub fn point_velocity(&self, body: Vector2<f64>) -> Vector2<f64> {
+        self.velocity + self.spin(self.rotation * body)
+    }
+}
+
+/// The frames the check works in: the seed frame to the mated frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Frames {
+    /// Seed (inertial, booster-relative) -> mated body frame.
+    pub to_mated: Rotation2<f64>,
+}
+
+impl Frames {
+    /// Cap body point `b`: position and velocity in the mated frame.
+    #[inline(always)]
+    fn cap_point(&self, k: &Kinematics, b: Vector2<f64>) -> (Vector2<f64>, Vector2<f64>) {
+        let r = k.rotation * b;
+        (
+            self.to_mated * (k.cg + r),
+            self.to_mated * (k.velocity + k.spin(r)),
+        )
+    }
+
+    /// Pack point `p` (mated frame): position and velocity in the cap's body frame.
+    #[inline(always)]
+    fn pack_point(&self, k: &Kinematics, p: Vector2<f64>) -> (Vector2<f64>, Vector2<f64>) {
+        let r = self.to_mated.inverse() * p - k.cg;
+        let inv = k.rotation.inverse();
+        (inv * r, -(inv * (k.velocity + k.spin(r))))
+    }
+
+    /// Cap outline, booster frame (REP-103: x = x1, z = -z1 of the mated frame), at `k`.
+    pub fn cap_outline_booster(&self, cap: &Outline, k: &Kinematics) -> Vec<Vector2<f64>> {
+        cap.vertices()
+            .iter()
+            .map(|b| {
+                let m = self.cap_point(k, *b).0;
+                Vector2::new(m.x, -m.y)
+            })
+            .collect()
+    }
+}
+
+/// The first contact of the cap outline with the pack outline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    pub elapsed_s: f64,
+    /// The contact point's distance up the pack side (DIST's coordinate, on its side of the
+    /// axis), m.
+    pub distance_up_pack_m: f64,
+    /// The cap's feature in contact (a vertex or an edge of the cap outline).
+    pub cap_feature: Feature,
+    /// The pack's feature in contact (a vertex or an edge of the pack outline).
+    pub pack_feature: Feature,
+    /// Contact point in the booster frame (x, z), m, from the mated CG.
+    pub point_booster: Vector2<f64>,
+    /// Unit normal of the contact, out of the pack toward the cap, booster frame (x, z).
+    pub normal_booster: Vector2<f64>,
+    /// Speed of the cap's material point at the contact relative to the booster, m/s.
+    pub relative_speed_mps: f64,
+    /// Its component along `normal_booster`, m/s (negative: closing).
+    pub normal_velocity_mps: f64,
+    /// Its component along the tangent (the normal turned +90 deg in (x, z)), m/s.
+    pub tangential_velocity_mps: f64,
+    /// The cap's effective mass at the point along the normal, 1/(1/m + (r x n)^2 / I), kg.
+    pub effective_mass_kg: f64,
+    /// Normal impact energy 1/2 m_eff v_n^2, J.
+    pub impact_energy_j: f64,
+    /// False when the cap was already in contact at the first check (nothing to locate; the
+    /// values are those at the end of that step).
+    pub located: bool,
+}
+
+impl ContactEvent {
+    /// The name of the cap feature in contact (the `point_name` of the outputs).
+    pub fn point_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
+        vehicle.cap.feature_name(self.cap_feature)
+    }
+
+    /// The name of the pack feature in contact (a side, the top, the base or a corner).
+    pub fn pack_feature_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
+        vehicle.envelope.outline().feature_name(self.pack_feature)
+    }
+}
+
+/// What one moving point is: a cap vertex (against the pack) or a pack vertex (against the cap).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mover {
+    Cap(usize),
+    Pack(usize),
+}
+
+/// The check's state over a run.
+#[derive(Debug, Clone)]
+pub struct ContactCheck {
+    /// Per moving point: a lower bound of its clearance at the current step's start, m.
+    lower: Vec<f64>,
+    started: bool,
+    pub min_clearance_m: f64,
+    pub min_clearance_elapsed_s: f64,
+    pub contact: Option<ContactEvent>,
+    /// Steps in which some point was searched (for the benchmarks' and tests' insight).
+    pub searched_steps: u64,
+}
+
+/// The step being checked.
+pub struct Step<'a> {
+    pub start: &'a Kinematics,
+    pub end: &'a Kinematics,
+    /// Elapsed time at the step's start, s.
+    pub t0: f64,
+    pub h: f64,
+}
+
+/// Path spacing of the search's samples, m.
+const SAMPLE_SPACING_M: f64 = 0.02;
+/// Location tolerance of a contact's instant, as a fraction of the step.
+const LOCATE_TOLERANCE: f64 = 1e-13;
+
+impl ContactCheck {
+    pub fn new(vehicle: &Vehicle) -> Self {
+        let n = movers(vehicle).count();
+        Self {
+            lower: vec![f64::INFINITY; n],
+            started: false,
+            min_clearance_m: f64::INFINITY,
+            min_clearance_elapsed_s: 0.0,
+            contact: None,
+            searched_steps: 0,
+        }
+    }
+
+    /// The clearance of the outlines at `k`, m: the smallest signed distance of any vertex of
+    /// either outline to the other.
+    pub fn clearance_at(vehicle: &Vehicle, frames: &Frames, k: &Kinematics) -> f64 {
+        movers(vehicle)
+            .map(|m| mover_distance(vehicle, frames, m, k).0)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Check one step. `refine(tau)` gives the integrator's own state `tau` into the step (a
+    /// partial RK4 step) where the trajectory is refined; `None`: the Hermite curve is final
+    /// (the `legacy` integrator). Returns the contact, once, in the step it happens.
+    pub fn step(
+        &mut self,
+        vehicle: &Vehicle,
+        frames: &Frames,
+        step: &Step<'_>,
+        refine: Option<&dyn Fn(f64) -> Kinematics>,
+    ) -> Option<ContactEvent> {
+        if !self.started {
+            self.started = true;
+            return self.first_check(vehicle, frames, step);
+        }
+        let (k0, k1, h) = (step.start, step.end, step.h);
+        let speed = k0.velocity.norm().max(k1.velocity.norm()) + (k1.velocity - k0.velocity).norm();
+        let rate = k0.rate.abs().max(k1.rate.abs()) + (k1.rate - k0.rate).abs();
+        let accel = k0.acceleration.max(k1.acceleration) * 1.5;
+        let angular = k0
+            .angular_acceleration
+            .abs()
+            .max(k1.angular_acceleration.abs())
+            * 1.5;
+        let cg_mated = (frames.to_mated * k0.cg, frames.to_mated * k1.cg);
+        let mut candidate: Option<(f64, f64, Mover)> = None;
+        let mut searched = false;
+        for (slot, mover) in movers(vehicle).enumerate() {
+            let threshold = self.min_clearance_m.max(0.0);
+            let (radius, coriolis) = match mover {
+                Mover::Cap(i) => (vehicle.cap.vertices()[i].norm(), 0.0),
+                Mover::Pack(i) => {
+                    let p = vehicle.envelope.outline().vertices()[i];
+                    let r = (p - cg_mated.0).norm().max((p - cg_mated.1).norm()) + h * speed;
+                    (r, 2.0 * rate * (speed + rate * r))
+                }
+            };
+            let reach = h * (speed + rate * radius);
+            if self.lower[slot] - reach > threshold {
+                self.lower[slot] -= reach;
+                continue;
+            }
+            let (p0, v0) = mover_point(vehicle, frames, mover, k0);
+            let (p1, v1) = mover_point(vehicle, frames, mover, k1);
+            let other = other_outline(vehicle, mover);
+            let sag = h * h / 8.0 * (accel + angular * radius + rate * rate * radius + coriolis);
+            let bound = other
+                .parts()
+                .iter()
+                .map(|lines| {
+                    lines.iter().fold(f64::NEG_INFINITY, |m, l| {
+                        m.max(l.value(p0).min(l.value(p1)) - sag)
+                    })
+                })
+                .fold(f64::INFINITY, f64::min);
+            if bound > threshold {
+                self.lower[slot] = other.line_bound(p1).max(bound);
+                continue;
+            }
+            searched = true;
+            let curve = Hermite::new(p0, v0 * h, p1, v1 * h);
+            let found = search(other, &curve, threshold, sag);
+            self.lower[slot] = found.end;
+            if found.min < self.min_clearance_m {
+                self.min_clearance_m = found.min;
+                self.min_clearance_elapsed_s = step.t0 + found.s_min * h;
+            }
+            if let (None, Some((left, at))) = (self.contact, found.negative) {
+                if candidate.is_none_or(|c| left < c.0) {
+                    candidate = Some((left, at, mover));
+                }
+            }
+        }
+        self.searched_steps += u64::from(searched);
+        let (left, at, mover) = candidate?;
+        let event = self.locate(vehicle, frames, step, refine, mover, left, at);
+        self.contact = event;
+        event
+    }
+
+    /// The first checked step: the clearance at its end only (nothing before it is checked).
+    fn first_check(
+        &mut self,
+        vehicle: &Vehicle,
+        frames: &Frames,
+        step: &Step<'_>,
+    ) -> Option<ContactEvent> {
+        let k = step.end;
+        let mut inside: Option<(f64, Mover)> = None;
+        for (slot, mover) in movers(vehicle).enumerate() {
+            let d = mover_distance(vehicle, frames, mover, k).0;
+            self.lower[slot] = d;
+            if d < self.min_clearance_m {
+                self.min_clearance_m = d;
+                self.min_clearance_elapsed_s = step.t0 + step.h;
+            }
+            if d <= 0.0 && inside.is_none_or(|(best, _)| d < best) {
+                inside = Some((d, mover));
+            }
+        }
+        let (_, mover) = inside?;
+        let p = mover_point(vehicle, frames, mover, k).0;
+        let event = contact_event(vehicle, frames, mover, k, (p, p), step.t0 + step.h, false);
+        self.contact = Some(event);
+        Some(event)
+    }
+
+    /// Locate the first instant of a contact of `mover` in the step: its clearance on the
+    /// Hermite curve is positive at `left` and negative at `at` (fractions of the step).
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &self,
+        vehicle: &Vehicle,
+        frames: &Frames,
+        step: &Step<'_>,
+        refine: Option<&dyn Fn(f64) -> Kinematics>,
+        mover: Mover,
+        left: f64,
+        at: f64,
+    ) -> Option<ContactEvent> {
+        let h = step.h;
+        let (p0, v0) = mover_point(vehicle, frames, mover, step.start);
+        let (p1, v1) = mover_point(vehicle, frames, mover, step.end);
+        let curve = Hermite::new(p0, v0 * h, p1, v1 * h);
+        let other = other_outline(vehicle, mover);
+        let g = |s: f64| other.signed_distance(curve.at(s));
+        let rate = |p: Vector2<f64>, v: Vector2<f64>| other.gradient(p).map(|n| n.dot(&v));
+        let tol = LOCATE_TOLERANCE * h.max(1e-3);
+        let (tau, k, before) = match refine {
+            None => {
+                // The Hermite curve is the trajectory: regula falsi on it.
+                let s = super::roots::illinois(g, left, at, g(left), g(at), LOCATE_TOLERANCE);
+                let k = interpolate(step.start, step.end, s);
+                (s * h, k, curve.at(left))
+            }
+            Some(refine) => {
+                let (tau_l, tau_a) = (left * h, at * h);
+                let k_at = refine(tau_a);
+                let (pa, va) = mover_point(vehicle, frames, mover, &k_at);
+                let ga = other.signed_distance(pa);
+                if ga >= 0.0 {
+                    // The curve's dip is not on the integrator's trajectory (a graze within the
+                    // curve's error): no contact here.
+                    return None;
+                }
+                let start = (g(left), rate(curve.at(left), curve.velocity(left) / h));
+                let eval = |s: f64| {
+                    let k = refine(tau_l + s);
+                    let (p, v) = mover_point(vehicle, frames, mover, &k);
+                    (other.signed_distance(p), rate(p, v), k)
+                };
+                let root = newton_root(tau_a - tau_l, start, (ga, rate(pa, va)), tol, eval);
+                let tau = tau_l + root.tau;
+                let k = match root.last {
+                    Some((k, 0.0)) => k,
+                    _ => refine(tau),
+                };
+                (tau, k, curve.at(left))
+            }
+        };
+        let p = mover_point(vehicle, frames, mover, &k).0;
+        Some(contact_event(
+            vehicle,
+            frames,
+            mover,
+            &k,
+            (p, before),
+            step.t0 + tau,
+            true,
+        ))
+    }
+}
+
+/// Every moving point of a vehicle: the cap outline's vertices, then (when the cap outline is a
+/// region) the pack outline's.
+fn movers(vehicle: &Vehicle) -> impl Iterator<Item = Mover> + '_ {
+    let caps = (0..vehicle.cap.vertices().len()).map(Mover::Cap);
+    let packs = if vehicle.cap.is_region() {
+        vehicle.envelope.outline().vertices().len()
+    } else {
+        0
+    };
+    caps.chain((0..packs).map(Mover::Pack))
+}
+
+/// The outline a mover is checked against.
+fn other_outline(vehicle: &Vehicle, m: Mover) -> &Outline {
+    match m {
+        Mover::Cap(_) => vehicle.envelope.outline(),
+        Mover::Pack(_) => &vehicle.cap,
+    }
+}
+
+/// A mover's position and velocity in its check's frame.
+#[inline(always)]
+fn mover_point(
+    vehicle: &Vehicle,
+    frames: &Frames,
+    m: Mover,
+    k: &Kinematics,
+) -> (Vector2<f64>, Vector2<f64>) {
+    match m {
+        Mover::Cap(i) => frames.cap_point(k, vehicle.cap.vertices()[i]),
+        Mover::Pack(i) => frames.pack_point(k, vehicle.envelope.outline().vertices()[i]),
+    }
+}
+
+/// A mover's signed distance to the other outline at `k`, and its position.
+fn mover_distance(
+    vehicle: &Vehicle,
+    frames: &Frames,
+    m: Mover,
+    k: &Kinematics,
+) -> (f64, Vector2<f64>) {
+    let p = mover_point(vehicle, frames, m, k).0;
+    (other_outline(vehicle, m).signed_distance(p), p)
+}
+
+/// The contact event of `mover` at `k`: `at` is the mover's position there (in its check's
+/// frame; the features are those nearest to it) and `from` a position it came from, outside,
+/// from which the contact normal is seen (the same when nothing was located).
+fn contact_event(
+    vehicle: &Vehicle,
+    frames: &Frames,
+    mover: Mover,
+    k: &Kinematics,
+    (at, from): (Vector2<f64>, Vector2<f64>),
+    elapsed_s: f64,
+    located: bool,
+) -> ContactEvent {
+    let other = other_outline(vehicle, mover);
+    let nearest = other.nearest(at);
+    let n_local = other.outward_normal(nearest.feature, from);
+    let (cap_feature, pack_feature, point_mated, normal_mated) = match mover {
+        Mover::Cap(i) => (
+            Feature::Vertex(i),
+            nearest.feature,
+            mover_point(vehicle, frames, mover, k).0,
+            n_local,
+        ),
+        Mover::Pack(i) => {
+            // The cap's outward normal, into the pack: turn it round and into the mated frame.
+            let n = -(frames.to_mated * (k.rotation * n_local));
+            (
+                nearest.feature,
+                Feature::Vertex(i),
+                vehicle.envelope.outline().vertices()[i],
+                n,
+            )
+        }
+    };
+    let side = super::envelope::side_of(point_mated.y);
+    let normal_booster = Vector2::new(normal_mated.x, -normal_mated.y);
+    let (speed, vn, vt, m_eff) = contact_with_normal(vehicle, frames, mover, k, normal_booster);
+    ContactEvent {
+        elapsed_s,
+        distance_up_pack_m: vehicle.envelope.along_across(point_mated, side).0,
+        cap_feature,
+        pack_feature,
+        point_booster: Vector2::new(point_mated.x, -point_mated.y),
+        normal_booster,
+        relative_speed_mps: speed,
+        normal_velocity_mps: vn,
+        tangential_velocity_mps: vt,
+        effective_mass_kg: m_eff,
+        impact_energy_j: 0.5 * m_eff * vn * vn,
+        located,
+    }
+}
+
+/// The cap's material point at the contact of `mover` at `k`: its speed relative to the
+/// booster, the normal and tangential components along `normal_booster`, and the effective
+/// mass there.
+fn contact_with_normal(
+    vehicle: &Vehicle,
+    frames: &Frames,
+    mover: Mover,
+    k: &Kinematics,
+    normal_booster: Vector2<f64>,
+) -> (f64, f64, f64, f64) {
+    let body = match mover {
+        Mover::Cap(i) => vehicle.cap.vertices()[i],
+        Mover::Pack(i) => {
+            frames
+                .pack_point(k, vehicle.envelope.outline().vertices()[i])
+                .0
+        }
+    };
+    let (point_mated, v_mated) = frames.cap_point(k, body);
+    let v = Vector2::new(v_mated.x, -v_mated.y);
+    let n = normal_booster;
+    let t = Vector2::new(-n.y, n.x);
+    let r_mated = point_mated - frames.to_mated * k.cg;
+    let r = Vector2::new(r_mated.x, -r_mated.y);
+    let arm = r.perp(&n);
+    let m_eff = 1.0 / (1.0 / vehicle.mass_kg() + arm * arm / vehicle.inertia_kg_m2());
+    (v.norm(), v.dot(&n), v.dot(&t), m_eff)
+}
+
+/// Kinematics a fraction `s` of the way between two step ends (linear; the `legacy`
+/// integrator's state between its ends).
+fn interpolate(a: &Kinematics, b: &Kinematics, s: f64) -> Kinematics {
+    let lerp = |x: f64, y: f64| x + (y - x) * s;
+    let angle_a = a.rotation.angle();
+    let mut d = b.rotation.angle() - angle_a;
+    if d > std::f64::consts::PI {
+        d -= 2.0 * std::f64::consts::PI;
+    } else if d < -std::f64::consts::PI {
+        d += 2.0 * std::f64::consts::PI;
+    }
+    Kinematics {
+        cg: a.cg + (b.cg - a.cg) * s,
+        rotation: Rotation2::new(angle_a + d * s),
+        velocity: a.velocity + (b.velocity - a.velocity) * s,
+        rate: lerp(a.rate, b.rate),
+        acceleration: lerp(a.acceleration, b.acceleration),
+        angular_acceleration: lerp(a.angular_acceleration, b.angular_acceleration),
+    }
+}
+
+/// The cubic Hermite curve through `p0`, `p1` with end derivatives `m0`, `m1` (per unit of
+/// the step's fraction s in [0, 1]).
+#[derive(Debug, Clone, Copy)]
+struct Hermite {
+    p0: Vector2<f64>,
+    m0: Vector2<f64>,
+    p1: Vector2<f64>,
+    m1: Vector2<f64>,
+}
+
+impl Hermite {
+    fn new(p0: Vector2<f64>, m0: Vector2<f64>, p1: Vector2<f64>, m1: Vector2<f64>) -> Self {
+        Self { p0, m0, p1, m1 }
+    }
+
+    #[inline]
+    fn at(&self, s: f64) -> Vector2<f64> {
+        let (s2, s3) = (s * s, s * s * s);
+        self.p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+            + self.m0 * (s3 - 2.0 * s2 + s)
+            + self.p1 * (3.0 * s2 - 2.0 * s3)
+            + self.m1 * (s3 - s2)
+    }
+
+    /// d/ds.
+    fn velocity(&self, s: f64) -> Vector2<f64> {
+        let s2 = s * s;
+        (self.p0 - self.p1) * (6.0 * s2 - 6.0 * s)
+            + self.m0 * (3.0 * s2 - 4.0 * s + 1.0)
+            + self.m1 * (3.0 * s2 - 2.0 * s)
+    }
+}
+
+/// What the search of one point over one step found.
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    /// The smallest clearance found, m, and where (fraction of the step).
+    min: f64,
+    s_min: f64,
+    /// The clearance at the step's end, m.
+    end: f64,
+    /// The first dip below zero: a fraction where the clearance is positive and a later one
+    /// where it is negative.
+    negative: Option<(f64, f64)>,
+}
+
+/// Search the clearance of the point on `curve` against `other` over the step: samples every
+/// [`SAMPLE_SPACING_M`] of path, and a golden-section search of each interval whose Lipschitz
+/// bound (the clearance moves no faster than the point) does not clear `threshold`. `sag`
+/// bounds how far the curve strays from the chord of a sampled interval's ends.
+fn search(other: &Outline, curve: &Hermite, threshold: f64, sag: f64) -> Found {
+    let chord = (curve.p1 - curve.p0).norm() + sag;
+    let n = ((chord / SAMPLE_SPACING_M).ceil() as usize).clamp(2, 64);
+    let g = |s: f64| other.signed_distance(curve.at(s));
+    let mut prev = (0.0, g(0.0), curve.at(0.0));
+    let mut found = Found {
+        min: prev.1,
+        s_min: 0.0,
+        end: prev.1,
+        negative: None,
+    };
+    let consider = |found: &mut Found, s: f64, value: f64| {
+        if value < found.min {
+            found.min = value;
+            found.s_min = s;
+        }
+    };
+    for j in 1..=n {
+        let s = j as f64 / n as f64;
+        let p = curve.at(s);
+        let value = g(s);
+        consider(&mut found, s, value);
+        let length = (p - prev.2).norm() + sag / n as f64;
+        if prev.1.min(value) - 0.5 * length <= threshold {
+            let (s_min, g_min) = golden_min(&g, prev.0, s);
+            consider(&mut found, s_min, g_min);
+            if found.negative.is_none() && prev.1 > 0.0 {
+                if g_min < 0.0 {
+                    found.negative = Some((prev.0, s_min));
+                } else if value <= 0.0 {
+                    found.negative = Some((prev.0, s));
+                }
+            }
+        }
+        prev = (s, value, p);
+        found.end = value;
+    }
+    found
+}
+
+/// The minimum of `g` on [a, b] by golden section (assumes one minimum there; its ends count).
+fn golden_min(g: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+    const R: f64 = 0.618_033_988_749_894_9;
+    let ends = [(a, g(a)), (b, g(b))];
+    let (mut a, mut b) = (a, b);
+    let mut c = b - R * (b - a);
+    let mut d = a + R * (b - a);
+    let (mut gc, mut gd) = (g(c), g(d));
+    for _ in 0..30 {
+        if gc < gd {
+            b = d;
+            d = c;
+            gd = gc;
+            c = b - R * (b - a);
+            gc = g(c);
+        } else {
+            a = c;
+            c = d;
+            gc = gd;
+            d = a + R * (b - a);
+            gd = g(d);
+        }
+    }
+    let inner = if gc < gd { (c, gc) } else { (d, gd) };
+    ends.into_iter()
+        .fold(inner, |m, x| if x.1 < m.1 { x } else { m })
+}

@@ -1,0 +1,513 @@
+//! Plane outlines in the pitch plane: the cap's and the pack's, as the vehicle file gives them.
+//!
+//! An [`Outline`] is a list of named vertices; with three or more it is a closed simple polygon
+//! (edge `i` runs from vertex `i` to vertex `i + 1`, the last back to the first) and has an inside;
+//! with one or two it is points only (the report's DIST corner). Signed distance is the distance
+//! to the nearest edge, negative inside (crossing-number test, so the polygon need not be
+//! convex). For the per-step contact bound the region is also kept as convex parts (the polygon
+//! itself when convex, otherwise the triangles of an ear-clipping triangulation), each with its
+//! supporting lines: outside a convex part, the distance to it is at least the largest of its
+//! supporting lines' values, which are linear in the point.
+
+use super::ModelError;
+use nalgebra::Vector2;
+
+/// One vertex of an outline as the vehicle file gives it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutlinePoint {
+    /// Name of the vertex (a contact names it).
+    pub name: String,
+    /// x1, m (body frame for the cap, from the CG; mated body frame for the pack).
+    pub x1_m: f64,
+    /// z1, m (as `x1_m`).
+    pub z1_m: f64,
+    /// Name of the edge from this vertex to the next (default: `<name>_edge`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edge: Option<String>,
+}
+
+/// A feature of an outline: a vertex or an edge (by index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    Vertex(usize),
+    Edge(usize),
+}
+
+/// The nearest point of an outline's boundary to a query point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearest {
+    /// Signed distance, m: positive outside, negative inside.
+    pub distance_m: f64,
+    /// The nearest boundary point.
+    pub point: Vector2<f64>,
+    /// The feature it lies on (a vertex when it is an edge's end).
+    pub feature: Feature,
+}
+
+/// A supporting line of a convex part: `normal . p - offset`, positive outside.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Line {
+    pub normal: Vector2<f64>,
+    pub offset: f64,
+}
+
+impl Line {
+    #[inline(always)]
+    pub fn value(&self, p: Vector2<f64>) -> f64 {
+        self.normal.dot(&p) - self.offset
+    }
+}
+
+/// A validated outline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outline {
+    vertices: Vec<Vector2<f64>>,
+    vertex_names: Vec<String>,
+    edge_names: Vec<String>,
+    /// Edge `i`: vector from vertex `i` to the next and 1 / its squared length.
+    edges: Vec<(Vector2<f64>, f64)>,
+    /// Convex parts covering the region, each as its supporting lines (empty for points only).
+    parts: Vec<Vec<Line>>,
+}
+
+impl Outline {
+    /// Validate `points` (named `what` in errors): finite coordinates, distinct names, and for
+    /// three or more a simple polygon (no zero-length edge, no two edges crossing).
+    pub fn new(what: &str, points: &[OutlinePoint]) -> Result<Self, ModelError> {
+        let table = |rule: String| ModelError::InvalidTable {
+            table: what.to_string(),
+            rule,
+        };
+        if points.is_empty() {
+            return Err(table("needs at least one point".into()));
+        }
+        for (i, p) in points.iter().enumerate() {
+            for (axis, value) in [("x1_m", p.x1_m), ("z1_m", p.z1_m)] {
+                if !value.is_finite() || value.abs() > 1e3 {
+                    return Err(ModelError::InvalidValue {
+                        field: format!("{what}[{i}].{axis}"),
+                        value,
+                        rule: "must be a finite length within 1000 m",
+                    });
+                }
+            }
+            if points[..i].iter().any(|q| q.name == p.name) {
+                return Err(table(format!("point name {:?} is used twice", p.name)));
+            }
+        }
+        let vertices: Vec<Vector2<f64>> = points
+            .iter()
+            .map(|p| Vector2::new(p.x1_m, p.z1_m))
+            .collect();
+        let n = vertices.len();
+        let closed = n >= 3;
+        let edges: Vec<(Vector2<f64>, f64)> = if closed {
+            (0..n)
+                .map(|i| {
+                    let ab = vertices[(i + 1) % n] - vertices[i];
+                    (ab, 1.0 / ab.norm_squared())
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        if closed {
+            for (i, (ab, _)) in edges.iter().enumerate() {
+                if ab.norm() < 1e-6 {
+                    return Err(table(format!(
+                        "edge {i} ({} to the next point) is shorter than 1 um",
+                        points[i].name
+                    )));
+                }
+            }
+            for i in 0..n {
+                for j in i + 1..n {
+                    let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+                    if !adjacent
+                        && segments_cross(
+                            vertices[i],
+                            vertices[(i + 1) % n],
+                            vertices[j],
+                            vertices[(j + 1) % n],
+                        )
+                    {
+                        return Err(table(format!(
+                            "edges from {} and from {} cross: the outline must be a simple \
+                             polygon",
+                            points[i].name, points[j].name
+                        )));
+                    }
+                }
+            }
+        }
+        let parts = if closed {
+            convex_parts(&vertices)
+                .iter()
+                .map(|part| supporting_lines(part))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Ok(Self {
+            vertex_names: points.iter().map(|p| p.name.clone()).collect(),
+            edge_names: points
+                .iter()
+                .map(|p| p.edge.clone().unwrap_or_else(|| format!("{}_edge", p.name)))
+                .collect(),
+            vertices,
+            edges,
+            parts,
+        })
+    }
+
+    /// The vertices, in order.
+    pub fn vertices(&self) -> &[Vector2<f64>] {
+        &self.vertices
+    }
+
+    /// Whether the outline encloses a region (three or more vertices).
+    pub fn is_region(&self) -> bool {
+        !self.edges.is_empty()
+    }
+
+    /// The convex parts' supporting lines (empty for points only).
+    pub fn parts(&self) -> &[Vec<Line>] {
+        &self.parts
+    }
+
+    /// The name of a feature.
+    pub fn feature_name(&self, f: Feature) -> &str {
+        match f {
+            Feature::Vertex(i) => &self.vertex_names[i],
+            Feature::Edge(i) => &self.edge_names[i],
+        }
+    }
+
+    /// The name of vertex `i`.
+    pub fn vertex_name(&self, i: usize) -> &str {
+        &self.vertex_names[i]
+    }
+
+    /// Whether `p` lies inside the region (crossing number; false for points only).
+    pub fn contains(&self, p: Vector2<f64>) -> bool {
+        let n = self.vertices.len();
+        if !self.is_region() {
+            return false;
+        }
+        let mut inside = false;
+        let mut j = n - 1;
+        for i in 0..n {
+            let (a, b) = (self.vertices[i], self.vertices[j]);
+            if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
+                inside = !inside;
+            }
+            j = i;
+        }
+        inside
+    }
+
+    /// The nearest boundary point to `p` and the signed distance (infinite for points only).
+    pub fn nearest(&self, p: Vector2<f64>) -> Nearest {
+        let mut best = Nearest {
+            distance_m: f64::INFINITY,
+            point: p,
+            feature: Feature::Vertex(0),
+        };
+        let n = self.vertices.len();
+        let mut best_squared = f64::INFINITY;
+        for (i, (ab, inv)) in self.edges.iter().enumerate() {
+            let a = self.vertices[i];
+            let ap = p - a;
+            let t = (ap.dot(ab) * inv).clamp(0.0, 1.0);
+            let squared = (ap - ab * t).norm_squared();
+            if squared < best_squared {
+                best_squared = squared;
+                best.point = a + ab * t;
+                best.feature = if t == 0.0 {
+                    Feature::Vertex(i)
+                } else if t == 1.0 {
+                    Feature::Vertex((i + 1) % n)
+                } else {
+                    Feature::Edge(i)
+                };
+            }
+        }
+        if self.is_region() {
+            let d = best_squared.sqrt();
+            best.distance_m = if self.contains(p) { -d } else { d };
+        }
+        best
+    }
+
+    /// Signed distance from `p` to the outline, m (positive outside; infinite for points only).
+    #[inline]
+    pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
+        self.nearest(p).distance_m
+    }
+
+    /// The gradient of [`Self::signed_distance`] at `p` (a unit vector pointing out of the
+    /// region), or `None` on the boundary or for points only.
+    pub fn gradient(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
+        let n = self.nearest(p);
+        (n.distance_m != 0.0 && n.distance_m.is_finite()).then(|| (p - n.point) / n.distance_m)
+    }
+
+    /// The outward unit normal of the boundary at feature `f`, seen from `p` (outside): an
+    /// edge's normal, or at a vertex the direction from it to `p`.
+    pub fn outward_normal(&self, f: Feature, p: Vector2<f64>) -> Vector2<f64> {
+        match f {
+            Feature::Edge(i) => {
+                let (ab, _) = self.edges[i];
+                let normal = Vector2::new(ab.y, -ab.x).normalize();
+                // Orientation-free: the side of the edge `p` is on, flipped when `p` is inside.
+                let a = self.vertices[i];
+                let side = if normal.dot(&(p - a)) >= 0.0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                let inside = if self.contains(p) { -1.0 } else { 1.0 };
+                normal * side * inside
+            }
+            Feature::Vertex(i) => {
+                let d = p - self.vertices[i];
+                let norm = d.norm();
+                if norm > 0.0 {
+                    let inside = if self.contains(p) { -1.0 } else { 1.0 };
+                    d / norm * inside
+                } else {
+                    Vector2::zeros()
+                }
+            }
+        }
+    }
+
+    /// A lower bound of the distance from `p` to the region, from the convex parts'
+    /// supporting lines: the smallest over the parts of the largest line value. Exact in an
+    /// edge's region of a convex part, smaller elsewhere; negative only inside a part's lines.
+    pub fn line_bound(&self, p: Vector2<f64>) -> f64 {
+        self.parts
+            .iter()
+            .map(|lines| {
+                lines
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |m, l| m.max(l.value(p)))
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The largest distance of a vertex from `origin`, m.
+    pub fn radius_from(&self, origin: Vector2<f64>) -> f64 {
+        self.vertices
+            .iter()
+            .map(|v| (v - origin).norm())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Twice the signed area of triangle (a, b, c): positive when counter-clockwise.
+fn cross(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> f64 {
+    (b - a).perp(&(c - a))
+}
+
+/// Whether segments ab and cd cross or touch.
+fn segments_cross(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>, d: Vector2<f64>) -> bool {
+    let (d1, d2) = (cross(c, d, a), cross(c, d, b));
+    let (d3, d4) = (cross(a, b, c), cross(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    let on = |p: Vector2<f64>, q: Vector2<f64>, r: Vector2<f64>, c: f64| {
+        c == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
+    };
+    on(c, d, a, d1) || on(c, d, b, d2) || on(a, b, c, d3) || on(a, b, d, d4)
+}
+
+/// Twice the signed area of a polygon.
+fn signed_area2(v: &[Vector2<f64>]) -> f64 {
+    (0..v.len()).map(|i| v[i].perp(&v[(i + 1) % v.len()])).sum()
+}
+
+/// The polygon as convex pieces: itself when convex, otherwise ear-clipping triangles.
+fn convex_parts(v: &[Vector2<f64>]) -> Vec<Vec<Vector2<f64>>> {
+    let ccw: Vec<Vector2<f64>> = if signed_area2(v) >= 0.0 {
+        v.to_vec()
+    } else {
+        v.iter().rev().copied().collect()
+    };
+    let n = ccw.len();
+    if (0..n).all(|i| cross(ccw[i], ccw[(i + 1) % n], ccw[(i + 2) % n]) >= 0.0) {
+        return vec![ccw];
+    }
+    let mut idx: Vec<usize> = (0..n).collect();
+    let mut out = Vec::new();
+    while idx.len() > 3 {
+        let m = idx.len();
+        let ear = (0..m).find(|&k| {
+            let (a, b, c) = (
+                ccw[idx[(k + m - 1) % m]],
+                ccw[idx[k]],
+                ccw[idx[(k + 1) % m]],
+            );
+            cross(a, b, c) > 0.0
+                && idx.iter().all(|&j| {
+                    let p = ccw[j];
+                    p == a
+                        || p == b
+                        || p == c
+                        || !(cross(a, b, p) >= 0.0
+                            && cross(b, c, p) >= 0.0
+                            && cross(c, a, p) >= 0.0)
+                })
+        });
+        // A simple polygon always has an ear; fall back to the next vertex on rounding.
+        let k = ear.unwrap_or(0);
+        out.push(vec![
+            ccw[idx[(k + m - 1) % m]],
+            ccw[idx[k]],
+            ccw[idx[(k + 1) % m]],
+        ]);
+        idx.remove(k);
+    }
+    out.push(idx.iter().map(|&i| ccw[i]).collect());
+    out
+}
+
+/// The supporting lines of a counter-clockwise convex polygon, outward normals.
+fn supporting_lines(v: &[Vector2<f64>]) -> Vec<Line> {
+    (0..v.len())
+        .map(|i| {
+            let ab = v[(i + 1) % v.len()] - v[i];
+            let normal = Vector2::new(ab.y, -ab.x).normalize();
+            Line {
+                normal,
+                offset: normal.dot(&v[i]),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outline(points: &[(&str, f64, f64)]) -> Outline {
+        let pts: Vec<OutlinePoint> = points
+            .iter()
+            .map(|&(name, x, z)| OutlinePoint {
+                name: name.into(),
+                x1_m: x,
+                z1_m: z,
+                edge: Some(format!("{name}_to_next")),
+            })
+            .collect();
+        Outline::new("test", &pts).unwrap()
+    }
+
+    #[test]
+    fn square_distances_inside_and_outside_with_features() {
+        // Clockwise on purpose: orientation must not matter.
+        let s = outline(&[
+            ("a", 0.0, 0.0),
+            ("b", 0.0, 2.0),
+            ("c", 2.0, 2.0),
+            ("d", 2.0, 0.0),
+        ]);
+        let n = s.nearest(Vector2::new(1.0, 0.5));
+        assert!((n.distance_m + 0.5).abs() < 1e-15 && s.contains(Vector2::new(1.0, 0.5)));
+        assert_eq!(s.feature_name(n.feature), "d_to_next");
+        let n = s.nearest(Vector2::new(3.0, 3.0));
+        assert!((n.distance_m - 2f64.sqrt()).abs() < 1e-15);
+        assert_eq!(n.feature, Feature::Vertex(2));
+        assert_eq!(s.feature_name(n.feature), "c");
+        let g = s.gradient(Vector2::new(1.0, 2.5)).unwrap();
+        assert!((g - Vector2::new(0.0, 1.0)).norm() < 1e-15);
+        let g = s.gradient(Vector2::new(1.0, 1.9)).unwrap();
+        assert!((g - Vector2::new(0.0, 1.0)).norm() < 1e-12, "{g:?}");
+        assert_eq!(s.parts().len(), 1);
+        assert!((s.line_bound(Vector2::new(3.0, 3.0)) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn non_convex_outline_is_split_and_bounded_below() {
+        // A "U": the notch from (1, 1) to (2, 3) is outside.
+        let u = outline(&[
+            ("a", 0.0, 0.0),
+            ("b", 3.0, 0.0),
+            ("c", 3.0, 3.0),
+            ("d", 2.0, 3.0),
+            ("e", 2.0, 1.0),
+            ("f", 1.0, 1.0),
+            ("g", 1.0, 3.0),
+            ("h", 0.0, 3.0),
+        ]);
+        assert!(u.parts().len() > 1);
+        let notch = Vector2::new(1.5, 2.0);
+        assert!(!u.contains(notch));
+        assert!((u.signed_distance(notch) - 0.5).abs() < 1e-15);
+        assert!(u.contains(Vector2::new(0.5, 2.0)));
+        assert!((u.signed_distance(Vector2::new(0.5, 2.0)) + 0.5).abs() < 1e-15);
+        // The line bound never exceeds the true distance outside.
+        for k in 0..400 {
+            let p = Vector2::new(
+                -1.0 + 5.0 * (k % 20) as f64 / 19.0,
+                -1.0 + 5.0 * (k / 20) as f64 / 19.0,
+            );
+            let d = u.signed_distance(p);
+            if d > 0.0 {
+                assert!(
+                    u.line_bound(p) <= d + 1e-12,
+                    "{p:?}: {} > {d}",
+                    u.line_bound(p)
+                );
+            } else {
+                assert!(u.line_bound(p) <= 1e-12, "{p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn points_only_and_invalid_outlines() {
+        let p = outline(&[("corner", 1.0, 1.0)]);
+        assert!(!p.is_region() && p.signed_distance(Vector2::zeros()).is_infinite());
+        let bow = [
+            ("a", 0.0, 0.0),
+            ("b", 1.0, 1.0),
+            ("c", 1.0, 0.0),
+            ("d", 0.0, 1.0),
+        ];
+        let pts: Vec<OutlinePoint> = bow
+            .iter()
+            .map(|&(name, x, z)| OutlinePoint {
+                name: name.into(),
+                x1_m: x,
+                z1_m: z,
+                edge: None,
+            })
+            .collect();
+        let e = Outline::new("cap_outline", &pts).unwrap_err().to_string();
+        assert!(
+            e.contains("cap_outline") && e.contains("simple polygon"),
+            "{e}"
+        );
+        let mut twice = pts.clone();
+        twice[1].name = "a".into();
+        assert!(Outline::new("x", &twice)
+            .unwrap_err()
+            .to_string()
+            .contains("twice"));
+        let mut far = pts;
+        far[0].x1_m = f64::NAN;
+        assert!(Outline::new("x", &far)
+            .unwrap_err()
+            .to_string()
+            .contains("x[0].x1_m"));
+    }
+}
