@@ -71,11 +71,47 @@ fn a_margin_asks_for_more_dv() {
     assert!(b.min_delta_v.unwrap() > a.min_delta_v.unwrap() + 0.5);
 }
 
+/// Run 0464 with the report's DIST geometry (one corner against the pack).
+fn dist_case() -> Case {
+    let mut case = builtin_case("run0464_proximity").unwrap();
+    case.vehicle = nosecap::config::load_vehicle(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/config/vehicles/srb_nose_cap_dist.toml"
+    )))
+    .unwrap();
+    case
+}
+
+#[test]
+fn whole_outline_dv_is_monotonic_from_zero() {
+    // With the whole cap outline, every DV below the threshold contacts (at low DV the cap's
+    // inner surface and post strike the pack's side and base corner): one change, contact to
+    // clear, and the search from 0 is not marked non-monotonic.
+    let case = builtin_case("run0464_proximity").unwrap();
+    let r = search::min_delta_v(&case, &opts(0.0, 60.96, 0.0));
+    assert_eq!(r.status, SearchStatus::Ok, "{}", r.note);
+    assert_eq!(r.transitions.len(), 1, "{:?}", r.transitions);
+    assert!(r.transitions[0].to_clear);
+    let dv = r.min_delta_v.unwrap();
+    // Direct runs on a fine grid from 0 to the threshold all contact; above it all clear.
+    for k in 0..=60 {
+        let v = dv * k as f64 / 60.0 - 1e-3;
+        if v >= 0.0 {
+            assert!(!direct_clears(&case, v, 0.0), "DV {v} clears below {dv}");
+        }
+    }
+    for k in 0..=20 {
+        let v = dv + 1e-3 + k as f64;
+        assert!(direct_clears(&case, v, 0.0), "DV {v} contacts above {dv}");
+    }
+}
+
 #[test]
 fn non_monotonic_outcomes_are_reported_not_hidden() {
-    // Run 0464 from DV = 0: with no DV the tracked corner passes behind the pack base (the
-    // crossing lies below the pack, DISTIN < 0) and clears; a few m/s fail; enough DV clears.
-    let case = builtin_case("run0464_proximity").unwrap();
+    // Run 0464 from DV = 0 with the report's single corner: with no DV the tracked corner
+    // passes behind the pack base (the crossing lies below the pack, DISTIN < 0) and clears; a
+    // few m/s fail; enough DV clears.
+    let case = dist_case();
     let o = opts(0.0, 60.96, 0.0);
     let r = search::min_delta_v(&case, &o);
     assert_eq!(r.status, SearchStatus::NonMonotonic, "{}", r.note);
@@ -92,6 +128,12 @@ fn non_monotonic_outcomes_are_reported_not_hidden() {
     // one the monotonic bracket finds.
     let monotonic = search::min_delta_v(&case, &opts(5.0, 60.0, 0.0));
     let (a, b) = (r.min_delta_v.unwrap(), monotonic.min_delta_v.unwrap());
+    // The whole outline asks for more DV than the one corner.
+    let whole = search::min_delta_v(
+        &builtin_case("run0464_proximity").unwrap(),
+        &opts(5.0, 60.0, 0.0),
+    );
+    assert!(whole.min_delta_v.unwrap() >= b, "{whole:?}");
     assert!((a - b).abs() <= 1e-3, "{a} {b}");
     assert!(direct_clears(&case, a, 0.0) && !direct_clears(&case, r.fails_below.unwrap(), 0.0));
 }
