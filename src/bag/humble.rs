@@ -165,7 +165,7 @@ impl HumbleWriter {
         std::fs::write(&path, m.to_file_text()).map_err(|e| BagError::io(&path, e))?;
         Ok(BagSummary {
             dir: self.dir.clone(),
-            file: self.file.clone(),
+            files: vec![self.file.clone()],
             message_count: count,
             topics: self
                 .topics

@@ -1,18 +1,21 @@
 //! rosbag2 bags: writing them as ROS 2 Jazzy does (a bag directory with `metadata.yaml`
-//! version 9 and one MCAP file as `rosbag2_storage_mcap` writes it), reading Jazzy MCAP bags
+//! version 9 and MCAP files as `rosbag2_storage_mcap` writes them), reading Jazzy MCAP bags
 //! (a directory or a bare `.mcap`) and Humble-era sqlite3 bags (`.db3`), recovering the file a
 //! killed writer left, and the live [`Recorder`] the node records with.
 //!
 //! Owns: the bag container formats (metadata YAML, QoS YAML, MCAP layout, sqlite3 schema). It
 //! does not know the message types: a topic is described by a [`TopicSpec`] (type name, the
 //! `ros2msg` schema text with every nested definition, the RIHS01 hash, the offered QoS), and
-//! messages are CDR bytes. Message types, CDR and hashes come from [`crate::msgs`].
+//! messages are CDR bytes. Also rosbag2's zstd compression (file and message mode), splitting
+//! and `reindex`. Message types, CDR and hashes come from [`crate::msgs`].
 
+pub mod compression;
 pub mod humble;
 pub mod metadata;
 pub mod qos;
 pub mod reader;
 pub mod recover;
+pub mod reindex;
 pub mod replay;
 pub mod scenario;
 pub mod writer;

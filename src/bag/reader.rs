@@ -1,12 +1,15 @@
 //! Reading rosbag2 bags: a bag directory (`metadata.yaml` and its storage files), a bare
 //! `.mcap` file, or a bare `.db3` file (the sqlite3 storage, Humble's default, schema versions
 //! 2 to 4). Messages stream in log-time order with memory bounded by one chunk (MCAP) or one
-//! page of rows (sqlite3), whatever the bag's length.
+//! page of rows (sqlite3), whatever the bag's length. Split bags are read file after file;
+//! rosbag2's zstd compression is undone as [`super::compression`] describes (a file-mode file,
+//! recognised by its zstd magic, is decompressed into an unlinked temporary file first).
 //!
 //! Bad input never panics: an empty, truncated (no footer) or corrupt file, a metadata file that
 //! does not parse, or storage that disagrees with `metadata.yaml` is an error naming the file,
 //! or a warning (see [`BagReader::warnings`]) where reading can go on.
 
+use super::compression::{self, CompressionMode};
 use super::metadata::BagMetadata;
 use super::qos::{parse_profiles_str, QosProfile};
 use super::{mcap_error_text, BagError};
@@ -69,6 +72,7 @@ pub struct BagMessage {
 
 struct McapStorage {
     path: PathBuf,
+    /// The storage file, or the decompressed copy of a file-mode one.
     file: File,
     summary: mcap::Summary,
     channel_topic: HashMap<u16, usize>,
@@ -78,6 +82,8 @@ struct SqliteStorage {
     path: PathBuf,
     conn: rusqlite::Connection,
     id_topic: HashMap<i64, usize>,
+    /// The decompressed copy of a file-mode database (removed when dropped).
+    _decompressed: Option<tempfile::TempPath>,
 }
 
 enum Storage {
@@ -92,6 +98,8 @@ pub struct BagReader {
     metadata: Option<BagMetadata>,
     topics: Vec<TopicInfo>,
     storages: Vec<Storage>,
+    /// rosbag2 compression (message mode: each message is a zstd frame).
+    compression: CompressionMode,
     warnings: Vec<String>,
 }
 
@@ -105,8 +113,8 @@ impl std::fmt::Debug for BagReader {
     }
 }
 
-fn sniff(path: &Path) -> Result<StorageKind, BagError> {
-    let mut f = File::open(path).map_err(|e| BagError::io(path, e))?;
+/// The storage kind of the file open as `f` (`path` names it in errors).
+fn sniff(f: &mut File, path: &Path) -> Result<StorageKind, BagError> {
     let len = f.metadata().map_err(|e| BagError::io(path, e))?.len();
     if len == 0 {
         return Err(BagError::Empty {
@@ -114,7 +122,9 @@ fn sniff(path: &Path) -> Result<StorageKind, BagError> {
         });
     }
     let mut head = [0u8; 16];
-    let n = read_up_to(&mut f, &mut head).map_err(|e| BagError::io(path, e))?;
+    let n = read_up_to(f, &mut head).map_err(|e| BagError::io(path, e))?;
+    f.seek(SeekFrom::Start(0))
+        .map_err(|e| BagError::io(path, e))?;
     let head = &head[..n];
     if head.starts_with(MCAP_MAGIC) {
         Ok(StorageKind::Mcap)
@@ -157,14 +167,10 @@ impl BagReader {
                         "relative_file_paths is empty: the bag names no storage file",
                     ));
                 }
-                if !m.compression_mode.is_empty() && m.compression_mode != "none" {
-                    return Err(BagError::invalid(
-                        &path.join("metadata.yaml"),
-                        format!(
-                            "compression_mode `{}` ({}) is not supported; decompress the bag first (`ros2 bag convert`)",
-                            m.compression_mode, m.compression_format
-                        ),
-                    ));
+                if let Err(e) =
+                    CompressionMode::of_metadata(&m.compression_mode, &m.compression_format)
+                {
+                    return Err(BagError::invalid(&path.join("metadata.yaml"), e));
                 }
                 let files = m
                     .relative_file_paths
@@ -194,17 +200,17 @@ impl BagReader {
                     .map_err(|e| BagError::io(path, e))?
                     .filter_map(|e| e.ok().map(|e| e.path()))
                     .filter(|p| {
-                        matches!(
-                            p.extension().and_then(|e| e.to_str()),
-                            Some("mcap") | Some("db3")
-                        )
+                        let name = p.file_name().and_then(|e| e.to_str()).unwrap_or("");
+                        [".mcap", ".db3", ".mcap.zstd", ".db3.zstd"]
+                            .iter()
+                            .any(|x| name.ends_with(x))
                     })
                     .collect();
                 found.sort();
                 if found.is_empty() {
                     return Err(BagError::invalid(
                         path,
-                        "not a bag: no metadata.yaml and no .mcap or .db3 file",
+                        "not a bag: no metadata.yaml and no .mcap or .db3 file (compressed or not)",
                     ));
                 }
                 warnings.push(format!(
@@ -228,10 +234,22 @@ impl BagReader {
             metadata,
             topics: Vec::new(),
             storages: Vec::new(),
+            compression: CompressionMode::None,
             warnings,
         };
         for (i, f) in files.iter().enumerate() {
-            let kind = sniff(f)?;
+            let mut file = File::open(f).map_err(|e| BagError::io(f, e))?;
+            let mut head = [0u8; 4];
+            let n = read_up_to(&mut file, &mut head).map_err(|e| BagError::io(f, e))?;
+            let mut decompressed = None;
+            if head[..n] == compression::ZSTD_MAGIC {
+                // A file-mode storage file.
+                file = compression::decompress_file(f)?;
+            } else {
+                file.seek(SeekFrom::Start(0))
+                    .map_err(|e| BagError::io(f, e))?;
+            }
+            let kind = sniff(&mut file, f)?;
             if i == 0 {
                 reader.kind = kind;
             } else if kind != reader.kind {
@@ -241,10 +259,34 @@ impl BagReader {
                 ));
             }
             let storage = match kind {
-                StorageKind::Mcap => Storage::Mcap(reader.open_mcap(f)?),
-                StorageKind::Sqlite3 => Storage::Sqlite(reader.open_sqlite(f)?),
+                StorageKind::Mcap => Storage::Mcap(reader.open_mcap(f, file)?),
+                StorageKind::Sqlite3 => {
+                    let real = if head[..n] == compression::ZSTD_MAGIC {
+                        // sqlite3 opens files by name: the copy gets one.
+                        let tmp = tempfile::NamedTempFile::new().map_err(|e| {
+                            BagError::invalid(f, format!("no temporary file ({e})"))
+                        })?;
+                        let mut out = tmp.reopen().map_err(|e| BagError::io(f, e))?;
+                        std::io::copy(&mut file, &mut out).map_err(|e| BagError::io(f, e))?;
+                        decompressed = Some(tmp.into_temp_path());
+                        decompressed.as_deref().map(Path::to_path_buf)
+                    } else {
+                        None
+                    };
+                    drop(file);
+                    let mut q = reader.open_sqlite(f, real.as_deref().unwrap_or(f))?;
+                    q._decompressed = decompressed;
+                    Storage::Sqlite(q)
+                }
             };
             reader.storages.push(storage);
+        }
+        if let Some(m) = &reader.metadata {
+            // From metadata.yaml (checked above) or, for a bare file, its rosbag2 record.
+            match CompressionMode::of_metadata(&m.compression_mode, &m.compression_format) {
+                Ok(c) => reader.compression = c,
+                Err(e) => return Err(BagError::invalid(path, e)),
+            }
         }
         if let Some(m) = &reader.metadata {
             if m.storage_identifier != reader.kind.identifier() {
@@ -284,8 +326,8 @@ impl BagReader {
         }
     }
 
-    fn open_mcap(&mut self, path: &Path) -> Result<McapStorage, BagError> {
-        let mut file = File::open(path).map_err(|e| BagError::io(path, e))?;
+    /// `path` names the storage file, open (or decompressed) as `file`.
+    fn open_mcap(&mut self, path: &Path, mut file: File) -> Result<McapStorage, BagError> {
         let size = file.metadata().map_err(|e| BagError::io(path, e))?.len();
         // A file without the closing magic was never finished.
         let mut tail = [0u8; 8];
@@ -433,14 +475,16 @@ impl BagReader {
         })
     }
 
-    fn open_sqlite(&mut self, path: &Path) -> Result<SqliteStorage, BagError> {
+    /// `path` names the storage file, `real` is the database to open (the same, or the
+    /// decompressed copy).
+    fn open_sqlite(&mut self, path: &Path, real: &Path) -> Result<SqliteStorage, BagError> {
         use rusqlite::OpenFlags;
         let err = |e: rusqlite::Error| BagError::Sqlite {
             path: path.to_path_buf(),
             message: format!("not a readable rosbag2 sqlite3 database: {e}"),
         };
         let conn = rusqlite::Connection::open_with_flags(
-            path,
+            real,
             OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
         )
         .map_err(err)?;
@@ -585,6 +629,7 @@ impl BagReader {
             path: path.to_path_buf(),
             conn,
             id_topic,
+            _decompressed: None,
         })
     }
 
@@ -636,6 +681,11 @@ impl BagReader {
     /// The storage kind.
     pub fn kind(&self) -> StorageKind {
         self.kind
+    }
+
+    /// rosbag2 compression of the bag (messages are returned decompressed).
+    pub fn compression(&self) -> CompressionMode {
+        self.compression
     }
 
     /// The bag's metadata (`metadata.yaml`, else the MCAP `rosbag2` record), if any.
@@ -808,6 +858,9 @@ impl Iterator for Messages<'_> {
                 }
             }
             match self.step() {
+                Ok(Some(m)) if self.reader.compression == CompressionMode::Message => {
+                    return Some(self.decompressed(m));
+                }
                 Ok(Some(m)) => return Some(Ok(m)),
                 Ok(None) => {
                     self.cursor = None;
@@ -824,6 +877,30 @@ impl Iterator for Messages<'_> {
 }
 
 impl Messages<'_> {
+    /// A message-mode message with its CDR bytes restored.
+    fn decompressed(&mut self, mut m: BagMessage) -> Result<BagMessage, BagError> {
+        match compression::decompress_message(&m.data) {
+            Ok(d) => {
+                m.data = d;
+                Ok(m)
+            }
+            Err(e) => {
+                self.done = true;
+                let path = match &self.reader.storages[self.storage] {
+                    Storage::Mcap(s) => &s.path,
+                    Storage::Sqlite(s) => &s.path,
+                };
+                Err(BagError::format(
+                    path,
+                    format!(
+                        "message on {} at {} ns (compression_mode MESSAGE): {e}",
+                        self.reader.topics[m.topic].name, m.log_time_ns
+                    ),
+                ))
+            }
+        }
+    }
+
     fn start_cursor(&mut self) -> Result<Cursor, BagError> {
         match &mut self.reader.storages[self.storage] {
             Storage::Mcap(m) => {

@@ -1,10 +1,12 @@
 //! `nosecap bag`: look inside rosbag2 bags without ROS (`info`, `echo`), rebuild the file a
-//! killed recorder left (`recover`), and make input bags from scenario files (`make`).
+//! killed recorder left (`recover`) or a lost `metadata.yaml` (`reindex`), and make input bags
+//! from scenario files (`make`).
 
 use super::InputError;
+use crate::bag::compression::CompressionMode;
 use crate::bag::scenario::{self, MakeStorage, Scenario};
-use crate::bag::writer::{Compression, WriterOptions};
-use crate::bag::{recover, BagError, BagReader};
+use crate::bag::writer::WriterOptions;
+use crate::bag::{recover, reindex, BagError, BagReader};
 use crate::msgs::{self, dynamic};
 use std::io::Write;
 use std::path::PathBuf;
@@ -41,6 +43,12 @@ pub enum Command {
         /// New bag directory.
         output: PathBuf,
     },
+    /// Rebuild a bag directory's metadata.yaml from its storage files (like `ros2 bag
+    /// reindex`): every `<name>_<N>.<ext>` file, compressed (`.zstd`) or not, in order of N.
+    Reindex {
+        /// The bag directory.
+        bag: PathBuf,
+    },
     /// Write an input bag (booster_state, separation_command, /clock) from a scenario file.
     Make {
         /// Scenario file (.toml or .yaml; see config/scenarios/example.toml).
@@ -51,9 +59,9 @@ pub enum Command {
         /// Storage: `mcap` (Jazzy) or `sqlite3` (a Humble-era .db3 bag).
         #[arg(long, default_value = "mcap", value_parser = ["mcap", "sqlite3"])]
         storage: String,
-        /// Compress MCAP chunks with zstd.
-        #[arg(long)]
-        zstd: bool,
+        /// How the bag is written (compression, splitting).
+        #[command(flatten)]
+        write: super::bag_args::BagWriteArgs,
         /// Also write what a replay under default parameters must give (from `Case::run`) as JSON.
         #[arg(long, value_name = "FILE")]
         expect: Option<PathBuf>,
@@ -131,7 +139,18 @@ fn info(bag: PathBuf) -> anyhow::Result<u8> {
     for w in r.warnings() {
         eprintln!("[WARN] {w}");
     }
-    writeln!(out, "Files:             {}", bag.display())?;
+    match r
+        .metadata()
+        .filter(|m| !m.relative_file_paths.is_empty() && bag.is_dir())
+    {
+        Some(m) => {
+            for (i, f) in m.relative_file_paths.iter().enumerate() {
+                let lead = if i == 0 { "Files:" } else { "" };
+                writeln!(out, "{lead:<19}{f}")?;
+            }
+        }
+        None => writeln!(out, "Files:             {}", bag.display())?,
+    }
     writeln!(out, "Bag size:          {}", human_size(dir_size(&bag)))?;
     writeln!(out, "Storage id:        {}", r.kind().identifier())?;
     if let Some(m) = r.metadata() {
@@ -139,6 +158,13 @@ fn info(bag: PathBuf) -> anyhow::Result<u8> {
         if !m.ros_distro.is_empty() {
             writeln!(out, "ROS Distro:        {}", m.ros_distro)?;
         }
+    }
+    if r.compression() != CompressionMode::None {
+        writeln!(
+            out,
+            "Compression:       zstd, mode {}",
+            r.compression().metadata_value()
+        )?;
     }
     match range {
         Some((a, b)) => {
@@ -258,11 +284,36 @@ fn recover_cmd(input_path: PathBuf, output: PathBuf) -> anyhow::Result<u8> {
     Ok(0)
 }
 
+fn reindex_cmd(bag: PathBuf) -> anyhow::Result<u8> {
+    let rep = reindex::reindex(&bag).map_err(input)?;
+    for w in &rep.warnings {
+        eprintln!("[WARN] {w}");
+    }
+    let m = &rep.metadata;
+    println!(
+        "{}: metadata.yaml rebuilt from {} file(s) ({}): {} messages on {} topics{}",
+        bag.display(),
+        rep.files.len(),
+        m.relative_file_paths.join(", "),
+        m.message_count,
+        m.topics.len(),
+        if m.compression_mode.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", compression {} {}",
+                m.compression_format, m.compression_mode
+            )
+        }
+    );
+    Ok(0)
+}
+
 fn make(
     path: PathBuf,
     output: Option<PathBuf>,
     storage: String,
-    zstd: bool,
+    write: super::bag_args::BagWriteArgs,
     expect: Option<PathBuf>,
 ) -> anyhow::Result<u8> {
     let s = Scenario::load(&path).map_err(input)?;
@@ -272,14 +323,13 @@ fn make(
     } else {
         MakeStorage::Mcap
     };
-    let options = WriterOptions {
-        compression: if zstd {
-            Compression::Zstd
-        } else {
-            Compression::None
-        },
-        ..WriterOptions::default()
-    };
+    let options = write.options(WriterOptions::default())?;
+    if storage == MakeStorage::HumbleSqlite3 && options != WriterOptions::default() {
+        return Err(InputError(
+            "--storage sqlite3 writes a Humble-era bag as it was: one uncompressed .db3; compression and splitting apply to mcap".into(),
+        )
+        .into());
+    }
     let summary = scenario::make(&s, &out, storage, options).map_err(input)?;
     println!(
         "{}: {} messages ({}) into {}",
@@ -316,13 +366,14 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         Command::Info { bag } => info(bag),
         Command::Echo { bag, topic, limit } => echo(bag, topic, limit),
         Command::Recover { input, output } => recover_cmd(input, output),
+        Command::Reindex { bag } => reindex_cmd(bag),
         Command::Make {
             scenario,
             output,
             storage,
-            zstd,
+            write,
             expect,
-        } => make(scenario, output, storage, zstd, expect),
+        } => make(scenario, output, storage, write, expect),
     }
 }
 

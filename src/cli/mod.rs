@@ -5,6 +5,7 @@
 //! scenario that did not meet its expectation); 2 bad input (arguments, files, values).
 
 pub mod bag;
+pub mod bag_args;
 pub mod case_args;
 pub mod demo;
 pub mod dispersion;

@@ -19,6 +19,9 @@ pub struct Args {
     /// SIGTERM closes it; after a SIGKILL, `nosecap bag recover` restores it to its last chunk.
     #[arg(long, value_name = "DIR")]
     pub record: Option<std::path::PathBuf>,
+    /// How --record writes its bag.
+    #[command(flatten)]
+    pub bag: super::bag_args::BagWriteArgs,
     /// The ROS 2 command line: `--ros-args ...` blocks.
     #[arg(
         trailing_var_arg = true,
@@ -93,6 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             .into());
         }
         setup.record = Some(dir.clone());
+        setup.record_options = args.bag.options(setup.record_options.clone())?;
     }
     let env = DdsEnv::from_env().map_err(|e| InputError(e.to_string()))?;
     external_lib_logs(parsed.ros.external_lib_logs, &[]);

@@ -4,7 +4,7 @@
 
 use super::InputError;
 use crate::bag::replay::{self, ReplayOptions, ReplayTopics};
-use crate::bag::writer::{Compression, WriterOptions};
+use crate::bag::writer::WriterOptions;
 use crate::ros::{args, params::NodeParams, NodeSetup};
 use std::path::PathBuf;
 
@@ -21,9 +21,9 @@ pub struct Args {
     /// Output bag directory (created; must not exist).
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
-    /// Compress the output's chunks with zstd.
-    #[arg(long)]
-    pub zstd: bool,
+    /// How the output bag is written.
+    #[command(flatten)]
+    pub bag: super::bag_args::BagWriteArgs,
     /// Write only the node's outputs (by default the inputs are copied too).
     #[arg(long)]
     pub no_inputs: bool,
@@ -67,14 +67,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
         params,
         topics,
         copy_inputs: !a.no_inputs,
-        writer: WriterOptions {
-            compression: if a.zstd {
-                Compression::Zstd
-            } else {
-                Compression::None
-            },
-            ..WriterOptions::default()
-        },
+        writer: a.bag.options(WriterOptions::default())?,
     };
     let bar = indicatif::ProgressBar::hidden();
     let show = !a.quiet;

@@ -66,6 +66,8 @@ pub struct NodeSetup {
     pub rosout: bool,
     /// Record the node's inputs and outputs into this new rosbag2 bag directory.
     pub record: Option<std::path::PathBuf>,
+    /// How the recording is written (compression, splitting).
+    pub record_options: crate::bag::WriterOptions,
 }
 
 /// The node could not start.
@@ -122,6 +124,7 @@ impl NodeSetup {
             },
             rosout: ros.rosout_logs,
             record: None,
+            record_options: Recorder::live_options(),
         })
     }
 
@@ -157,6 +160,7 @@ fn unreachable_setup() -> NodeSetup {
         console: Console::Stdout,
         rosout: true,
         record: None,
+        record_options: Recorder::live_options(),
     }
 }
 
@@ -416,7 +420,8 @@ pub async fn run(
     let tape = match &setup.record {
         Some(dir) => Some(Tape {
             recorder: Mutex::new(Some(
-                Recorder::open(dir).map_err(|e| NodeError::Record(e.to_string()))?,
+                Recorder::open_with(dir, setup.record_options.clone())
+                    .map_err(|e| NodeError::Record(e.to_string()))?,
             )),
             clock: clock.clone(),
         }),

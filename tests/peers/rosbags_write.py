@@ -2,13 +2,14 @@
 """Write an input bag for `nosecap replay` with the `rosbags` library (PyPI), as a user's
 Python tooling would: Jazzy typestore, nosecap_msgs types built from the .msg files.
 
-    rosbags_write.py BAG --msg-dir msg/msg
+    rosbags_write.py BAG --msg-dir msg/msg [--compression file|message]
     rosbags_write.py            (standalone, as .ci/test runs it)
 
 The bag (metadata version 9, MCAP) holds /booster_state at 100 Hz for 1 s (run 0464: 80 deg,
 200 lb/ft^2 in Pa, sea-level density and gravity as in the report) and two commands on
 /separation_command: id 1 (afterbody present) at 0.2 s and id 2 (sled, free flight) at 0.6 s,
-both DV 76 ft/s. Bag time starts at 1700000000 s.
+both DV 76 ft/s. Bag time starts at 1700000000 s. With --compression, rosbags compresses it as
+rosbag2 would (zstd, file or message mode: `Writer.set_compression`).
 
 Standalone (no BAG): writes the bag into a temporary directory, replays it with the nosecap
 binary ($NOSECAP_BIN, else target/debug/nosecap) and checks both separations against the
@@ -61,12 +62,13 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument('bag')
     ap.add_argument('--msg-dir', required=True)
+    ap.add_argument('--compression', choices=['file', 'message'])
     args = ap.parse_args()
-    write(Path(args.bag), Path(args.msg_dir))
+    write(Path(args.bag), Path(args.msg_dir), args.compression)
     return 0
 
 
-def write(bag: Path, msg_dir: Path) -> None:
+def write(bag: Path, msg_dir: Path, compression: str | None = None) -> None:
     """Write the bag described in the module docstring."""
     from rosbags.interfaces import (
         Qos,
@@ -76,7 +78,7 @@ def write(bag: Path, msg_dir: Path) -> None:
         QosReliability,
         QosTime,
     )
-    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -98,7 +100,10 @@ def write(bag: Path, msg_dir: Path) -> None:
         )
 
     t0 = 1_700_000_000 * 10**9
-    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+    writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+    if compression:
+        writer.set_compression(CompressionMode[compression.upper()], CompressionFormat.ZSTD)
+    with writer as w:
         cb = w.add_connection(
             '/booster_state', 'nosecap_msgs/msg/BoosterState', typestore=store,
             offered_qos_profiles=[qos(QosReliability.BEST_EFFORT)],
