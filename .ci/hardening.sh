@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # The hardening campaign (docs/hardening.md), longer than `cargo test` runs it:
-#   fuzz       tests/fuzz_inputs.rs with NOSECAP_FUZZ_CASES cases per property (default 50000)
-#   soak       tests/soak_node.rs for NOSECAP_SOAK_S seconds (default 90)
-#   faults     tests/hardening_faults.rs (endpoints that come and go, restarts, recording under
+#   fuzz       tests/it/fuzz_inputs.rs with NOSECAP_FUZZ_CASES cases per property (default 50000)
+#   soak       tests/it/soak_node.rs for NOSECAP_SOAK_S seconds (default 90)
+#   faults     tests/it/hardening_faults.rs (endpoints that come and go, restarts, recording under
 #              SIGTERM, SIGKILL and a full disk)
-#   physics    tests/hardening_physics.rs (every input field at extreme values, over DDS)
+#   physics    tests/it/hardening_physics.rs (every input field at extreme values, over DDS)
 #   garbage    tests/peers/garbage_dds.py --count NOSECAP_GARBAGE_COUNT (default 2000)
-#   security   tests/hardening_security.rs, built with `--features security` (needs OpenSSL:
+#   security   tests/it/hardening_security.rs, built with `--features security` (needs OpenSSL:
 #              Debian libssl-dev, pkg-config and the openssl command); HARDENING_SECURITY=0
 #              skips it
 #
@@ -61,7 +61,9 @@ stage() {
   return 0
 }
 
-# One test binary, built first (outside the namespace), then run inside it.
+# The integration-test binary (tests/it), built first (outside the namespace), then run inside
+# it once per stage with the stage's module as the filter (`--include-ignored`: the DDS tests
+# are marked ignored outside a namespace).
 test_bin() {
   cargo test "${profile[@]}" "$@" --no-run --message-format=json 2>/dev/null |
     python3 -c 'import json, sys
@@ -75,27 +77,24 @@ cargo build "${profile[@]}" --bins
 export NOSECAP_BIN="$PWD/$bin_dir/nosecap"
 export CI=true
 
-fuzz=$(test_bin --test fuzz_inputs) || fuzz=""
-stage fuzz 1800 "$fuzz" --test-threads 2
+it=$(test_bin --test it) || it=""
+stage fuzz 1800 "$it" fuzz_inputs:: --test-threads 2
 
-soak=$(test_bin --test soak_node) || soak=""
-stage soak $((NOSECAP_SOAK_S + 300)) "${netns[@]}" "$soak" --nocapture
+stage soak $((NOSECAP_SOAK_S + 300)) "${netns[@]}" "$it" soak_node:: --include-ignored --nocapture
 
-faults=$(test_bin --test hardening_faults) || faults=""
-stage faults 900 "${netns[@]}" "$faults" --nocapture
+stage faults 900 "${netns[@]}" "$it" hardening_faults:: --include-ignored --nocapture
 
-physics=$(test_bin --test hardening_physics) || physics=""
-stage physics 900 "${netns[@]}" "$physics" --nocapture
+stage physics 900 "${netns[@]}" "$it" hardening_physics:: --include-ignored --nocapture
 
 stage garbage 900 "${netns[@]}" python3 tests/peers/garbage_dds.py --count "$garbage_count"
 
 if [[ "${HARDENING_SECURITY:-1}" == 1 ]]; then
-  security=$(test_bin --features security --test hardening_security) || security=""
+  security=$(test_bin --features security --test it) || security=""
   if [[ -n "$security" ]]; then
     # The stage takes about 15 s; a hang inside the DDS Security handshake gets one retry.
-    RETRY_ON_HANG=1 stage security 240 "${netns[@]}" "$security" --nocapture
+    RETRY_ON_HANG=1 stage security 240 "${netns[@]}" "$security" hardening_security:: --include-ignored --nocapture
   else
-    echo "hardening: the security build failed (see: cargo test --features security --test hardening_security)"
+    echo "hardening: the security build failed (see: cargo test --features security --test it hardening_security)"
     summary+=("$(printf '%-10s %6s    %s' security - 'FAILED (build)')")
     failed=$((failed + 1))
   fi

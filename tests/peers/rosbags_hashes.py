@@ -4,10 +4,10 @@ this project wrote.
 
     rosbags_hashes.py [TYPES_JSON] [--msg-dir msg/msg]
 
-TYPES_JSON is written by `NOSECAP_TYPES_JSON=FILE cargo test --test msgs_drift`: for every type
+TYPES_JSON is written by `NOSECAP_TYPES_JSON=FILE cargo test --test it msgs_drift`: for every type
 nosecap knows, its name, DDS name, RIHS01 hash, MCAP schema text and one CDR sample (with the
-values it holds). Without it, the script runs the most recently built `msgs_drift` test binary
-under target/ to write one (build it with `cargo test --no-run --test msgs_drift`). For each
+values it holds). Without it, the script runs the most recently built integration-test binary
+(`it`, whose `msgs_drift` module writes it) under target/ (build it with `cargo test --no-run --test it`). For each
 type this checks:
 
 - hash:    rosbags' Jazzy type store, plus the nosecap_msgs types built from the .msg files in
@@ -87,19 +87,19 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def types_from_test_binary() -> list:
-    """Run the newest built msgs_drift test binary to write the types JSON."""
+    """Run the newest built integration-test binary (tests/it) to write the types JSON."""
     binaries = [
-        p for p in (ROOT / 'target').glob('*/deps/msgs_drift-*')
+        p for p in (ROOT / 'target').glob('*/deps/it-*')
         if p.is_file() and os.access(p, os.X_OK) and p.suffix == ''
     ]
     if not binaries:
-        sys.exit('rosbags_hashes: no msgs_drift test binary under target/: run '
-                 '`cargo test --no-run --test msgs_drift`, or pass TYPES_JSON')
+        sys.exit('rosbags_hashes: no integration-test binary (it) under target/: run '
+                 '`cargo test --no-run --test it`, or pass TYPES_JSON')
     binary = max(binaries, key=lambda p: p.stat().st_mtime)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / 'types.json'
         env = dict(os.environ, NOSECAP_TYPES_JSON=str(out))
-        subprocess.run([str(binary), '--exact', 'type_infos_are_written_on_request', '--quiet'],
+        subprocess.run([str(binary), '--exact', 'msgs_drift::type_infos_are_written_on_request', '--quiet'],
                        env=env, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
         return json.loads(out.read_text())['types']
 

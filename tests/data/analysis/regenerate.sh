@@ -1,5 +1,5 @@
 #!/bin/sh
-# Regenerates the goldens of tests/analysis_search.rs with the program itself (see README.md).
+# Regenerates the goldens of tests/it/analysis_search.rs with the program itself (see README.md).
 # Run from anywhere; review the diff before committing: a change means the model changed.
 set -eu
 cd "$(dirname "$0")/../../.."

@@ -1,59 +1,14 @@
 //! A bounded fuzz campaign of the bag readers (proptest): mutated MCAP files, sqlite3
-//! databases and metadata.yaml texts must give an error or a (partial) read, never a panic.
+//! databases and metadata.yaml texts (the mutators of `support::mutate`) must give an error or a (partial) read, never a panic.
 //! Crashes found are kept below as regression cases.
 
+use crate::support::mutate::{apply_bytes, byte_edit};
 use nosecap::bag::{recover, BagMetadata, BagReader, WriterOptions};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
 fn data() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bags")
-}
-
-#[derive(Debug, Clone)]
-enum Mutation {
-    Flip { at: usize, mask: u8 },
-    Truncate { at: usize },
-    Insert { at: usize, bytes: Vec<u8> },
-    Overwrite { at: usize, value: u64 },
-}
-
-fn mutation() -> impl Strategy<Value = Mutation> {
-    prop_oneof![
-        (any::<usize>(), 1u8..=255).prop_map(|(at, mask)| Mutation::Flip { at, mask }),
-        any::<usize>().prop_map(|at| Mutation::Truncate { at }),
-        (
-            any::<usize>(),
-            proptest::collection::vec(any::<u8>(), 1..16)
-        )
-            .prop_map(|(at, bytes)| Mutation::Insert { at, bytes }),
-        (any::<usize>(), any::<u64>()).prop_map(|(at, value)| Mutation::Overwrite { at, value }),
-    ]
-}
-
-fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
-    let n = bytes.len().max(1);
-    match m {
-        Mutation::Flip { at, mask } => {
-            let i = at % n;
-            if let Some(b) = bytes.get_mut(i) {
-                *b ^= mask;
-            }
-        }
-        Mutation::Truncate { at } => bytes.truncate(at % n),
-        Mutation::Insert { at, bytes: ins } => {
-            let i = at % n;
-            bytes.splice(i..i, ins.iter().copied());
-        }
-        Mutation::Overwrite { at, value } => {
-            let i = at % n;
-            for (k, b) in value.to_le_bytes().iter().enumerate() {
-                if let Some(x) = bytes.get_mut(i + k) {
-                    *x = *b;
-                }
-            }
-        }
-    }
 }
 
 fn read_all(path: &Path) {
@@ -71,12 +26,9 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, .. ProptestConfig::default() })]
 
     #[test]
-    fn mutated_mcap_never_panics(ms in proptest::collection::vec(mutation(), 1..4)) {
+    fn mutated_mcap_never_panics(ms in proptest::collection::vec(byte_edit(), 1..4)) {
         let orig = std::fs::read(data().join("several/several_0.mcap")).unwrap();
-        let mut bytes = orig.clone();
-        for m in &ms {
-            apply(&mut bytes, m);
-        }
+        let bytes = apply_bytes(orig, &ms);
         let tmp = tempfile::tempdir().unwrap();
         let f = tmp.path().join("f.mcap");
         std::fs::write(&f, &bytes).unwrap();
@@ -85,12 +37,9 @@ proptest! {
     }
 
     #[test]
-    fn mutated_sqlite3_never_panics(ms in proptest::collection::vec(mutation(), 1..4)) {
+    fn mutated_sqlite3_never_panics(ms in proptest::collection::vec(byte_edit(), 1..4)) {
         let orig = std::fs::read(data().join("humble_run0464_afterbody/humble_run0464_afterbody_0.db3")).unwrap();
-        let mut bytes = orig.clone();
-        for m in &ms {
-            apply(&mut bytes, m);
-        }
+        let bytes = apply_bytes(orig, &ms);
         let tmp = tempfile::tempdir().unwrap();
         let f = tmp.path().join("f.db3");
         std::fs::write(&f, &bytes).unwrap();
@@ -98,12 +47,9 @@ proptest! {
     }
 
     #[test]
-    fn mutated_metadata_never_panics(ms in proptest::collection::vec(mutation(), 1..6)) {
+    fn mutated_metadata_never_panics(ms in proptest::collection::vec(byte_edit(), 1..6)) {
         let orig = std::fs::read(data().join("several/metadata.yaml")).unwrap();
-        let mut bytes = orig.clone();
-        for m in &ms {
-            apply(&mut bytes, m);
-        }
+        let bytes = apply_bytes(orig, &ms);
         let _ = BagMetadata::parse_file_text(&String::from_utf8_lossy(&bytes));
     }
 }

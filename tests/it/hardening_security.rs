@@ -12,12 +12,9 @@
 //! with `NOSECAP_TEST_{RTPS,METADATA,DATA}_PROTECTION` (NONE, SIGN, ENCRYPT).
 //!
 //! Run: `unshare -n sh -c 'ip link set lo up; ip link set lo multicast on;
-//! ip route add 224.0.0.0/4 dev lo; cargo test --features security --test hardening_security'`.
-#![cfg(feature = "security")]
+//! ip route add 224.0.0.0/4 dev lo; cargo test --features security --test it hardening_security:: -- --include-ignored'`.
 
-#[path = "node_support.rs"]
-mod support;
-
+use crate::support::dds::*;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
 use nosecap::msgs::RosMessage;
 use nosecap::ros::dds::DdsEnv;
@@ -30,7 +27,6 @@ use serde::{de::DeserializeOwned, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
-use support::*;
 
 const GOVERNANCE: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
@@ -396,11 +392,10 @@ async fn intrude(mut intruder: Actor, id: u32, window: Duration) -> u32 {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn only_keystore_participants_can_command_a_secured_node() {
-    if !dds_allowed("only_keystore_participants_can_command_a_secured_node") {
-        return;
-    }
-    let domain = 171;
+    require_netns();
+    let domain = domain();
     if std::env::var("RUST_LOG").is_ok() {
         let _ = tracing_subscriber::fmt()
             .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())

@@ -6,13 +6,10 @@
 //!
 //! Skips (with a message) when the `cyclonedds` Python package is missing, except in CI.
 
-#[path = "node_support.rs"]
-mod support;
-
+use crate::support::dds::*;
 use nosecap::config::builtin_case;
 use std::process::Command;
 use std::time::Duration;
-use support::*;
 
 /// Cyclone DDS on `lo` only, with 127.0.0.1 as a discovery peer.
 const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces>\
@@ -82,12 +79,14 @@ fn s(v: &str) -> String {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn cyclone_dds_drives_the_node_with_the_ros2_dds_names() {
     let name = "cyclone_dds_drives_the_node_with_the_ros2_dds_names";
-    if !dds_allowed(name) || !cyclone_available(name) {
+    require_netns();
+    if !cyclone_available(name) {
         return;
     }
-    let domain = 51;
+    let domain = domain();
     let node = start_node(
         domain,
         setup(&["--ros-args", "-r", "__ns:=/sim", "-p", "time_scale:=0.0"]),
@@ -128,12 +127,14 @@ async fn cyclone_dds_drives_the_node_with_the_ros2_dds_names() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn a_cyclone_clock_publisher_drives_use_sim_time() {
     let name = "a_cyclone_clock_publisher_drives_use_sim_time";
-    if !dds_allowed(name) || !cyclone_available(name) {
+    require_netns();
+    if !cyclone_available(name) {
         return;
     }
-    let domain = 52;
+    let domain = domain();
     let node = start_node(domain, setup(&["--ros-args", "-p", "use_sim_time:=true"]));
     let got = peer(&[
         s("clock"),

@@ -1,19 +1,16 @@
 //! `nosecap demo` end to end: the binary starts the node and its driver over loopback DDS,
 //! prints YAML documents as `ros2 topic echo` does, agrees with the batch runner, exits 0.
 
-#[path = "node_support.rs"]
-mod support;
-
+use crate::support::dds::{domain, require_netns};
 use std::process::Command;
 
 #[test]
+#[ignore = "needs a network namespace"]
 fn demo_prints_the_sled_and_afterbody_runs_as_topic_echo_would() {
-    if !support::dds_allowed("demo_prints_the_sled_and_afterbody_runs_as_topic_echo_would") {
-        return;
-    }
+    require_netns();
     let out = Command::new(env!("CARGO_BIN_EXE_nosecap"))
         .args(["demo", "--time-scale", "0", "--quiet"])
-        .env("ROS_DOMAIN_ID", "61")
+        .env("ROS_DOMAIN_ID", domain().to_string())
         .output()
         .expect("nosecap demo runs");
     let stdout = String::from_utf8_lossy(&out.stdout);

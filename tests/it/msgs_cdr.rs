@@ -4,6 +4,7 @@
 //! uint32 count then the elements; fixed arrays without a count. And malformed input: every
 //! decoder returns an error, never panics.
 
+use crate::support::mutate::{apply_bytes, byte_edit};
 use nosecap::msgs::{
     self, builtin_interfaces::Time, dynamic, geometry_msgs::*, nosecap_msgs::*, std_msgs::Header,
     tf2_msgs::TFMessage, visualization_msgs::*,
@@ -293,13 +294,12 @@ proptest! {
 
     #[test]
     fn corrupted_messages_never_panic(
-        flips in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8)
+        edits in proptest::collection::vec(byte_edit(), 1..8)
     ) {
-        let mut bytes = msgs::encode(&sample_marker_array());
-        for (i, b) in flips {
-            let i = i.index(bytes.len() - 4) + 4;
-            bytes[i] = b;
-        }
-        decode_everything(&bytes);
+        // The encapsulation header stays; the body gets the campaigns' edits.
+        let bytes = msgs::encode(&sample_marker_array());
+        let mut out = bytes[..4].to_vec();
+        out.extend(apply_bytes(bytes[4..].to_vec(), &edits));
+        decode_everything(&out);
     }
 }

@@ -7,9 +7,7 @@
 //!
 //! The outcome of every row is printed as a table (`--nocapture`), quoted by docs/hardening.md.
 
-#[path = "node_support.rs"]
-mod support;
-
+use crate::support::dds::*;
 use nosecap::msgs::dynamic::{self, Value};
 use nosecap::msgs::geometry_msgs::PoseStamped;
 use nosecap::msgs::nosecap_msgs::{
@@ -23,7 +21,6 @@ use ros2_client::Subscription;
 use serde::de::DeserializeOwned;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use support::*;
 
 const T: Duration = Duration::from_secs(30);
 
@@ -117,53 +114,33 @@ fn field_name(f: Field) -> String {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn every_input_field_at_extreme_values_gets_a_defined_outcome() {
-    if !dds_allowed("every_input_field_at_extreme_values_gets_a_defined_outcome") {
-        return;
-    }
-    let domain = 161;
-    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
-    let mut peer = Peer::new(domain, "extremes");
-    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands = peer
-        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
-    let status = peer.subscription::<ClearanceStatus>(
-        "/clearance_status",
-        reliable(100, Durability::TransientLocal),
-    );
+    let mut rig = Rig::start(&["--ros-args", "-p", "time_scale:=0.0"], "extremes");
+    let Io {
+        booster,
+        commands,
+        status,
+    } = rig.io().await;
+    let peer = &mut rig.peer;
     let seen = Arc::new(Mutex::new(Seen::default()));
     let stream_qos = || reliable(1000, Durability::Volatile);
-    watch(
-        peer.subscription::<PoseStamped>("/cap_pose", stream_qos()),
-        "cap_pose",
-        seen.clone(),
-    );
-    watch(
-        peer.subscription::<CapState>("/cap_state", stream_qos()),
-        "cap_state",
-        seen.clone(),
-    );
-    watch(
-        peer.subscription::<ContactEvent>(
-            "/contact_event",
-            reliable(10, Durability::TransientLocal),
-        ),
-        "contact_event",
-        seen.clone(),
-    );
-    watch(
-        peer.subscription::<TFMessage>("/tf", stream_qos()),
-        "tf",
-        seen.clone(),
-    );
-    watch(
-        peer.subscription::<MarkerArray>("/markers", stream_qos()),
-        "markers",
-        seen.clone(),
-    );
-    peer.wait_matched(&commands, "separation_command").await;
-    peer.wait_matched(&booster, "booster_state").await;
-    peer.wait_publisher(&status, "clearance_status").await;
+    let poses = peer.subscription::<PoseStamped>("/cap_pose", stream_qos());
+    let states = peer.subscription::<CapState>("/cap_state", stream_qos());
+    let contacts = peer
+        .subscription::<ContactEvent>("/contact_event", reliable(10, Durability::TransientLocal));
+    let tf = peer.subscription::<TFMessage>("/tf", stream_qos());
+    let markers = peer.subscription::<MarkerArray>("/markers", stream_qos());
+    peer.wait_publisher(&poses, "cap_pose").await;
+    peer.wait_publisher(&states, "cap_state").await;
+    peer.wait_publisher(&contacts, "contact_event").await;
+    peer.wait_publisher(&tf, "tf").await;
+    peer.wait_publisher(&markers, "markers").await;
+    watch(poses, "cap_pose", seen.clone());
+    watch(states, "cap_state", seen.clone());
+    watch(contacts, "contact_event", seen.clone());
+    watch(tf, "tf", seen.clone());
+    watch(markers, "markers", seen.clone());
 
     let fields = [
         Field::Booster("altitude"),
@@ -315,5 +292,5 @@ async fn every_input_field_at_extreme_values_gets_a_defined_outcome() {
         &bad[..bad.len().min(20)]
     );
     assert!(messages > 1000, "{messages} output messages");
-    node.stop().await;
+    rig.stop().await;
 }

@@ -44,7 +44,7 @@ fn close(a: &Value, b: &Value, path: &str) {
 #[test]
 fn regress_run0464_both_integrators_both_modes() {
     let golden: Value =
-        serde_json::from_str(include_str!("data/regress_run0464.json")).expect("golden parses");
+        serde_json::from_str(include_str!("../data/regress_run0464.json")).expect("golden parses");
     let golden = golden.as_array().unwrap();
     let mut i = 0;
     for integrator in ["legacy", "rk4"] {
@@ -166,9 +166,9 @@ fn bad_input_gets_a_message_and_exit_status_2() {
         std::fs::write(&p, text).unwrap();
         p.to_string_lossy().into_owned()
     };
-    let deck = include_str!("../config/dcap/run0464.dcap");
-    let case = include_str!("../config/cases/run0464_proximity.toml");
-    let vehicle = include_str!("../config/vehicles/srb_nose_cap.toml");
+    let deck = include_str!("../../config/dcap/run0464.dcap");
+    let case = include_str!("../../config/cases/run0464_proximity.toml");
+    let vehicle = include_str!("../../config/vehicles/srb_nose_cap.toml");
     refused(
         &["simulate", "--dcap", "/no/such/deck"],
         &["/no/such/deck", "cannot read"],

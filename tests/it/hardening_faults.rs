@@ -10,12 +10,8 @@
 //!   reader opens; SIGKILL leaves one `nosecap bag recover` restores up to its last chunk; a
 //!   full disk is reported and the node keeps publishing.
 
-#[path = "hardening_support.rs"]
-mod hardening;
-#[path = "node_support.rs"]
-mod support;
-
-use hardening::*;
+use crate::support::dds::*;
+use crate::support::process::*;
 use nosecap::msgs::geometry_msgs::PoseStamped;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
 use ros2_client::qos::Durability;
@@ -23,7 +19,6 @@ use ros2_client::{Publisher, Subscription};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
-use support::*;
 
 const T: Duration = Duration::from_secs(30);
 
@@ -78,11 +73,10 @@ fn log_text(p: &Path) -> String {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
-    if !dds_allowed("endpoints_that_come_and_go_mid_run_do_not_disturb_it") {
-        return;
-    }
-    let domain = 191;
+    require_netns();
+    let domain = domain();
     let tmp = tempfile::tempdir().unwrap();
     let log = tmp.path().join("node.log");
     let mut node = spawn_node(domain, &["-p", "time_scale:=1.0"], &log);
@@ -181,11 +175,10 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn a_restarted_node_tells_late_joiners_where_things_stand() {
-    if !dds_allowed("a_restarted_node_tells_late_joiners_where_things_stand") {
-        return;
-    }
-    let domain = 192;
+    require_netns();
+    let domain = domain();
     let tmp = tempfile::tempdir().unwrap();
     let log = tmp.path().join("node.log");
     let args = ["-p", "time_scale:=1.0"];
@@ -399,14 +392,13 @@ async fn record_and_stop(
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn sigterm_while_recording_leaves_a_complete_bag() {
-    if !dds_allowed("sigterm_while_recording_leaves_a_complete_bag") {
-        return;
-    }
+    require_netns();
     assert!(node_records(), "`nosecap node --help` lists no --record");
     let tmp = tempfile::tempdir().unwrap();
     let runs = 6u32;
-    let (bag, live, log) = record_and_stop(193, tmp.path(), runs, "-TERM").await;
+    let (bag, live, log) = record_and_stop(domain(), tmp.path(), runs, "-TERM").await;
     let v = rosbags_read(&bag).unwrap_or_else(|e| panic!("rosbags refuses the bag: {e}\n{log}"));
     let counts = rosbags_counts(&v);
     let (recorded, ours) = bag_statuses(&bag);
@@ -437,13 +429,12 @@ async fn sigterm_while_recording_leaves_a_complete_bag() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
-    if !dds_allowed("sigkill_while_recording_leaves_a_bag_recover_restores") {
-        return;
-    }
+    require_netns();
     assert!(node_records(), "`nosecap node --help` lists no --record");
     let tmp = tempfile::tempdir().unwrap();
-    let (bag, live, log) = record_and_stop(194, tmp.path(), 40, "-KILL").await;
+    let (bag, live, log) = record_and_stop(domain(), tmp.path(), 40, "-KILL").await;
     let out = tmp.path().join("recovered");
     let o = Command::new(env!("CARGO_BIN_EXE_nosecap"))
         .args(["bag", "recover"])
@@ -477,17 +468,16 @@ async fn sigkill_while_recording_leaves_a_bag_recover_restores() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing() {
-    if !dds_allowed("a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing") {
-        return;
-    }
+    require_netns();
     assert!(node_records(), "`nosecap node --help` lists no --record");
     // A 256 KiB tmpfs in a private mount namespace (the network namespace is this process's).
     let tmp = tempfile::tempdir().unwrap();
     let mnt = tmp.path().join("mnt");
     std::fs::create_dir(&mnt).unwrap();
     let log = tmp.path().join("node.log");
-    let domain = 195u16;
+    let domain = domain();
     let script = format!(
         "mount -t tmpfs -o size=256k tmpfs {m} || exit 90; exec {bin} node --record {m}/bag \
          --ros-args -p time_scale:=0.0 > {log} 2>&1",

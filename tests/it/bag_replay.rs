@@ -436,22 +436,11 @@ fn an_input_bag_written_by_rosbags_replays() {
     assert_eq!(report.separations.len(), 2, "{report:?}");
     // What the script wrote: booster state of run 0464 (afterbody), commands 1 (afterbody) at
     // 0.2 s (+1 us) and 2 (sled) at 0.6 s (+1 us).
-    let b = nosecap::msgs::nosecap_msgs::BoosterState {
-        dynamic_pressure: 9576.051797,
-        angle_of_attack: 80f64.to_radians(),
-        air_density: 1.2255708292,
-        gravity: 9.81456,
-        ..Default::default()
-    };
+    let b = crate::support::fixtures::run0464_booster();
     let p = nosecap::ros::params::NodeParams::default();
     let engine = nosecap::ros::engine::Engine::new();
     for (s, free_flight) in report.separations.iter().zip([false, true]) {
-        let c = nosecap::msgs::nosecap_msgs::SeparationCommand {
-            id: s.command_id,
-            delta_v: 23.1648,
-            free_flight,
-            ..Default::default()
-        };
+        let c = crate::support::fixtures::run0464_command(s.command_id, free_flight);
         let want = engine.case_for(&p, &b, &c).unwrap().run().unwrap();
         assert_eq!(s.outcome, want.outcome);
         assert!((s.distin_m.unwrap() - want.crossing.unwrap().distance_up_pack_m).abs() <= TOL_M);

@@ -13,12 +13,8 @@
 //! Printed (with `--nocapture`): messages sent, commands, outcomes, RSS samples, node CPU time.
 //! The figures are quoted in docs/hardening.md; no timing is asserted.
 
-#[path = "hardening_support.rs"]
-mod hardening;
-#[path = "node_support.rs"]
-mod support;
-
-use hardening::*;
+use crate::support::dds::*;
+use crate::support::process::*;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
 use ros2_client::qos::Durability;
 use std::collections::BTreeMap;
@@ -26,7 +22,6 @@ use std::io::Read as _;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use support::*;
 
 fn soak_seconds() -> u64 {
     std::env::var("NOSECAP_SOAK_S")
@@ -36,12 +31,11 @@ fn soak_seconds() -> u64 {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn booster_state_at_10_khz_and_command_bursts() {
-    if !dds_allowed("booster_state_at_10_khz_and_command_bursts") {
-        return;
-    }
+    require_netns();
     let secs = soak_seconds();
-    let domain = 181;
+    let domain = domain();
     let tmp = tempfile::tempdir().unwrap();
     let log = tmp.path().join("node.log");
     let mut node = spawn_node(domain, &["-p", "time_scale:=1.0"], &log);

@@ -3,9 +3,7 @@
 //! remapping and namespaces (with a launch_ros style params file), `/clock` with
 //! `use_sim_time`, and `/rosout`.
 
-#[path = "node_support.rs"]
-mod support;
-
+use crate::support::dds::*;
 use nosecap::msgs::builtin_interfaces::Time;
 use nosecap::msgs::geometry_msgs::PoseStamped;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, ContactEvent, SeparationCommand};
@@ -22,7 +20,6 @@ use ros2_client::{
 };
 use std::io::Write;
 use std::time::Duration;
-use support::*;
 
 const T: Duration = Duration::from_secs(30);
 
@@ -42,11 +39,10 @@ fn is_final(m: &ClearanceStatus) -> bool {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
-    if !dds_allowed("every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged") {
-        return;
-    }
-    let domain = 42;
+    require_netns();
+    let domain = domain();
     // Real time, so that a second command arrives while the first runs.
     let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=1.0"]));
     let mut peer = Peer::new(domain, "tester");
@@ -233,22 +229,17 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn a_late_subscriber_sees_the_current_phase_and_the_contact() {
-    if !dds_allowed("a_late_subscriber_sees_the_current_phase_and_the_contact") {
-        return;
-    }
-    let domain = 43;
-    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
-    let mut peer = Peer::new(domain, "tester");
-    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands = peer
-        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
-    let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
-    peer.wait_matched(&commands, "separation_command").await;
-    peer.wait_matched(&booster, "booster_state").await;
-    peer.wait_publisher(&status, "clearance_status").await;
+    let mut rig = Rig::start(&["--ros-args", "-p", "time_scale:=0.0"], "tester");
+    let domain = rig.domain;
+    let Io {
+        booster,
+        commands,
+        status,
+    } = rig.io().await;
     send_booster(&booster, &run0464_booster()).await;
-    commands.publish(command(5, 23.1648, false)).unwrap();
+    commands.publish(run0464_command(5, false)).unwrap();
     let st = collect_until(&status, T, |s| of(s, 5).is_some_and(|m| is_final(&m))).await;
     assert_eq!(of(&st, 5).unwrap().phase, ClearanceStatus::CONTACT);
 
@@ -280,7 +271,7 @@ async fn a_late_subscriber_sees_the_current_phase_and_the_contact() {
         (ClearanceStatus::CONTACT, 5)
     );
 
-    node.stop().await;
+    rig.stop().await;
 }
 
 async fn call<Req, Resp>(
@@ -323,11 +314,10 @@ where
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn remapping_namespace_launch_params_file_and_parameter_services() {
-    if !dds_allowed("remapping_namespace_launch_params_file_and_parameter_services") {
-        return;
-    }
-    let domain = 44;
+    require_netns();
+    let domain = domain();
     // What launch_ros passes: name, namespace, a temporary params file keyed '/ns/name',
     // remappings, and a trailing bare --ros-args.
     let dir = tempfile::tempdir().unwrap();
@@ -490,11 +480,10 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn use_sim_time_follows_clock_and_catches_up_in_whole_steps() {
-    if !dds_allowed("use_sim_time_follows_clock_and_catches_up_in_whole_steps") {
-        return;
-    }
-    let domain = 45;
+    require_netns();
+    let domain = domain();
     let node = start_node(domain, setup(&["--ros-args", "-p", "use_sim_time:=true"]));
     let mut peer = Peer::new(domain, "tester");
     let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
@@ -570,11 +559,10 @@ async fn use_sim_time_follows_clock_and_catches_up_in_whole_steps() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn garbage_on_a_subscribed_topic_is_logged_and_dropped() {
-    if !dds_allowed("garbage_on_a_subscribed_topic_is_logged_and_dropped") {
-        return;
-    }
-    let domain = 46;
+    require_netns();
+    let domain = domain();
     let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
     let mut peer = Peer::new(domain, "tester");
     // Writers with the right DDS type names whose payloads are not those types: one byte, too

@@ -2,13 +2,12 @@
 //! SIGINT, and bad command lines and environments refused with exit status 2 and a message
 //! naming the culprit.
 
-#[path = "node_support.rs"]
-mod support;
-
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
+
+use crate::support::dds::{collect_until, domain, reliable, require_netns, Peer};
 
 fn nosecap() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_nosecap"));
@@ -32,7 +31,7 @@ fn rcutils_line(l: &str) -> Option<(&str, &str, &str)> {
     Some((sev, name, msg))
 }
 
-fn stops_cleanly_on(signal: &str, domain: &str) {
+fn stops_cleanly_on(signal: &str, domain: u16) {
     let mut child = nosecap()
         .args([
             "node",
@@ -43,7 +42,7 @@ fn stops_cleanly_on(signal: &str, domain: &str) {
             "__ns:=/cli",
             "--ros-args",
         ])
-        .env("ROS_DOMAIN_ID", domain)
+        .env("ROS_DOMAIN_ID", domain.to_string())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -87,42 +86,41 @@ fn stops_cleanly_on(signal: &str, domain: &str) {
 }
 
 #[test]
+#[ignore = "needs a network namespace"]
 fn node_stops_cleanly_on_sigterm_and_sigint() {
-    if !support::dds_allowed("node_stops_cleanly_on_sigterm_and_sigint") {
-        return;
-    }
-    stops_cleanly_on("-TERM", "63");
-    stops_cleanly_on("-INT", "64");
+    require_netns();
+    stops_cleanly_on("-TERM", domain());
+    stops_cleanly_on("-INT", domain());
 }
 
 /// `ROS_DOMAIN_ID` decides who sees the node: a peer on the same domain receives its IDLE
 /// status, a peer on another domain does not.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn ros_domain_id_is_honoured() {
     use nosecap::msgs::nosecap_msgs::ClearanceStatus;
     use ros2_client::qos::Durability;
-    if !support::dds_allowed("ros_domain_id_is_honoured") {
-        return;
-    }
+    require_netns();
+    let (d_same, d_other) = (domain(), domain());
     let mut child = nosecap()
         .args(["node"])
-        .env("ROS_DOMAIN_ID", "65")
+        .env("ROS_DOMAIN_ID", d_same.to_string())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("nosecap node starts");
-    let qos = support::reliable(10, Durability::TransientLocal);
-    let mut same = support::Peer::new(65, "same_domain");
-    let mut other = support::Peer::new(66, "other_domain");
+    let qos = reliable(10, Durability::TransientLocal);
+    let mut same = Peer::new(d_same, "same_domain");
+    let mut other = Peer::new(d_other, "other_domain");
     let s_same = same.subscription::<ClearanceStatus>("/clearance_status", qos.clone());
     let s_other = other.subscription::<ClearanceStatus>("/clearance_status", qos);
-    let got = support::collect_until(&s_same, Duration::from_secs(30), |s| !s.is_empty()).await;
+    let got = collect_until(&s_same, Duration::from_secs(30), |s| !s.is_empty()).await;
     assert_eq!(got[0].phase, ClearanceStatus::IDLE);
     tokio::time::sleep(Duration::from_millis(500)).await;
     assert_eq!(s_other.get_publisher_count(&other.node), 0);
     assert!(
         s_other.take().unwrap().is_none(),
-        "domain 66 must not see a domain-65 node"
+        "domain {d_other} must not see a domain-{d_same} node"
     );
     let _ = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
@@ -132,15 +130,15 @@ async fn ros_domain_id_is_honoured() {
 
 /// With `ROS_AUTOMATIC_DISCOVERY_RANGE=OFF` the node runs but nobody discovers it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn discovery_range_off_keeps_the_node_to_itself() {
     use nosecap::msgs::nosecap_msgs::ClearanceStatus;
     use ros2_client::qos::Durability;
-    if !support::dds_allowed("discovery_range_off_keeps_the_node_to_itself") {
-        return;
-    }
+    require_netns();
+    let d = domain();
     let mut child = nosecap()
         .args(["node"])
-        .env("ROS_DOMAIN_ID", "67")
+        .env("ROS_DOMAIN_ID", d.to_string())
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
@@ -150,8 +148,8 @@ async fn discovery_range_off_keeps_the_node_to_itself() {
     let mut lines = BufReader::new(stdout).lines();
     let ready = lines.next().and_then(Result::ok).unwrap_or_default();
     assert!(ready.contains("/nosecap ready"), "{ready}");
-    let mut peer = support::Peer::new(67, "looking");
-    let qos = support::reliable(10, Durability::TransientLocal);
+    let mut peer = Peer::new(d, "looking");
+    let qos = reliable(10, Durability::TransientLocal);
     let s = peer.subscription::<ClearanceStatus>("/clearance_status", qos);
     tokio::time::sleep(Duration::from_secs(3)).await;
     assert_eq!(s.get_publisher_count(&peer.node), 0);

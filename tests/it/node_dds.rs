@@ -1,16 +1,11 @@
 //! The node over real DDS on loopback: a ros2-client peer publishes booster state and commands
 //! and checks what the node publishes against the batch runner (`Case::run`) on the same inputs.
 
-#[path = "node_support.rs"]
-mod support;
-
-use nosecap::config::builtin_case;
+use crate::support::dds::*;
+use crate::support::fixtures;
 use nosecap::model::Outcome;
-use nosecap::msgs::geometry_msgs::PoseStamped;
-use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, ContactEvent, SeparationCommand};
-use ros2_client::qos::Durability;
+use nosecap::msgs::nosecap_msgs::ClearanceStatus;
 use std::time::Duration;
-use support::*;
 
 const T: Duration = Duration::from_secs(30);
 
@@ -25,27 +20,16 @@ fn final_phase(s: &[ClearanceStatus], id: u32) -> bool {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
 async fn clearing_and_contact_runs_match_the_batch_runner() {
-    if !dds_allowed("clearing_and_contact_runs_match_the_batch_runner") {
-        return;
-    }
-    let domain = 41;
-    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=1.0"]));
-    let mut peer = Peer::new(domain, "tester");
-    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands = peer
-        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
-    let status = peer.subscription::<ClearanceStatus>(
-        "/clearance_status",
-        reliable(100, Durability::TransientLocal),
-    );
-    let poses = peer.subscription::<PoseStamped>("/cap_pose", reliable(100, Durability::Volatile));
-    let contacts = peer
-        .subscription::<ContactEvent>("/contact_event", reliable(10, Durability::TransientLocal));
-    peer.wait_matched(&commands, "separation_command").await;
-    peer.wait_matched(&booster, "booster_state").await;
-    peer.wait_publisher(&status, "clearance_status").await;
-    peer.wait_publisher(&poses, "cap_pose").await;
+    let mut rig = Rig::start(&["--ros-args", "-p", "time_scale:=1.0"], "tester");
+    let Io {
+        booster,
+        commands,
+        status,
+    } = rig.io().await;
+    let poses = rig.poses().await;
+    let contacts = rig.contacts().await;
 
     // The node announced IDLE (transient local) at start.
     let first = collect_until(&status, T, |s| !s.is_empty()).await;
@@ -54,10 +38,10 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     send_booster(&booster, &run0464_booster()).await;
 
     // Sled (no afterbody): clears.
-    let sled = builtin_case("run0464_sled").unwrap();
+    let sled = fixtures::case("run0464_sled");
     let want = sled.run().unwrap();
     assert_eq!(want.outcome, Outcome::Cleared);
-    commands.publish(command(1, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(1, true)).unwrap();
     let st = collect_until(&status, T, |s| final_phase(s, 1)).await;
     let pose = collect_until(&poses, T, |p| p.len() >= 42).await;
     let run: Vec<_> = st.iter().filter(|m| m.command_id == 1).collect();
@@ -82,12 +66,12 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     );
 
     // Afterbody present: contact.
-    let prox = builtin_case("run0464_proximity").unwrap();
+    let prox = fixtures::case("run0464_proximity");
     let want = prox.run().unwrap();
     let want_contact = want
         .contact
         .expect("run 0464 with the afterbody makes contact");
-    commands.publish(command(2, 23.1648, false)).unwrap();
+    commands.publish(run0464_command(2, false)).unwrap();
     let st = collect_until(&status, T, |s| final_phase(s, 2)).await;
     let last = st.iter().rev().find(|m| m.command_id == 2).unwrap();
     assert_eq!(last.phase, ClearanceStatus::CONTACT, "{last:?}");
@@ -101,5 +85,5 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     assert_eq!(c.relative_speed, want_contact.relative_speed_mps);
     assert_eq!(c.point_name, "thruster_post_corner");
 
-    node.stop().await;
+    rig.stop().await;
 }

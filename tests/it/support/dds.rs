@@ -1,13 +1,15 @@
-//! Shared by the `node_*` tests (included with `#[path]`): run the node in-process on a
-//! loopback-only DDS domain and talk to it with a second ros2-client participant.
+//! The DDS rig: the node in this process (or the binary as a child, `support::process`) on a
+//! loopback-only domain of its own, and a second ros2-client participant talking to it.
 //!
-//! DDS traffic must stay on this machine: the tests use `ROS_AUTOMATIC_DISCOVERY_RANGE`
-//! LOCALHOST semantics and expect to run inside a private network namespace (`unshare -n`, as
-//! `.ci/run` does). Outside one, and not in CI, they skip with a message.
-#![allow(dead_code)]
-
+//! DDS traffic must stay on this machine: every test that opens a participant is
+//! `#[ignore = "needs a network namespace"]` and runs (`cargo test -- --include-ignored`, as
+//! `.ci/test` does) inside a private network namespace whose only interface is loopback;
+//! [`require_netns`] fails such a test run anywhere else (unless `CI=true`), so a skip shows in
+//! the summary as ignored, never as a pass.
+pub use super::fixtures::{command, run0464_booster, run0464_command};
 use futures::StreamExt;
-use nosecap::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
+use nosecap::msgs::geometry_msgs::PoseStamped;
+use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, ContactEvent, SeparationCommand};
 use nosecap::msgs::RosMessage;
 use nosecap::ros::{args, dds::DdsEnv, NodeSetup};
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
@@ -16,12 +18,14 @@ use ros2_client::{
     Subscription,
 };
 use serde::{de::DeserializeOwned, Serialize};
+use std::sync::atomic::{AtomicU16, Ordering};
 use std::time::Duration;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
-/// Whether DDS tests may run here: inside a network namespace with only `lo`, or in CI.
-pub fn dds_allowed(test: &str) -> bool {
+/// Fail unless DDS traffic is confined to this machine: inside a network namespace whose only
+/// interface is `lo`, or in CI (`CI=true`, where the namespace is the runner's).
+pub fn require_netns() {
     // /proc/net/dev lists the interfaces of this process's network namespace.
     let only_lo = std::fs::read_to_string("/proc/net/dev")
         .map(|t| {
@@ -31,15 +35,21 @@ pub fn dds_allowed(test: &str) -> bool {
                 .all(|name| name.trim() == "lo")
         })
         .unwrap_or(false);
-    if only_lo || std::env::var("CI").is_ok_and(|v| v == "true") {
-        return true;
-    }
-    eprintln!(
-        "SKIPPED {test}: DDS tests run only inside a private network namespace (only 'lo'), \
-         e.g. unshare -n sh -c 'ip link set lo up; ip link set lo multicast on; \
-         ip route add 224.0.0.0/4 dev lo; cargo test --test <name>', or with CI=true"
+    assert!(
+        only_lo || std::env::var("CI").is_ok_and(|v| v == "true"),
+        "DDS tests run only inside a private network namespace (only 'lo'), e.g. unshare -n sh \
+         -c 'ip link set lo up; ip link set lo multicast on; ip route add 224.0.0.0/4 dev lo; \
+         cargo test -- --include-ignored', or with CI=true"
     );
-    false
+}
+
+/// A DDS domain id of its own for each call in this process (so tests running at the same time
+/// never see each other's participants). Ids 10..=229 (RustDDS's port mapping stops at 232).
+pub fn domain() -> u16 {
+    static NEXT: AtomicU16 = AtomicU16::new(10);
+    let d = NEXT.fetch_add(1, Ordering::Relaxed);
+    assert!(d <= 229, "out of DDS domain ids");
+    d
 }
 
 /// A node running in this process.
@@ -93,6 +103,8 @@ pub fn start_node(domain: u16, setup: NodeSetup) -> RunningNode {
 
 /// The test's own ROS 2 participant and node.
 pub struct Peer {
+    /// The participant (kept open as long as the peer; the security test reads it).
+    #[allow(dead_code)]
     pub context: Context,
     pub node: Node,
 }
@@ -218,27 +230,80 @@ pub async fn send_booster(p: &Publisher<BoosterState>, b: &BoosterState) {
     }
 }
 
-pub fn command(id: u32, delta_v: f64, free_flight: bool) -> SeparationCommand {
-    SeparationCommand {
-        id,
-        delta_v,
-        free_flight,
-        duration: 0.0,
-        ..Default::default()
-    }
+/// A node in this process on a domain of its own, and a peer on the same domain.
+pub struct Rig {
+    pub domain: u16,
+    pub node: RunningNode,
+    pub peer: Peer,
 }
 
-/// Run 0464's booster state: 80 deg, 200 lb/ft^2, gamma 0, rate 0, 0.002378 slug/ft^3 and
-/// 32.2 ft/s^2 in SI.
-pub fn run0464_booster() -> BoosterState {
-    BoosterState {
-        altitude: 0.0,
-        dynamic_pressure: 9576.051797,
-        angle_of_attack: 80f64.to_radians(),
-        flight_path_angle: 0.0,
-        pitch_rate: 0.0,
-        air_density: 1.2255708292,
-        gravity: 9.81456,
-        ..Default::default()
+/// The node's inputs and its status stream, as a peer sees them, every one matched.
+pub struct Io {
+    /// `/booster_state`, best effort (as the node reads it).
+    pub booster: Publisher<BoosterState>,
+    /// `/separation_command`, reliable, volatile.
+    pub commands: Publisher<SeparationCommand>,
+    /// `/clearance_status`, reliable, transient local (depth 1000).
+    pub status: Subscription<ClearanceStatus>,
+}
+
+impl Rig {
+    /// The node with `ros_args` (`["--ros-args", "-p", ...]`) and a peer named `peer`; fails
+    /// outside a network namespace ([`require_netns`]).
+    pub fn start(ros_args: &[&str], peer: &str) -> Rig {
+        require_netns();
+        let domain = domain();
+        let node = start_node(domain, setup(ros_args));
+        let peer = Peer::new(domain, peer);
+        Rig { domain, node, peer }
+    }
+
+    /// The inputs and the status stream, matched.
+    pub async fn io(&mut self) -> Io {
+        let booster = self
+            .peer
+            .publisher::<BoosterState>("/booster_state", best_effort(10));
+        let commands = self.peer.publisher::<SeparationCommand>(
+            "/separation_command",
+            reliable(10, Durability::Volatile),
+        );
+        let status = self.peer.subscription::<ClearanceStatus>(
+            "/clearance_status",
+            reliable(1000, Durability::TransientLocal),
+        );
+        self.peer
+            .wait_matched(&commands, "separation_command")
+            .await;
+        self.peer.wait_matched(&booster, "booster_state").await;
+        self.peer.wait_publisher(&status, "clearance_status").await;
+        Io {
+            booster,
+            commands,
+            status,
+        }
+    }
+
+    /// `/cap_pose` (reliable, volatile, depth 1000), matched.
+    pub async fn poses(&mut self) -> Subscription<PoseStamped> {
+        let s = self
+            .peer
+            .subscription::<PoseStamped>("/cap_pose", reliable(1000, Durability::Volatile));
+        self.peer.wait_publisher(&s, "cap_pose").await;
+        s
+    }
+
+    /// `/contact_event` (reliable, transient local), matched.
+    pub async fn contacts(&mut self) -> Subscription<ContactEvent> {
+        let s = self.peer.subscription::<ContactEvent>(
+            "/contact_event",
+            reliable(10, Durability::TransientLocal),
+        );
+        self.peer.wait_publisher(&s, "contact_event").await;
+        s
+    }
+
+    /// Stop the node (it must exit without error).
+    pub async fn stop(self) {
+        self.node.stop().await
     }
 }
