@@ -12,6 +12,7 @@ mod analysis_cli;
 mod analysis_dispersion;
 mod analysis_plot;
 mod analysis_search;
+mod bag_compression;
 mod bag_container;
 mod bag_errors;
 mod bag_fuzz;
