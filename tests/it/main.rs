@@ -24,6 +24,7 @@ mod hardening_physics;
 #[cfg(feature = "security")]
 mod hardening_security;
 mod model_analytic;
+mod model_contact;
 mod model_properties;
 mod msgs_cdr;
 mod msgs_drift;

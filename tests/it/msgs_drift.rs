@@ -363,6 +363,13 @@ fn the_issue_contract_field_names_are_present() {
                 "point",
                 "relative_speed",
                 "point_name",
+                "located",
+                "pack_feature",
+                "normal",
+                "normal_velocity",
+                "tangential_velocity",
+                "effective_mass",
+                "impact_energy",
             ],
         ),
         (

@@ -194,7 +194,7 @@ fn cap_state_pose_and_tf_agree_step_by_step() {
 fn phases_and_contact_events_follow_the_run_summary() {
     // Sweep the separation velocity until both outcomes are seen.
     let mut outcomes = (0, 0);
-    for dv in [23.1648, 1.0, 3.0, 6.0, 12.0] {
+    for dv in [23.1648, 30.0, 1.0, 6.0, 12.0] {
         let mut case = run0464();
         case.conditions.delta_v_mps = dv;
         let r = run(&case, 3);
@@ -294,11 +294,15 @@ fn markers_outline_the_pack_and_the_cap() {
     let cap = m.iter().find(|m| m.ns == outputs::MARKER_NS_CAP).unwrap();
     assert_eq!(cap.header.frame_id, "nose_cap");
     let g = &case.vehicle.data.geometry;
-    // The cap outline spans the cap's length, base to nose.
-    let xs: Vec<f64> = cap.points.iter().map(|p| p.x).collect();
-    let span =
-        xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
-    assert!((span - g.length_m).abs() < 1e-9, "{span}");
+    // The cap outline is the vehicle's (closed), in the cap frame (z = -z1): the nose one body
+    // length ahead of the base plane.
+    let outline = case.vehicle.cap.vertices();
+    assert_eq!(cap.points.len(), outline.len() + 1);
+    for (p, v) in cap.points.iter().zip(outline) {
+        assert_eq!((p.x, p.z), (v.x, -v.y));
+    }
+    let nose = cap.points.iter().map(|p| p.x).fold(f64::MIN, f64::max);
+    assert!((nose + g.base_offset_m - g.length_m).abs() < 1e-9, "{nose}");
     let trail = m.iter().find(|m| m.ns == outputs::MARKER_NS_TRAIL).unwrap();
     assert!(!trail.points.is_empty() && trail.points.len() <= 64);
     assert_eq!(trail.points[0], Point::new(0.0, 0.0, 0.0));

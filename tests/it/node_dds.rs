@@ -83,7 +83,52 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     assert_eq!(c.point.x, want_contact.point_booster.x);
     assert_eq!(c.point.z, want_contact.point_booster.y);
     assert_eq!(c.relative_speed, want_contact.relative_speed_mps);
-    assert_eq!(c.point_name, "thruster_post_corner");
+    let vehicle = &prox.vehicle;
+    assert_eq!(c.point_name, want_contact.point_name(vehicle));
+    assert_eq!(c.pack_feature, want_contact.pack_feature_name(vehicle));
+    assert_eq!(c.normal_velocity, want_contact.normal_velocity_mps);
+    assert_eq!(c.impact_energy, want_contact.impact_energy_j);
 
+    rig.stop().await;
+}
+
+/// The node at its defaults (the seed's step, 2^-8 s) answers CONTACT where a fine-step run of
+/// the same inputs contacts: DV = 23.9 m/s with the afterbody, whose pass dips into the pack
+/// between two step ends (a step-end check at 2^-8 s cleared it).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn node_at_defaults_answers_contact_where_a_fine_step_run_does() {
+    let dv = 23.9;
+    let mut fine = fixtures::case("run0464_proximity");
+    fine.conditions.delta_v_mps = dv;
+    fine.options.step_s = 0.000_061_035_156_25;
+    let fine = fine.run().unwrap();
+    assert_eq!(fine.outcome, Outcome::Contact, "{fine:?}");
+
+    let mut rig = Rig::start(&[], "tester");
+    let Io {
+        booster,
+        commands,
+        status,
+    } = rig.io().await;
+    let contacts = rig.contacts().await;
+    send_booster(&booster, &run0464_booster()).await;
+    commands.publish(fixtures::command(7, dv, false)).unwrap();
+    let st = collect_until(&status, T, |s| final_phase(s, 7)).await;
+    let last = st.iter().rev().find(|m| m.command_id == 7).unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CONTACT, "{last:?}");
+    assert!(last.min_clearance < 0.0, "{last:?}");
+    let c = collect_until(&contacts, T, |c| c.iter().any(|c| c.command_id == 7)).await;
+    let c = c.iter().find(|c| c.command_id == 7).unwrap();
+    assert!(c.located, "{c:?}");
+    // The same instant as the fine-step run to within the trajectories' difference.
+    let f = fine.contact.unwrap();
+    assert!(
+        (c.elapsed - f.elapsed_s).abs() < 1e-4,
+        "{} {}",
+        c.elapsed,
+        f.elapsed_s
+    );
+    assert!(c.normal_velocity < 0.0 && c.impact_energy > 0.0, "{c:?}");
     rig.stop().await;
 }
