@@ -1,6 +1,7 @@
 //! One trajectory of run 0464 (0.16 s at 2^-8 s: 41 steps, with DIST, the located crossing and
 //! contact, the minimum clearance and the final sample), per integrator and aerodynamic mode,
-//! single-threaded. The seed's algorithm
+//! single-threaded; and the contact check's cost, one corner against the whole outline. The seed's
+//! algorithm
 //! compiled from Fortran is timed the same way by `benches/fortran_baseline.sh`, which runs this
 //! benchmark too and prints both side by side.
 
@@ -33,5 +34,27 @@ fn trajectory(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, trajectory);
+/// The contact check's cost, side by side in one run: run 0464 (rk4, afterbody) with the
+/// report's one corner (`srb_nose_cap_dist.toml`) and with the whole outline (12 cap vertices
+/// against the pack and its 4 vertices against the cap), both checked continuously.
+fn contact(c: &mut Criterion) {
+    let mut group = c.benchmark_group("contact");
+    group.throughput(Throughput::Elements(1));
+    let dist = nosecap::config::load_vehicle(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("config/vehicles/srb_nose_cap_dist.toml"),
+    )
+    .expect("config/vehicles/srb_nose_cap_dist.toml");
+    for (name, vehicle) in [("single_corner", Some(dist)), ("whole_outline", None)] {
+        let mut case = run0464();
+        if let Some(v) = vehicle {
+            case.vehicle = v;
+        }
+        group.bench_function(format!("rk4/proximity/{name}"), |b| {
+            b.iter(|| black_box(black_box(&case).run().expect("run 0464 runs")))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, trajectory, contact);
 criterion_main!(benches);

@@ -377,7 +377,45 @@ fn convex_parts(v: &[Vector2<f64>]) -> Vec<Vec<Vector2<f64>>> {
         idx.remove(k);
     }
     out.push(idx.iter().map(|&i| ccw[i]).collect());
-    out
+    merge_convex(out)
+}
+
+/// Merge neighbouring convex pieces (sharing an edge) while the union stays convex
+/// (Hertel-Mehlhorn): fewer pieces, fewer supporting lines to bound against.
+fn merge_convex(mut parts: Vec<Vec<Vector2<f64>>>) -> Vec<Vec<Vector2<f64>>> {
+    let convex = |v: &[Vector2<f64>]| {
+        let n = v.len();
+        (0..n).all(|i| cross(v[i], v[(i + 1) % n], v[(i + 2) % n]) >= 0.0)
+    };
+    'again: loop {
+        for i in 0..parts.len() {
+            for j in 0..parts.len() {
+                if i == j {
+                    continue;
+                }
+                let (a, b) = (&parts[i], &parts[j]);
+                // An edge p -> q of `a` that `b` has as q -> p.
+                for k in 0..a.len() {
+                    let (p, q) = (a[k], a[(k + 1) % a.len()]);
+                    let Some(m) = (0..b.len()).find(|&m| b[m] == q && b[(m + 1) % b.len()] == p)
+                    else {
+                        continue;
+                    };
+                    // a from q round to p, then b from p round to q (both ends shared).
+                    let mut union: Vec<Vector2<f64>> =
+                        (1..=a.len()).map(|t| a[(k + t) % a.len()]).collect();
+                    union.extend((1..b.len() - 1).map(|t| b[(m + 1 + t) % b.len()]));
+                    if convex(&union) {
+                        let (hi, lo) = (i.max(j), i.min(j));
+                        parts.swap_remove(hi);
+                        parts[lo] = union;
+                        continue 'again;
+                    }
+                }
+            }
+        }
+        return parts;
+    }
 }
 
 /// The supporting lines of a counter-clockwise convex polygon, outward normals.
@@ -448,7 +486,12 @@ mod tests {
             ("g", 1.0, 3.0),
             ("h", 0.0, 3.0),
         ]);
-        assert!(u.parts().len() > 1);
+        // Merged into convex pieces: the U is three (two legs and the bottom), at most four.
+        assert!(
+            u.parts().len() > 1 && u.parts().len() <= 4,
+            "{}",
+            u.parts().len()
+        );
         let notch = Vector2::new(1.5, 2.0);
         assert!(!u.contains(notch));
         assert!((u.signed_distance(notch) - 0.5).abs() < 1e-15);

@@ -243,5 +243,10 @@ mod tests {
         let e = &v.data.envelope;
         let top = 2.0 * (e.base_corner_z1_m - e.side_length_m * e.side_angle_rad.sin());
         assert!((top - e.top_width_m).abs() < 0.0127, "{top}");
+        // The cap outline: one region of five convex pieces (each post, each wall, the nose);
+        // the pack: one.
+        assert_eq!(v.cap.vertices().len(), 12);
+        assert_eq!(v.cap.parts().len(), 5, "{:?}", v.cap.parts());
+        assert_eq!(v.envelope.outline().parts().len(), 1);
     }
 }
