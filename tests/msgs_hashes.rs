@@ -236,10 +236,10 @@ fn published_jazzy_hashes_of_the_standard_types() {
         let info = msgs::type_info(name).unwrap_or_else(|| panic!("{name} not registered"));
         assert_eq!(info.hash, hash, "{name}");
     }
-    // Every standard type is covered.
+    // Every standard type is covered (diagnostic_msgs by the rosidl golden below).
     let standard = msgs::DEFINITIONS
         .iter()
-        .filter(|(n, _)| !n.starts_with("nosecap_msgs/"))
+        .filter(|(n, _)| !n.starts_with("nosecap_msgs/") && !n.starts_with("diagnostic_msgs/"))
         .count();
     assert_eq!(standard, expected.len());
 }
@@ -257,4 +257,44 @@ fn hash_ignores_comments_constants_and_defaults_but_not_names_or_types() {
     assert_ne!(base, hash("float64 x\nint8 y\n"));
     assert_ne!(base, hash("uint8 y\nfloat64 x\n"));
     assert_ne!(base, hash("float64 x\nuint8[2] y\n"));
+}
+
+/// Every message and service type nosecap registers (its own, the standard ones it publishes,
+/// and those of the endpoints ros2-client creates: rosout, parameter events and services, ROS
+/// discovery, type description) against `tests/data/jazzy_type_hashes.json`: the hashes that
+/// ROS 2 Jazzy's rosidl_generator_type_description (ros2/rosidl, branch `jazzy`) computes from
+/// the same definition files (`tests/data/jazzy_type_hashes.py` made the file). Services are
+/// hashed as rosidl describes them (request, response and event messages).
+#[test]
+fn rosidl_jazzy_hashes_of_every_registered_type_and_service() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/jazzy_type_hashes.json");
+    let golden: std::collections::BTreeMap<String, String> =
+        serde_json::from_slice(&std::fs::read(&path).expect("golden")).expect("json");
+    let mut checked = 0;
+    for info in msgs::every_type_info() {
+        assert_eq!(Some(&info.hash), golden.get(info.name), "{}", info.name);
+        assert_eq!(
+            msgs::type_hash_of_dds_name(&info.dds_name),
+            Some(info.hash.as_str())
+        );
+        checked += 1;
+    }
+    for info in msgs::all_service_infos() {
+        assert_eq!(Some(&info.hash), golden.get(info.name), "{}", info.name);
+        for dds in [&info.request_dds_name, &info.response_dds_name] {
+            assert_eq!(msgs::type_hash_of_dds_name(dds), Some(info.hash.as_str()));
+        }
+        checked += 1;
+    }
+    assert_eq!(
+        checked,
+        golden.len(),
+        "every golden entry is a registered type"
+    );
+    assert_eq!(
+        msgs::service_info("rcl_interfaces/srv/GetParameters")
+            .unwrap()
+            .request_dds_name,
+        "rcl_interfaces::srv::dds_::GetParameters_Request_"
+    );
 }

@@ -20,8 +20,8 @@ pub mod outputs;
 mod standard;
 
 pub use standard::{
-    builtin_interfaces, geometry_msgs, rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs,
-    visualization_msgs,
+    builtin_interfaces, diagnostic_msgs, geometry_msgs, rosgraph_msgs, sensor_msgs, std_msgs,
+    tf2_msgs, visualization_msgs,
 };
 
 use serde::{de::DeserializeOwned, Serialize};
@@ -141,13 +141,15 @@ pub trait RosMessage: Serialize + DeserializeOwned + Clone + Send + 'static {
 }
 
 macro_rules! definitions {
-    ($( $name:literal => $path:literal ),* $(,)?) => {
-        /// Every message definition nosecap knows: (`pkg/msg/Type`, `.msg` text).
-        pub const DEFINITIONS: &[(&str, &str)] = &[ $( ($name, include_str!($path)) ),* ];
+    ($list:ident, $doc:literal, $( $name:literal => $path:literal ),* $(,)?) => {
+        #[doc = $doc]
+        pub const $list: &[(&str, &str)] = &[ $( ($name, include_str!($path)) ),* ];
     };
 }
 
 definitions! {
+    DEFINITIONS,
+    "Every message definition nosecap has a Rust type for: (`pkg/msg/Type`, `.msg` text).",
     "builtin_interfaces/msg/Time" => "defs/builtin_interfaces/msg/Time.msg",
     "builtin_interfaces/msg/Duration" => "defs/builtin_interfaces/msg/Duration.msg",
     "std_msgs/msg/Header" => "defs/std_msgs/msg/Header.msg",
@@ -166,6 +168,9 @@ definitions! {
     "visualization_msgs/msg/Marker" => "defs/visualization_msgs/msg/Marker.msg",
     "visualization_msgs/msg/MarkerArray" => "defs/visualization_msgs/msg/MarkerArray.msg",
     "rosgraph_msgs/msg/Clock" => "defs/rosgraph_msgs/msg/Clock.msg",
+    "diagnostic_msgs/msg/KeyValue" => "defs/diagnostic_msgs/msg/KeyValue.msg",
+    "diagnostic_msgs/msg/DiagnosticStatus" => "defs/diagnostic_msgs/msg/DiagnosticStatus.msg",
+    "diagnostic_msgs/msg/DiagnosticArray" => "defs/diagnostic_msgs/msg/DiagnosticArray.msg",
     "nosecap_msgs/msg/BoosterState" => "../../msg/msg/BoosterState.msg",
     "nosecap_msgs/msg/SeparationCommand" => "../../msg/msg/SeparationCommand.msg",
     "nosecap_msgs/msg/ClearanceStatus" => "../../msg/msg/ClearanceStatus.msg",
@@ -173,9 +178,85 @@ definitions! {
     "nosecap_msgs/msg/CapState" => "../../msg/msg/CapState.msg",
 }
 
+definitions! {
+    ENDPOINT_DEFINITIONS,
+    "The messages of the endpoints ros2-client makes for the node (rosout, parameter events \
+     and services, ROS discovery) and of the services' requests and responses: known for their \
+     hashes and descriptions; their Rust types are ros2-client's or the services'.",
+    "rcl_interfaces/msg/FloatingPointRange" => "defs/rcl_interfaces/msg/FloatingPointRange.msg",
+    "rcl_interfaces/msg/IntegerRange" => "defs/rcl_interfaces/msg/IntegerRange.msg",
+    "rcl_interfaces/msg/ListParametersResult" => "defs/rcl_interfaces/msg/ListParametersResult.msg",
+    "rcl_interfaces/msg/Log" => "defs/rcl_interfaces/msg/Log.msg",
+    "rcl_interfaces/msg/Parameter" => "defs/rcl_interfaces/msg/Parameter.msg",
+    "rcl_interfaces/msg/ParameterDescriptor" => "defs/rcl_interfaces/msg/ParameterDescriptor.msg",
+    "rcl_interfaces/msg/ParameterEvent" => "defs/rcl_interfaces/msg/ParameterEvent.msg",
+    "rcl_interfaces/msg/ParameterType" => "defs/rcl_interfaces/msg/ParameterType.msg",
+    "rcl_interfaces/msg/ParameterValue" => "defs/rcl_interfaces/msg/ParameterValue.msg",
+    "rcl_interfaces/msg/SetParametersResult" => "defs/rcl_interfaces/msg/SetParametersResult.msg",
+    "rmw_dds_common/msg/Gid" => "defs/rmw_dds_common/msg/Gid.msg",
+    "rmw_dds_common/msg/NodeEntitiesInfo" => "defs/rmw_dds_common/msg/NodeEntitiesInfo.msg",
+    "rmw_dds_common/msg/ParticipantEntitiesInfo" => "defs/rmw_dds_common/msg/ParticipantEntitiesInfo.msg",
+    "service_msgs/msg/ServiceEventInfo" => "defs/service_msgs/msg/ServiceEventInfo.msg",
+    "type_description_interfaces/msg/Field" => "defs/type_description_interfaces/msg/Field.msg",
+    "type_description_interfaces/msg/FieldType" => "defs/type_description_interfaces/msg/FieldType.msg",
+    "type_description_interfaces/msg/IndividualTypeDescription" => "defs/type_description_interfaces/msg/IndividualTypeDescription.msg",
+    "type_description_interfaces/msg/KeyValue" => "defs/type_description_interfaces/msg/KeyValue.msg",
+    "type_description_interfaces/msg/TypeDescription" => "defs/type_description_interfaces/msg/TypeDescription.msg",
+    "type_description_interfaces/msg/TypeSource" => "defs/type_description_interfaces/msg/TypeSource.msg",
+}
+
+/// Every service definition nosecap knows (the node's own and the parameter services
+/// ros2-client serves): (`pkg/srv/Type`, `.srv` text).
+pub const SERVICE_DEFINITIONS: &[(&str, &str)] = &[
+    (
+        "rcl_interfaces/srv/DescribeParameters",
+        include_str!("defs/rcl_interfaces/srv/DescribeParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/GetParameterTypes",
+        include_str!("defs/rcl_interfaces/srv/GetParameterTypes.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/GetParameters",
+        include_str!("defs/rcl_interfaces/srv/GetParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/ListParameters",
+        include_str!("defs/rcl_interfaces/srv/ListParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/SetParameters",
+        include_str!("defs/rcl_interfaces/srv/SetParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/SetParametersAtomically",
+        include_str!("defs/rcl_interfaces/srv/SetParametersAtomically.srv"),
+    ),
+    (
+        "type_description_interfaces/srv/GetTypeDescription",
+        include_str!("defs/type_description_interfaces/srv/GetTypeDescription.srv"),
+    ),
+];
+
+/// What a service endpoint needs to know about a service type.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceInfo {
+    /// ROS name, e.g. `rcl_interfaces/srv/GetParameters`.
+    pub name: &'static str,
+    /// DDS type names of the request and response topics
+    /// (`rcl_interfaces::srv::dds_::GetParameters_Request_`, `..._Response_`).
+    pub request_dds_name: String,
+    pub response_dds_name: String,
+    /// The REP-2016 hash of the service type (what the rmws announce on both topics).
+    pub hash: String,
+}
+
 struct Registry {
     set: dynamic::TypeSet,
     infos: BTreeMap<&'static str, TypeInfo>,
+    services: BTreeMap<&'static str, ServiceInfo>,
+    /// Type hash by DDS type name (messages, and service request/response types).
+    by_dds_name: BTreeMap<String, String>,
 }
 
 /// The DDS type name ROS 2 uses for `pkg/msg/Type`: `pkg::msg::dds_::Type_`.
@@ -187,22 +268,42 @@ pub fn dds_type_name(ros_name: &str) -> String {
 
 fn build_registry() -> Result<Registry, dynamic::DynamicError> {
     let mut set = dynamic::TypeSet::new();
-    for (name, text) in DEFINITIONS {
+    for (name, text) in DEFINITIONS.iter().chain(ENDPOINT_DEFINITIONS) {
         set.add_msg(name, text)?;
     }
-    let mut infos = BTreeMap::new();
-    for (name, _) in DEFINITIONS {
-        infos.insert(
-            *name,
-            TypeInfo {
-                name,
-                dds_name: dds_type_name(name),
-                schema_text: set.schema_text(name)?,
-                hash: dynamic::rihs01(&set, name)?,
-            },
-        );
+    for (name, text) in SERVICE_DEFINITIONS {
+        set.add_srv(name, text)?;
     }
-    Ok(Registry { set, infos })
+    let mut infos = BTreeMap::new();
+    let mut by_dds_name = BTreeMap::new();
+    for (name, _) in DEFINITIONS.iter().chain(ENDPOINT_DEFINITIONS) {
+        let info = TypeInfo {
+            name,
+            dds_name: dds_type_name(name),
+            schema_text: set.schema_text(name)?,
+            hash: dynamic::rihs01(&set, name)?,
+        };
+        by_dds_name.insert(info.dds_name.clone(), info.hash.clone());
+        infos.insert(*name, info);
+    }
+    let mut services = BTreeMap::new();
+    for (name, _) in SERVICE_DEFINITIONS {
+        let info = ServiceInfo {
+            name,
+            request_dds_name: dds_type_name(&format!("{name}_Request")),
+            response_dds_name: dds_type_name(&format!("{name}_Response")),
+            hash: dynamic::rihs01(&set, name)?,
+        };
+        by_dds_name.insert(info.request_dds_name.clone(), info.hash.clone());
+        by_dds_name.insert(info.response_dds_name.clone(), info.hash.clone());
+        services.insert(*name, info);
+    }
+    Ok(Registry {
+        set,
+        infos,
+        services,
+        by_dds_name,
+    })
 }
 
 static REGISTRY: LazyLock<Registry> = LazyLock::new(|| match build_registry() {
@@ -216,8 +317,35 @@ pub fn type_info(name: &str) -> Option<&'static TypeInfo> {
     REGISTRY.infos.get(name)
 }
 
-/// Every known type's [`TypeInfo`], sorted by name.
+/// The [`ServiceInfo`] of a known service type, by ROS name `pkg/srv/Type`.
+pub fn service_info(name: &str) -> Option<&'static ServiceInfo> {
+    REGISTRY.services.get(name)
+}
+
+/// Every known service type's [`ServiceInfo`], sorted by name.
+pub fn all_service_infos() -> impl Iterator<Item = &'static ServiceInfo> {
+    REGISTRY.services.values()
+}
+
+/// The RIHS01 type hash of a DDS type name (`pkg::msg::dds_::Type_`, or a service's
+/// `pkg::srv::dds_::Type_Request_` / `_Response_`, which carry the service's hash as the rmws
+/// announce it); `None` for a type nosecap does not know.
+pub fn type_hash_of_dds_name(dds_name: &str) -> Option<&'static str> {
+    REGISTRY.by_dds_name.get(dds_name).map(String::as_str)
+}
+
+/// The [`TypeInfo`] of every type in [`DEFINITIONS`] (those with a Rust type here), sorted by
+/// name.
 pub fn all_type_infos() -> impl Iterator<Item = &'static TypeInfo> {
+    REGISTRY
+        .infos
+        .values()
+        .filter(|t| DEFINITIONS.iter().any(|(n, _)| *n == t.name))
+}
+
+/// The [`TypeInfo`] of every known message type ([`DEFINITIONS`] and
+/// [`ENDPOINT_DEFINITIONS`]), sorted by name.
+pub fn every_type_info() -> impl Iterator<Item = &'static TypeInfo> {
     REGISTRY.infos.values()
 }
 
@@ -243,6 +371,10 @@ mod tests {
     #[test]
     fn every_definition_has_a_type_info() {
         assert_eq!(all_type_infos().count(), DEFINITIONS.len());
+        assert_eq!(
+            every_type_info().count(),
+            DEFINITIONS.len() + ENDPOINT_DEFINITIONS.len()
+        );
         let info = type_info("nosecap_msgs/msg/CapState").unwrap();
         assert_eq!(info.dds_name, "nosecap_msgs::msg::dds_::CapState_");
         assert!(info.hash.starts_with("RIHS01_") && info.hash.len() == 7 + 64);

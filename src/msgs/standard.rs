@@ -334,7 +334,53 @@ pub mod rosgraph_msgs {
     }
 }
 
+/// `diagnostic_msgs`: the `/diagnostics` aggregate.
+pub mod diagnostic_msgs {
+    use serde::{Deserialize, Serialize};
+
+    /// `diagnostic_msgs/msg/KeyValue`.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    pub struct KeyValue {
+        pub key: String,
+        pub value: String,
+    }
+
+    /// `diagnostic_msgs/msg/DiagnosticStatus`: one component's state.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    pub struct DiagnosticStatus {
+        /// [`DiagnosticStatus::OK`] .. [`DiagnosticStatus::STALE`] (a `byte` on the wire).
+        pub level: u8,
+        pub name: String,
+        pub message: String,
+        pub hardware_id: String,
+        pub values: Vec<KeyValue>,
+    }
+
+    impl DiagnosticStatus {
+        pub const OK: u8 = 0;
+        pub const WARN: u8 = 1;
+        pub const ERROR: u8 = 2;
+        pub const STALE: u8 = 3;
+    }
+
+    /// `diagnostic_msgs/msg/DiagnosticArray`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct DiagnosticArray {
+        pub header: super::std_msgs::Header,
+        pub status: Vec<DiagnosticStatus>,
+    }
+}
+
 ros_message!(builtin_interfaces::Time, "builtin_interfaces/msg/Time");
+ros_message!(diagnostic_msgs::KeyValue, "diagnostic_msgs/msg/KeyValue");
+ros_message!(
+    diagnostic_msgs::DiagnosticStatus,
+    "diagnostic_msgs/msg/DiagnosticStatus"
+);
+ros_message!(
+    diagnostic_msgs::DiagnosticArray,
+    "diagnostic_msgs/msg/DiagnosticArray"
+);
 ros_message!(
     builtin_interfaces::Duration,
     "builtin_interfaces/msg/Duration"

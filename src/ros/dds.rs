@@ -18,6 +18,13 @@ use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::Context;
 use std::net::{IpAddr, Ipv4Addr};
 
+/// The type hashes of every type nosecap knows, by DDS type name (for USER_DATA).
+pub fn type_hashes() -> ros2_client::dds::TypeHashes {
+    std::sync::Arc::new(|dds_name: &str| {
+        crate::msgs::type_hash_of_dds_name(dds_name).map(str::to_string)
+    })
+}
+
 /// Largest domain id whose RTPS ports fit in 16 bits (7400 + 250 d + 11 + 2 * 119).
 pub const MAX_DOMAIN_ID: u16 = 232;
 
@@ -193,10 +200,12 @@ impl DdsEnv {
         }
     }
 
-    /// A ros2-client context on a participant built for these settings.
+    /// A ros2-client context on a participant built for these settings. Every endpoint it
+    /// creates announces its type hash in USER_DATA (`typehash=RIHS01_...;`) as the Jazzy DDS
+    /// rmws do.
     pub fn context(&self) -> Result<Context, ros2_client::CreateError> {
         let dp = self.participant_builder().build()?;
-        Context::from_domain_participant(dp)
+        Context::from_domain_participant_with_type_hashes(dp, type_hashes())
     }
 
     /// A ros2-client context on a participant built for these settings with DDS Security from
@@ -217,7 +226,8 @@ impl DdsEnv {
                 enclave: enclave_dir.display().to_string(),
                 reason: e.to_string(),
             })?;
-        Context::from_domain_participant(dp).map_err(|e| SecurityError::Context(e.to_string()))
+        Context::from_domain_participant_with_type_hashes(dp, type_hashes())
+            .map_err(|e| SecurityError::Context(e.to_string()))
     }
 
     /// One line describing the settings (for the startup log).

@@ -7,10 +7,14 @@
 //! - [`dds`]: the DDS participant from `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, ...
 //! - [`qos`]: the QoS of every topic.
 //! - [`log`]: console (rcutils format) and `/rosout` logging.
+//! - [`introspection`]: `~/get_type_description` and [`introspection::serve`] for services.
+//! - [`diagnostics`]: what `/diagnostics` reports.
 
 pub mod args;
 pub mod dds;
+pub mod diagnostics;
 pub mod engine;
+pub mod introspection;
 pub mod log;
 pub mod names;
 pub mod node;

@@ -3,6 +3,7 @@
 //! a test or the demo can run it in-process.
 
 use super::args::{RemapRule, RosArgs};
+use super::diagnostics::{Diagnostics, RecorderState};
 use super::engine::{CommandOutcome, Engine, StepEmit};
 use super::log::{logger_name, Console, Logger, Severity};
 use super::names::{node_fqn, remap_node_name, remap_node_namespace, resolve_topic_name};
@@ -12,6 +13,7 @@ use super::time::{wait_until, Pacer, PacingStats, RosClock, SimSchedule};
 use crate::bag::qos as bag_qos;
 use crate::bag::Recorder;
 use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::{PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
 use crate::msgs::nosecap_msgs::{
     BoosterState, CapState, ClearanceStatus, ContactEvent, SeparationCommand,
@@ -46,6 +48,7 @@ pub mod topics {
     pub const TF: &str = "/tf";
     pub const TF_STATIC: &str = "/tf_static";
     pub const CLOCK: &str = "/clock";
+    pub const DIAGNOSTICS: &str = "/diagnostics";
 }
 
 /// Everything [`run`] needs besides the context.
@@ -218,6 +221,9 @@ struct Outputs {
     tf_static: Topic<TFMessage>,
     markers: Topic<MarkerArray>,
     tape: Option<Tape>,
+    diagnostics: Topic<DiagnosticArray>,
+    /// What `/diagnostics` reports.
+    health: Mutex<Diagnostics>,
 }
 
 /// `nosecap node --record DIR`: inputs as received and outputs as published, stamped with the
@@ -243,6 +249,14 @@ impl Tape {
                 rec.dir().display()
             ));
         }
+    }
+
+    /// Why recording stopped, if it did.
+    fn failure(&self) -> Option<String> {
+        let guard = self.recorder.lock().unwrap_or_else(|e| e.into_inner());
+        guard
+            .as_ref()
+            .and_then(|r| r.failure().map(|f| f.to_string()))
     }
 
     fn flush(&self, log: &Logger) {
@@ -273,6 +287,10 @@ impl Tape {
 }
 
 impl Outputs {
+    fn health(&self) -> std::sync::MutexGuard<'_, Diagnostics> {
+        self.health.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     fn publish<T: RosMessage + Serialize>(&self, t: &Topic<T>, m: T, log: &Logger) {
         if let Some(tape) = &self.tape {
             tape.note(&t.name, &t.qos, &m, log);
@@ -370,9 +388,15 @@ pub async fn run(
         )
     };
     let shared = Arc::new(Mutex::new(setup.params.clone()));
-    let mut options = NodeOptions::new().enable_rosout(setup.rosout);
+    // The node reads /clock itself (rosgraph_msgs/msg/Clock, only with use_sim_time).
+    let mut options = NodeOptions::new()
+        .enable_rosout(setup.rosout)
+        .subscribe_clock(false);
     for (name, value) in setup.params.to_values() {
         options = options.declare_parameter(name, value);
+    }
+    for d in super::params::descriptors() {
+        options = options.describe_parameter(d);
     }
     let validator_params = shared.clone();
     let action_params = shared.clone();
@@ -400,6 +424,8 @@ pub async fn run(
     let spin = tokio::spawn(async move {
         let _ = spinner.spin().await;
     });
+    let type_description =
+        super::introspection::serve_type_description(&mut node).map_err(NodeError::Dds)?;
 
     let t = |rel: &str| setup.topic(rel);
     fn topic<T: RosMessage + Serialize>(
@@ -434,7 +460,15 @@ pub async fn run(
         tf: topic(&mut node, t(topics::TF)?, qos::tf())?,
         tf_static: topic(&mut node, t(topics::TF_STATIC)?, qos::tf_static())?,
         markers: topic(&mut node, t(topics::MARKERS)?, qos::stream())?,
+        health: Mutex::new(Diagnostics {
+            recorder: match &setup.record {
+                Some(dir) => RecorderState::Recording(dir.display().to_string()),
+                None => RecorderState::Off,
+            },
+            ..Diagnostics::default()
+        }),
         tape,
+        diagnostics: topic(&mut node, t(topics::DIAGNOSTICS)?, qos::diagnostics())?,
     };
     let booster_topic = t(topics::BOOSTER_STATE)?;
     let command_topic = t(topics::SEPARATION_COMMAND)?;
@@ -557,14 +591,19 @@ pub async fn run(
                     let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
                     let start_ns = clock.now_ns();
                     match engine.command(&p, &c, Time::from_nanos(start_ns)) {
-                        CommandOutcome::Repeated(id) => log.info(format!(
-                            "ignored separation_command id {id}: this id was already handled"
-                        )),
+                        CommandOutcome::Repeated(id) => {
+                            out.health().repeated += 1;
+                            log.info(format!(
+                                "ignored separation_command id {id}: this id was already handled"
+                            ))
+                        }
                         CommandOutcome::Rejected(s) => {
+                            out.health().note_rejected(&s.detail);
                             log.warn(format!("REJECTED separation_command id {}: {}", s.command_id, s.detail));
                             out.publish(&out.status, s, &log);
                         }
                         CommandOutcome::Accepted(first) => {
+                            out.health().accepted += 1;
                             let (_, step_s) = engine.next_step().unwrap_or((1, p.step_s));
                             pace = Some(if clock.use_sim_time() {
                                 Pace::Sim(SimSchedule { t0_ns: clock.sim_ns(), step_s })
@@ -641,11 +680,23 @@ pub async fn run(
                 if let Some(tape) = &out.tape {
                     tape.flush(&log);
                 }
+                {
+                    let mut h = out.health();
+                    h.set_undecodable(&booster_topic, booster_errors.0);
+                    h.set_undecodable(&command_topic, command_errors.0);
+                    h.set_undecodable(&clock_topic, clock_errors.0);
+                    if let Some(e) = out.tape.as_ref().and_then(Tape::failure) {
+                        h.recorder = RecorderState::Failed(e);
+                    }
+                }
+                let report = out.health().report(&setup.fqn(), now(&clock));
+                out.publish(&out.diagnostics, report, &log);
                 sync_sim_time(&mut node, &mut clock_sub, &log)?
             }
         }
     }
     log.info(format!("{} shutting down", setup.fqn()));
+    type_description.abort();
     if let Some(tape) = &out.tape {
         tape.close(&log);
     }
@@ -682,6 +733,7 @@ fn step_once(
                 );
                 if let Some(Pace::Real(_, stats)) = pace {
                     if let Some((p50, p99, max)) = stats.summary() {
+                        out.health().note_paced_run((p50, p99, max), stats.len());
                         line.push_str(&format!(
                             "; pacing error p50 {:.1} us, p99 {:.1} us, max {:.1} us over {} steps",
                             p50 as f64 / 1e3,

@@ -57,51 +57,144 @@ impl Default for NodeParams {
     }
 }
 
-/// One parameter's declaration.
+/// A numeric parameter's range, as `rcl_interfaces/msg/ParameterDescriptor` states it
+/// (`step` 0 = any value in the range).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamRange {
+    None,
+    Float { from: f64, to: f64, step: f64 },
+    Integer { from: i64, to: i64, step: i64 },
+}
+
+/// One parameter's declaration: the one table the node declares, validates and describes its
+/// parameters from (`ros2 param describe`, rqt_reconfigure).
 pub struct ParamSpec {
     pub name: &'static str,
     pub description: &'static str,
+    pub range: ParamRange,
+    /// Rules a range cannot express (plain English, `additional_constraints`).
+    pub constraints: &'static str,
+    pub read_only: bool,
 }
+
+/// The `publish_every` range.
+pub const PUBLISH_EVERY_MAX: i64 = 1_000_000;
 
 /// Every declared parameter.
 pub const SPECS: [ParamSpec; 9] = [
     ParamSpec {
         name: "time_scale",
         description: "pacing: 0 = as fast as possible, 1 = real time, N = N times real time",
+        range: ParamRange::Float {
+            from: 0.0,
+            to: MAX_TIME_SCALE,
+            step: 0.0,
+        },
+        constraints: "",
+        read_only: false,
     },
     ParamSpec {
         name: "step",
         description: "integration step, s (default 2^-8)",
+        range: ParamRange::Float {
+            from: 1.0e-9,
+            to: 1.0,
+            step: 0.0,
+        },
+        constraints: "at most 10,000,000 steps per run (duration / step)",
+        read_only: false,
     },
     ParamSpec {
         name: "duration",
         description: "run length, s, when a command gives 0",
+        range: ParamRange::None,
+        constraints: "greater than 0; at most 10,000,000 steps per run (duration / step)",
+        read_only: false,
     },
     ParamSpec {
         name: "integrator",
         description: "rk4 or legacy",
+        range: ParamRange::None,
+        constraints: "one of: rk4, legacy",
+        read_only: false,
     },
     ParamSpec {
         name: "vehicle",
         description: "vehicle file; empty = the built-in SRB nose cap",
+        range: ParamRange::None,
+        constraints: "empty, builtin, or a readable vehicle file that validates",
+        read_only: false,
     },
     ParamSpec {
         name: "frame_id",
         description: "booster frame (cap_pose frame, /tf parent)",
+        range: ParamRange::None,
+        constraints: "a tf2 frame id: not empty, no leading '/', no whitespace; differs from \
+                      child_frame_id",
+        read_only: false,
     },
     ParamSpec {
         name: "child_frame_id",
         description: "nose-cap frame (/tf child)",
+        range: ParamRange::None,
+        constraints: "a tf2 frame id: not empty, no leading '/', no whitespace; differs from \
+                      frame_id",
+        read_only: false,
     },
     ParamSpec {
         name: "publish_every",
         description: "publish every Nth step (events and the last step always)",
+        range: ParamRange::Integer {
+            from: 1,
+            to: PUBLISH_EVERY_MAX,
+            step: 1,
+        },
+        constraints: "",
+        read_only: false,
     },
     ParamSpec {
         name: "use_sim_time",
         description: "follow /clock",
+        range: ParamRange::None,
+        constraints: "",
+        read_only: false,
     },
 ];
+
+/// The declaration of `name`.
+pub fn spec(name: &str) -> Option<&'static ParamSpec> {
+    SPECS.iter().find(|s| s.name == name)
+}
+
+/// The parameter descriptors `describe_parameters` answers, from [`SPECS`].
+pub fn descriptors() -> Vec<ros2_client::ParameterDescriptor> {
+    use ros2_client::{parameters::ParameterType, NumericRange, ParameterDescriptor};
+    SPECS
+        .iter()
+        .map(|s| ParameterDescriptor {
+            name: s.name.to_string(),
+            // Replaced by the type of the current value when described.
+            param_type: ParameterType::NotSet,
+            description: s.description.to_string(),
+            additional_constraints: s.constraints.to_string(),
+            read_only: s.read_only,
+            dynamic_typing: false,
+            range: match s.range {
+                ParamRange::None => NumericRange::NotSpecified,
+                ParamRange::Float { from, to, step } => NumericRange::FloatingPointRange {
+                    from_value: from,
+                    to_value: to,
+                    step,
+                },
+                ParamRange::Integer { from, to, step } => NumericRange::IntegerRange {
+                    from_value: from,
+                    to_value: to,
+                    step,
+                },
+            },
+        })
+        .collect()
+}
 
 /// A parameter value that breaks its rule. The message names the parameter, the value and the
 /// rule, and where the value came from when known.
@@ -270,7 +363,7 @@ impl NodeParams {
                 self.child_frame_id = s;
             }
             "publish_every" => match v {
-                ParameterValue::Integer(i) if (1..=1_000_000).contains(i) => {
+                ParameterValue::Integer(i) if (1..=PUBLISH_EVERY_MAX).contains(i) => {
                     self.publish_every = *i as u32
                 }
                 ParameterValue::Integer(_) => {

@@ -58,3 +58,8 @@ pub fn tf() -> QosProfile {
 pub fn tf_static() -> QosProfile {
     profile(reliable(), Durability::TransientLocal, 1)
 }
+
+/// `/diagnostics` writer: reliable, volatile, depth 1 (as diagnostic_updater).
+pub fn diagnostics() -> QosProfile {
+    profile(reliable(), Durability::Volatile, 1)
+}

@@ -416,6 +416,106 @@ impl TypeSet {
         Ok(&self.defs[&name])
     }
 
+    /// Parse and add one `.srv` text as rosidl describes a service `pkg/srv/Name`: the
+    /// messages `Name_Request` and `Name_Response` (the text before and after the `---`
+    /// line), `Name_Event` (`service_msgs/msg/ServiceEventInfo info`, `Name_Request[<=1]
+    /// request`, `Name_Response[<=1] response`) and the service itself (`request_message`,
+    /// `response_message`, `event_message`), all named `pkg/srv/...`.
+    pub fn add_srv(&mut self, full_name: &str, text: &str) -> Result<(), DynamicError> {
+        let parts: Vec<&str> = full_name.split('/').collect();
+        let [pkg, "srv", name] = parts.as_slice() else {
+            return Err(DynamicError::Parse {
+                type_name: full_name.to_string(),
+                line: 0,
+                message: "a service type name must be `pkg/srv/Type`".into(),
+            });
+        };
+        let mut request_text = String::new();
+        let mut response_text = String::new();
+        let mut after = false;
+        for line in text.split_inclusive('\n') {
+            if !after && line.trim_end() == "---" {
+                after = true;
+            } else if after {
+                response_text.push_str(line);
+            } else {
+                request_text.push_str(line);
+            }
+        }
+        if !after {
+            return Err(DynamicError::Parse {
+                type_name: full_name.to_string(),
+                line: 0,
+                message: "a service definition needs a `---` line between request and response"
+                    .into(),
+            });
+        }
+        let nested = |n: String| BaseType::Nested {
+            written: n.clone(),
+            name: n,
+        };
+        let field = |fname: &str, base: BaseType, array: ArrayKind| Field {
+            name: fname.to_string(),
+            ty: FieldType { base, array },
+            default: None,
+        };
+        let srv_name = |suffix: &str| format!("{pkg}/srv/{name}{suffix}");
+        for (suffix, body) in [("_Request", &request_text), ("_Response", &response_text)] {
+            // Parsed under a message name (`_` is not allowed in one), then renamed.
+            let placeholder = format!("{pkg}/msg/{name}{}", &suffix[1..]);
+            let mut def = parse_msg(&placeholder, body)?;
+            def.name = srv_name(suffix);
+            self.insert(def);
+        }
+        let event = MsgDef {
+            name: srv_name("_Event"),
+            fields: vec![
+                field(
+                    "info",
+                    nested("service_msgs/msg/ServiceEventInfo".into()),
+                    ArrayKind::Single,
+                ),
+                field(
+                    "request",
+                    nested(srv_name("_Request")),
+                    ArrayKind::Bounded(1),
+                ),
+                field(
+                    "response",
+                    nested(srv_name("_Response")),
+                    ArrayKind::Bounded(1),
+                ),
+            ],
+            constants: Vec::new(),
+            text: String::new(),
+        };
+        self.insert(event);
+        let service = MsgDef {
+            name: full_name.to_string(),
+            fields: vec![
+                field(
+                    "request_message",
+                    nested(srv_name("_Request")),
+                    ArrayKind::Single,
+                ),
+                field(
+                    "response_message",
+                    nested(srv_name("_Response")),
+                    ArrayKind::Single,
+                ),
+                field(
+                    "event_message",
+                    nested(srv_name("_Event")),
+                    ArrayKind::Single,
+                ),
+            ],
+            constants: Vec::new(),
+            text: text.to_string(),
+        };
+        self.insert(service);
+        Ok(())
+    }
+
     /// Parse an MCAP `ros2msg` schema (root text, then for each dependency
     /// `"\n" + "="*80 + "\nMSG: pkg/Type\n" + text`) whose root type is `root_name`. Returns the
     /// set and the root's full name; each definition keeps its text exactly, so
