@@ -19,6 +19,11 @@ Scenarios (each prints one JSON object on stdout and exits 0, or prints the fail
                                `ros2 bag play --clock`), then a command, advance the clock step by
                                step and print the final status (the node must run with
                                use_sim_time).
+  graph [--seconds S]          every endpoint the other participants announce (topic, type,
+                               USER_DATA), from the builtin DCPSPublication/DCPSSubscription.
+  introspect [--node /nosecap] ~/get_type_description for every nosecap_msgs type (the hash
+                               recomputed from the served description), a wrong hash refused,
+                               ~/describe_parameters, and one /diagnostics array.
   roundtrip --count N          Cyclone-to-Cyclone round trip on loopback (for the benchmark):
                                ping/pong of a BoosterState, print latency percentiles.
 """
@@ -88,21 +93,34 @@ class Types:
         key = pkg + "/" + name
         if key in self.cache:
             return self.cache[key]
-        fields = {}
         with open(msg_path(pkg, name), encoding="utf-8") as f:
-            for raw in f:
-                line = raw.split("#", 1)[0].strip()
-                if not line:
-                    continue
-                parts = line.split()
-                ftype, fname = parts[0], parts[1]
-                if "=" in fname or (len(parts) > 2 and parts[2].startswith("=")):
-                    continue  # a constant
-                fname = fname.split("=")[0]
-                fields[fname] = self.field_type(pkg, ftype)
-        cls = make_idl_struct(name + "_", f"{pkg}::msg::dds_::{name}_", fields)
+            cls = self.struct(pkg, name, f"{pkg}::msg::dds_::{name}_", f.read())
         self.cache[key] = cls
         return cls
+
+    def srv(self, pkg, name):
+        """The request and response structs of `pkg/srv/name`."""
+        path = os.path.join(ROOT, "src", "msgs", "defs", pkg, "srv", name + ".srv")
+        with open(path, encoding="utf-8") as f:
+            request, response = re.split(r"^---\s*$", f.read(), maxsplit=1, flags=re.M)
+        return tuple(
+            self.struct(pkg, f"{name}_{part}", f"{pkg}::srv::dds_::{name}_{part}_", text)
+            for part, text in (("Request", request), ("Response", response))
+        )
+
+    def struct(self, pkg, name, dds_name, text):
+        fields = {}
+        for raw in text.splitlines():
+            line = raw.split("#", 1)[0].strip()
+            if not line:
+                continue
+            parts = line.split()
+            ftype, fname = parts[0], parts[1]
+            if "=" in fname or (len(parts) > 2 and parts[2].startswith("=")):
+                continue  # a constant
+            fname = fname.split("=")[0]
+            fields[fname] = self.field_type(pkg, ftype)
+        return make_idl_struct(name + "_", dds_name, fields)
 
     def field_type(self, pkg, ftype):
         m = re.fullmatch(r"([\w/]+?)(<=\d+)?(\[(<=)?(\d*)\])?", ftype)
@@ -320,6 +338,162 @@ def scenario_roundtrip(args):
     print(json.dumps({"samples": len(lat), "p50_us": q(0.5), "p99_us": q(0.99), "max_us": lat[-1] if lat else None}))
 
 
+def user_data_of(sample):
+    try:
+        return bytes(sample.qos[Policy.Userdata].data).decode("utf-8", "replace")
+    except (KeyError, AttributeError, TypeError):
+        return ""
+
+
+def scenario_graph(args):
+    """Every endpoint another participant announces (SEDP), as the builtin topics give them."""
+    from cyclonedds.builtin import (
+        BuiltinDataReader,
+        BuiltinTopicDcpsPublication,
+        BuiltinTopicDcpsSubscription,
+    )
+
+    dp = DomainParticipant(args.domain)
+    readers = [
+        ("writer", BuiltinDataReader(dp, BuiltinTopicDcpsPublication)),
+        ("reader", BuiltinDataReader(dp, BuiltinTopicDcpsSubscription)),
+    ]
+    own = str(dp.guid)
+    seen = {}
+    end = time.monotonic() + args.seconds
+    while time.monotonic() < end:
+        for kind, r in readers:
+            for e in r.take(N=256):
+                if not hasattr(e, "topic_name") or str(e.participant_key) == own:
+                    continue
+                seen[str(e.key)] = {
+                    "kind": kind,
+                    "topic": e.topic_name,
+                    "type": e.type_name,
+                    "user_data": user_data_of(e),
+                }
+        time.sleep(0.05)
+    print(json.dumps({"endpoints": sorted(seen.values(), key=lambda e: (e["topic"], e["kind"]))}))
+
+
+def rihs01(description):
+    """RIHS01 of a served TypeDescription, computed here as rosidl_generator_type_description
+    does (JSON without default values, `, `/`: ` separators, SHA-256)."""
+    import hashlib
+
+    def individual(t):
+        return {
+            "type_name": t.type_name,
+            "fields": [
+                {
+                    "name": f.name,
+                    "type": {
+                        "type_id": int(f.type.type_id),
+                        "capacity": int(f.type.capacity),
+                        "string_capacity": int(f.type.string_capacity),
+                        "nested_type_name": f.type.nested_type_name,
+                    },
+                }
+                for f in t.fields
+            ],
+        }
+
+    d = {
+        "type_description": individual(description.type_description),
+        "referenced_type_descriptions": [individual(t) for t in description.referenced_type_descriptions],
+    }
+    text = json.dumps(d, ensure_ascii=True, separators=(", ", ": "), sort_keys=False)
+    return "RIHS01_" + hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def call(dp, node, service, pkg, srv, request_fields, want, timeout=20.0):
+    """Call `node`/`service` (rmw's topic naming, plain request and response payloads); returns
+    the first response for which `want(response)` holds."""
+    Req, Resp = TYPES.srv(pkg, srv)
+    rq = Topic(dp, f"rq{node}/{service}Request", Req)
+    rr = Topic(dp, f"rr{node}/{service}Reply", Resp)
+    reader = DataReader(dp, rr, qos=qos(depth=100))
+    writer = DataWriter(dp, rq, qos=qos(depth=100))
+    wait_matched(writer, f"{node}/{service}")
+    end = time.monotonic() + 5.0
+    while time.monotonic() < end and reader.get_subscription_matched_status().current_count == 0:
+        time.sleep(0.01)
+    for fields in request_fields:
+        writer.write(Req(**fields))
+    got = []
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and len(got) < len(request_fields):
+        for r in reader.take(N=64):
+            if want(r):
+                got.append(r)
+        time.sleep(0.01)
+    if len(got) < len(request_fields):
+        raise SystemExit(f"FAIL: {len(got)} of {len(request_fields)} answers from {node}/{service}")
+    return got
+
+
+def scenario_introspect(args):
+    """~/get_type_description for every nosecap type, ~/describe_parameters, one /diagnostics."""
+    dp = DomainParticipant(args.domain)
+    node = args.node
+    names = sorted(
+        "nosecap_msgs/msg/" + f[:-4] for f in os.listdir(os.path.join(ROOT, "msg", "msg")) if f.endswith(".msg")
+    )
+    with open(os.path.join(ROOT, "tests", "data", "jazzy_type_hashes.json"), encoding="utf-8") as f:
+        golden = json.load(f)
+    answers = call(
+        dp, node, "get_type_description", "type_description_interfaces", "GetTypeDescription",
+        [{"type_name": n, "type_hash": golden[n], "include_type_sources": True} for n in names],
+        lambda r: r.successful,
+    )
+    types = {}
+    for r in answers:
+        name = r.type_description.type_description.type_name
+        types[name] = {
+            "served_hash": rihs01(r.type_description),
+            "golden_hash": golden.get(name),
+            "sources": [s.type_name for s in r.type_sources],
+            "source_matches_msg_dir": any(
+                s.type_name == name
+                and s.raw_file_contents == open(
+                    os.path.join(ROOT, "msg", "msg", name.split("/")[-1] + ".msg"), encoding="utf-8"
+                ).read()
+                for s in r.type_sources
+            ),
+        }
+    refused = call(
+        dp, node, "get_type_description", "type_description_interfaces", "GetTypeDescription",
+        [{"type_name": "nosecap_msgs/msg/CapState", "type_hash": "RIHS01_" + "0" * 64, "include_type_sources": False}],
+        lambda r: not r.successful,
+    )[0]
+    params = ["time_scale", "publish_every", "integrator", "step"]
+    described = call(
+        dp, node, "describe_parameters", "rcl_interfaces", "DescribeParameters",
+        [{"names": params}],
+        lambda r: len(r.descriptors) == len(params),
+    )[0]
+    descriptors = {
+        d.name: {
+            "type": int(d.type),
+            "description": d.description,
+            "additional_constraints": d.additional_constraints,
+            "read_only": bool(d.read_only),
+            "floating_point_range": [[x.from_value, x.to_value, x.step] for x in d.floating_point_range],
+            "integer_range": [[int(x.from_value), int(x.to_value), int(x.step)] for x in d.integer_range],
+        }
+        for d in described.descriptors
+    }
+    DiagnosticArray = TYPES.get("diagnostic_msgs", "DiagnosticArray")
+    reader = DataReader(dp, Topic(dp, "rt/diagnostics", DiagnosticArray), qos=qos(depth=1))
+    end = time.monotonic() + 5.0
+    diag = None
+    while diag is None and time.monotonic() < end:
+        for m in reader.take(N=1):
+            diag = [{"name": s.name, "level": int.from_bytes(bytes(s.level), "little") if isinstance(s.level, (bytes, bytearray)) else int(s.level), "message": s.message} for s in m.status]
+        time.sleep(0.05)
+    print(json.dumps({"types": types, "refused": refused.failure_reason, "parameters": descriptors, "diagnostics": diag}))
+
+
 def nosecap_bin():
     return os.environ.get("NOSECAP_BIN") or "nosecap"
 
@@ -408,14 +582,22 @@ def main():
         sys.stdout.flush()
         os._exit(code)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scenario", choices=["run", "clock", "roundtrip"])
+    ap.add_argument("scenario", choices=["run", "clock", "roundtrip", "graph", "introspect"])
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--id", type=int, default=1)
     ap.add_argument("--free-flight", action="store_true")
     ap.add_argument("--ns", default="", help="node namespace, e.g. /sim")
     ap.add_argument("--count", type=int, default=1000)
+    ap.add_argument("--seconds", type=float, default=3.0, help="graph: how long to listen")
+    ap.add_argument("--node", default="/nosecap", help="introspect: the node's full name")
     args = ap.parse_args()
-    {"run": scenario_run, "clock": scenario_clock, "roundtrip": scenario_roundtrip}[args.scenario](args)
+    {
+        "run": scenario_run,
+        "clock": scenario_clock,
+        "roundtrip": scenario_roundtrip,
+        "graph": scenario_graph,
+        "introspect": scenario_introspect,
+    }[args.scenario](args)
     sys.stdout.flush()
     # Leave without tearing down the participants one by one (Cyclone's atexit does it).
     os._exit(0)
