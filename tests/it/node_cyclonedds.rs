@@ -151,3 +151,161 @@ async fn a_cyclone_clock_publisher_drives_use_sim_time() {
     assert_eq!(got["stamp_ns"].as_i64().unwrap(), t0 + 41 * step, "{got}");
     node.stop().await;
 }
+
+/// The ROS name of a DDS type name as the rmws write them (`pkg::msg::dds_::Type_`, a
+/// service's `pkg::srv::dds_::Type_Request_` / `_Response_`).
+fn ros_type(dds: &str) -> String {
+    let parts: Vec<&str> = dds.split("::").collect();
+    let ty = parts.last().unwrap().trim_end_matches('_');
+    let ty = ty
+        .strip_suffix("_Request")
+        .or_else(|| ty.strip_suffix("_Response"))
+        .unwrap_or(ty);
+    format!("{}/{}/{ty}", parts[0], parts[1])
+}
+
+/// The Jazzy rosidl hashes committed in `tests/data/jazzy_type_hashes.json` (see
+/// `tests/data/jazzy_type_hashes.py`).
+fn jazzy_hashes() -> serde_json::Value {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/jazzy_type_hashes.json"
+    );
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+async fn graph(domain: u16) -> Vec<serde_json::Value> {
+    let got = peer(&[
+        s("graph"),
+        s("--domain"),
+        domain.to_string(),
+        s("--seconds"),
+        s("3"),
+    ])
+    .await;
+    got["endpoints"].as_array().unwrap().clone()
+}
+
+/// Seen from Cyclone's builtin discovery topics: no `/clock` reader without use_sim_time, and
+/// with it one reader typed `rosgraph_msgs::msg::dds_::Clock_`; every endpoint (the node's
+/// topics, rosout, parameter events, ROS discovery, and the request and reply topics of every
+/// service) announces `typehash=<hash>;` in USER_DATA with the hash rosidl gives its type.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn cyclone_reads_every_endpoint_with_its_type_hash_and_no_clock_reader() {
+    let name = "cyclone_reads_every_endpoint_with_its_type_hash_and_no_clock_reader";
+    require_netns();
+    if !cyclone_available(name) {
+        return;
+    }
+    let golden = jazzy_hashes();
+    for sim_time in [false, true] {
+        let domain = domain();
+        let node = start_node(
+            domain,
+            setup(&["--ros-args", "-p", &format!("use_sim_time:={sim_time}")]),
+        );
+        let endpoints = graph(domain).await;
+        node.stop().await;
+        let topics: Vec<&str> = endpoints
+            .iter()
+            .map(|e| e["topic"].as_str().unwrap())
+            .collect();
+        for t in [
+            "rt/cap_pose",
+            "rt/booster_state",
+            "rt/diagnostics",
+            "rt/rosout",
+            "rt/parameter_events",
+            "ros_discovery_info",
+            "rq/nosecap/get_type_descriptionRequest",
+            "rr/nosecap/describe_parametersReply",
+        ] {
+            assert!(topics.contains(&t), "{t} missing from {topics:?}");
+        }
+        for e in &endpoints {
+            let ty = ros_type(e["type"].as_str().unwrap());
+            let hash = golden[&ty]
+                .as_str()
+                .unwrap_or_else(|| panic!("{ty}: no Jazzy hash"));
+            assert_eq!(e["user_data"], format!("typehash={hash};"), "{e}");
+        }
+        let clock: Vec<_> = endpoints
+            .iter()
+            .filter(|e| e["topic"] == "rt/clock")
+            .collect();
+        if sim_time {
+            assert_eq!(clock.len(), 1, "{clock:?}");
+            assert_eq!(clock[0]["kind"], "reader");
+            assert_eq!(clock[0]["type"], "rosgraph_msgs::msg::dds_::Clock_");
+        } else {
+            assert!(
+                clock.is_empty(),
+                "a /clock endpoint without use_sim_time: {clock:?}"
+            );
+        }
+    }
+}
+
+/// The Cyclone peer calls `~/get_type_description` for every nosecap_msgs type and recomputes
+/// each hash from the served description (as rosidl does), reads the sources (the files of
+/// `msg/`), has a wrong hash refused, calls `~/describe_parameters` and reads `/diagnostics`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn cyclone_calls_the_introspection_services_and_reads_diagnostics() {
+    let name = "cyclone_calls_the_introspection_services_and_reads_diagnostics";
+    require_netns();
+    if !cyclone_available(name) {
+        return;
+    }
+    let domain = domain();
+    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
+    let got = peer(&[s("introspect"), s("--domain"), domain.to_string()]).await;
+    node.stop().await;
+    let types = got["types"].as_object().unwrap();
+    assert_eq!(types.len(), 5, "{got}");
+    for (ty, t) in types {
+        assert_eq!(t["served_hash"], t["golden_hash"], "{ty}");
+        assert!(t["golden_hash"].as_str().unwrap().starts_with("RIHS01_"));
+        assert_eq!(t["source_matches_msg_dir"], true, "{ty}");
+        assert!(t["sources"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s == "std_msgs/msg/Header"));
+    }
+    assert!(got["refused"].as_str().unwrap().contains("hash mismatch"));
+    let p = &got["parameters"];
+    for spec in nosecap::ros::params::SPECS
+        .iter()
+        .filter(|s| ["time_scale", "publish_every", "integrator", "step"].contains(&s.name))
+    {
+        assert_eq!(p[spec.name]["description"], spec.description);
+        assert_eq!(p[spec.name]["additional_constraints"], spec.constraints);
+        assert_eq!(p[spec.name]["read_only"], spec.read_only);
+    }
+    // rcl_interfaces/msg/ParameterType: 2 integer, 3 double, 4 string.
+    assert_eq!(p["time_scale"]["type"], 3);
+    assert_eq!(
+        p["time_scale"]["floating_point_range"],
+        serde_json::json!([[0.0, 1.0e6, 0.0]])
+    );
+    assert_eq!(p["publish_every"]["type"], 2);
+    assert_eq!(
+        p["publish_every"]["integer_range"],
+        serde_json::json!([[1, 1_000_000, 1]])
+    );
+    assert_eq!(p["integrator"]["type"], 4);
+    let diag = got["diagnostics"].as_array().expect("a /diagnostics array");
+    let names: Vec<&str> = diag.iter().map(|d| d["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "/nosecap: pacing",
+            "/nosecap: inputs",
+            "/nosecap: commands",
+            "/nosecap: recorder"
+        ]
+    );
+    assert!(diag.iter().all(|d| d["level"] == 0), "{diag:?}");
+}
