@@ -212,6 +212,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         .into());
     }
     let mut env = DdsEnv::from_env().map_err(|e| InputError(e.to_string()))?;
+    for note in &env.notes {
+        eprintln!("[WARN] {note}");
+    }
     env.range = match args.discovery_range {
         Range::Localhost => DiscoveryRange::Localhost,
         Range::Subnet => DiscoveryRange::Subnet,

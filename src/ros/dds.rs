@@ -82,6 +82,34 @@ pub struct EnvError {
     pub rule: String,
 }
 
+/// The Jazzy rmw implementations that speak DDS (RTPS), which this node interoperates with.
+pub const DDS_RMWS: [&str; 5] = [
+    "rmw_fastrtps_cpp",
+    "rmw_fastrtps_dynamic_cpp",
+    "rmw_cyclonedds_cpp",
+    "rmw_connextdds",
+    "rmw_gurumdds_cpp",
+];
+
+/// The warning for an `RMW_IMPLEMENTATION` that is not a DDS rmw (`None` for a DDS one or an
+/// empty value).
+fn rmw_note(rmw: &str) -> Option<String> {
+    if rmw.is_empty() || DDS_RMWS.contains(&rmw) {
+        return None;
+    }
+    let what = if rmw.starts_with("rmw_zenoh") {
+        "names Zenoh, a non-DDS middleware"
+    } else {
+        "is not a DDS rmw this node knows"
+    };
+    Some(format!(
+        "RMW_IMPLEMENTATION={rmw} {what}: this node speaks DDS only (RTPS, through RustDDS), so \
+         nodes using {rmw} will not see it nor it them; run them with a DDS rmw ({}) on the same \
+         ROS_DOMAIN_ID",
+        DDS_RMWS.join(", ")
+    ))
+}
+
 fn is_local_peer(peer: &str) -> bool {
     if peer.eq_ignore_ascii_case("localhost") {
         return true;
@@ -141,6 +169,9 @@ impl DdsEnv {
                 })
             }
         };
+        if let Some(note) = get("RMW_IMPLEMENTATION").and_then(|v| rmw_note(v.trim())) {
+            notes.push(note);
+        }
         let peers: Vec<String> = get("ROS_STATIC_PEERS")
             .unwrap_or_default()
             .split(';')
@@ -289,6 +320,26 @@ mod tests {
         assert_eq!(e.range, DiscoveryRange::Localhost);
         assert!(e.remote_peers.is_empty());
         assert!(e.notes[0].contains("deprecated"));
+    }
+
+    #[test]
+    fn a_non_dds_rmw_is_warned_about() {
+        let e = env(&[("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")]).unwrap();
+        assert_eq!(e.notes.len(), 1);
+        assert!(
+            e.notes[0].contains("rmw_zenoh_cpp names Zenoh"),
+            "{}",
+            e.notes[0]
+        );
+        assert!(e.notes[0].contains("DDS only"));
+        for dds in ["rmw_cyclonedds_cpp", "rmw_fastrtps_cpp", ""] {
+            assert!(env(&[("RMW_IMPLEMENTATION", dds)])
+                .unwrap()
+                .notes
+                .is_empty());
+        }
+        let e = env(&[("RMW_IMPLEMENTATION", "rmw_email_cpp")]).unwrap();
+        assert!(e.notes[0].contains("not a DDS rmw"));
     }
 
     #[test]

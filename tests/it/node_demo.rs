@@ -44,3 +44,125 @@ fn demo_prints_the_sled_and_afterbody_runs_as_topic_echo_would() {
     assert!(stdout.contains("ros2 topic echo /clearance_status"));
     assert!(stdout.contains("ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST"));
 }
+
+/// `sh -c` script that runs `exec "$@"` in a new network namespace whose multicast route is
+/// not the loopback (here: none, as on a host whose multicast goes out of its Ethernet
+/// interface), while the node discovers on `lo` only. Leaving a multicast group on "any
+/// interface" then fails, which is what a clean stop on such a machine used to print as errors.
+const MULTICAST_NOT_ON_LO: &str =
+    "ip link set lo up && ip link set lo multicast on && exec \"$@\"";
+
+fn nested(args: &[&str]) -> Command {
+    let mut c = Command::new("unshare");
+    c.args(["-n", "sh", "-c", MULTICAST_NOT_ON_LO, "sh"])
+        .arg(env!("CARGO_BIN_EXE_nosecap"))
+        .args(args);
+    c
+}
+
+/// Lines at ERROR or WARN level that are not about the user's inputs (a CONTACT is the
+/// result of the command the user sent).
+fn own_complaints(output: &str) -> Vec<&str> {
+    output
+        .lines()
+        .filter(|l| {
+            let l = l.to_ascii_uppercase();
+            l.contains("ERROR") || l.contains("WARN")
+        })
+        .filter(|l| !l.contains("CONTACT"))
+        .collect()
+}
+
+#[test]
+#[ignore = "needs a network namespace"]
+fn demo_prints_no_error_or_warning_of_its_own() {
+    require_netns();
+    let out = nested(&["demo", "--time-scale", "0"])
+        .env("ROS_DOMAIN_ID", domain().to_string())
+        .env_remove("RUST_LOG")
+        .env_remove("RMW_IMPLEMENTATION")
+        .output()
+        .expect("nosecap demo runs");
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "exit {}: {all}", out.status);
+    assert!(all.contains("CONTACT"), "the demo ran: {all}");
+    assert_eq!(own_complaints(&all), Vec::<&str>::new(), "{all}");
+}
+
+#[test]
+#[ignore = "needs a network namespace"]
+fn node_stops_on_sigint_and_sigterm_without_an_error() {
+    require_netns();
+    for signal in ["INT", "TERM"] {
+        let mut child = nested(&["node", "--ros-args", "-p", "time_scale:=0.0"])
+            .env("ROS_DOMAIN_ID", domain().to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("RUST_LOG")
+            .env_remove("RMW_IMPLEMENTATION")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("nosecap node starts");
+        // Up and discovering for a while, then the signal (to the node: `sh` exec'd it).
+        std::thread::sleep(std::time::Duration::from_secs(2));
+        let status = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .expect("kill runs");
+        assert!(status.success());
+        let out = child.wait_with_output().expect("the node stops");
+        let all = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            out.status.success(),
+            "SIG{signal}: exit {}: {all}",
+            out.status
+        );
+        assert!(all.contains("shutting down"), "SIG{signal}: {all}");
+        assert_eq!(
+            own_complaints(&all),
+            Vec::<&str>::new(),
+            "SIG{signal}: {all}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs a network namespace"]
+fn a_zenoh_rmw_gets_a_warning_that_the_node_speaks_dds_only() {
+    require_netns();
+    let child = nested(&["node"])
+        .env("ROS_DOMAIN_ID", domain().to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")
+        .env_remove("RUST_LOG")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("nosecap node starts");
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    Command::new("kill")
+        .args(["-INT".to_string(), child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    let out = child.wait_with_output().expect("the node stops");
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let warnings = own_complaints(&all);
+    assert_eq!(warnings.len(), 1, "{all}");
+    assert!(
+        warnings[0].contains("RMW_IMPLEMENTATION=rmw_zenoh_cpp")
+            && warnings[0].contains("DDS only"),
+        "{all}"
+    );
+}
