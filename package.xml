@@ -6,7 +6,9 @@
   <description>
     The NASA MSFC NOSECAP model of the Space Shuttle SRB nose-cap separation as a ROS 2 node
     (ros2-client / RustDDS, no rcl needed). Build with colcon-ros-cargo next to nosecap_msgs
-    (msg/): `colcon build --packages-select nosecap_msgs nosecap`.
+    (msg/): `colcon build --packages-select nosecap_msgs nosecap`; config/ (the launch file,
+    parameters, RViz and Foxglove layouts, vehicles, cases) is installed to share/nosecap/config
+    (Cargo.toml, [package.metadata.ros] install_to_share).
   </description>
   <maintainer email="nosecap@example.invalid">nosecap maintainers</maintainer>
   <license>Apache-2.0</license>
@@ -19,7 +21,10 @@
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <!-- Only for `ros2 launch nosecap nosecap.launch.py rviz:=true`. -->
+  <exec_depend>rviz2</exec_depend>
 
   <export>
     <build_type>ament_cargo</build_type>

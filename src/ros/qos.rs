@@ -37,6 +37,12 @@ pub fn stream() -> QosProfile {
     profile(reliable(), Durability::Volatile, 10)
 }
 
+/// `markers_static` writer: reliable, transient local, depth 1 (one MarkerArray with the pack
+/// and the cap's mated outline, which an RViz started later still receives).
+pub fn markers_static() -> QosProfile {
+    profile(reliable(), Durability::TransientLocal, 1)
+}
+
 /// `clearance_status` writer: reliable, transient local, depth 1 (a late subscriber sees the
 /// current phase).
 pub fn clearance_status() -> QosProfile {

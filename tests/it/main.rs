@@ -18,6 +18,7 @@ mod bag_errors;
 mod bag_fuzz;
 mod bag_replay;
 mod cli_simulate;
+mod config_files;
 mod fuzz_inputs;
 mod hardening_faults;
 mod hardening_physics;
