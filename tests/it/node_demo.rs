@@ -98,7 +98,7 @@ fn demo_prints_no_error_or_warning_of_its_own() {
 fn node_stops_on_sigint_and_sigterm_without_an_error() {
     require_netns();
     for signal in ["INT", "TERM"] {
-        let mut child = nested(&["node", "--ros-args", "-p", "time_scale:=0.0"])
+        let child = nested(&["node", "--ros-args", "-p", "time_scale:=0.0"])
             .env("ROS_DOMAIN_ID", domain().to_string())
             .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
             .env_remove("RUST_LOG")
