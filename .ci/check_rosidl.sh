@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Check the nosecap_msgs definitions with the ROS 2 IDL tool chain: `rosidl translate --to idl`
-# converts every msg/msg/*.msg (the first step of rosidl_generate_interfaces). Any parse error,
+# converts every msg/msg/*.msg and msg/action/*.action (the first step of
+# rosidl_generate_interfaces). Any parse error,
 # bad name or bad type fails the check.
 #
 # Needs the Debian packages rosidl-tools, python3-catkin-pkg and python3-empy (installed by the
@@ -72,6 +73,52 @@ PY
     echo "ok   $f -> $idl"
 done
 
-total="${#files[@]}"
+# Actions: `rosidl translate` of action/*.action, and rosidl_parser finds the action with its
+# goal, result and feedback structures holding the .action's fields, in order.
+mapfile -t actions < <(find action -maxdepth 1 -name '*.action' 2>/dev/null | sort)
+for f in "${actions[@]}"; do
+    name="$(basename "$f" .action)"
+    if ! log="$(rosidl translate --to idl -o "$out" nosecap_msgs "$f" 2>&1)"; then
+        echo "FAIL $f"
+        echo "$log" | sed 's/^/    /'
+        failed=$((failed + 1))
+        continue
+    fi
+    if ! log="$("$py" - "$out" "action/$name.idl" "$f" <<'PY' 2>&1
+import sys
+from pathlib import Path
+from rosidl_adapter.parser import parse_action_file
+from rosidl_parser.definition import Action, IdlLocator
+from rosidl_parser.parser import parse_idl_file
+
+out, idl, src = sys.argv[1:4]
+content = parse_idl_file(IdlLocator(Path(out), Path(idl))).content
+actions = content.get_elements_of_type(Action)
+if len(actions) != 1:
+    sys.exit(f"{idl}: {len(actions)} actions, expected 1")
+a = actions[0]
+spec = parse_action_file('nosecap_msgs', src)
+for part, msg, want in [('goal', a.goal, spec.goal), ('result', a.result, spec.result),
+                        ('feedback', a.feedback, spec.feedback)]:
+    got = [m.name for m in msg.structure.members]
+    fields = [f.name for f in want.fields]
+    if got != fields:
+        sys.exit(f"{idl}: {part} members {got} differ from the .action's {fields}")
+req = [m.name for m in a.send_goal_service.request_message.structure.members]
+if req != ['goal_id', 'goal']:
+    sys.exit(f"{idl}: SendGoal request {req}")
+print(f"goal {len(spec.goal.fields)}, result {len(spec.result.fields)}, "
+      f"feedback {len(spec.feedback.fields)} fields")
+PY
+)"; then
+        echo "FAIL $f: the IDL does not check out"
+        echo "$log" | sed 's/^/    /'
+        failed=$((failed + 1))
+        continue
+    fi
+    echo "ok   $f -> $out/action/$name.idl ($log)"
+done
+
+total=$(("${#files[@]}" + "${#actions[@]}"))
 echo "check_rosidl: $((total - failed)) passed, $failed failed"
 [ "$failed" -eq 0 ]

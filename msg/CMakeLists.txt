@@ -3,6 +3,7 @@ project(nosecap_msgs)
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(action_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(std_msgs REQUIRED)
@@ -13,7 +14,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ClearanceStatus.msg"
   "msg/ContactEvent.msg"
   "msg/CapState.msg"
-  DEPENDENCIES builtin_interfaces geometry_msgs std_msgs
+  "action/Separate.action"
+  DEPENDENCIES action_msgs builtin_interfaces geometry_msgs std_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -12,6 +12,9 @@ uint8 CLEARED=2
 uint8 CONTACT=3
 # The last command was refused; `detail` says why.
 uint8 REJECTED=4
+# The run was stopped before its end: its ~/separate goal was canceled. The numbers are those of
+# the last step taken.
+uint8 CANCELED=5
 
 # stamp: time of the sample; frame_id: the booster frame.
 std_msgs/Header header

@@ -183,6 +183,10 @@ definitions! {
     "The messages of the endpoints ros2-client makes for the node (rosout, parameter events \
      and services, ROS discovery) and of the services' requests and responses: known for their \
      hashes and descriptions; their Rust types are ros2-client's or the services'.",
+    "action_msgs/msg/GoalInfo" => "defs/action_msgs/msg/GoalInfo.msg",
+    "action_msgs/msg/GoalStatus" => "defs/action_msgs/msg/GoalStatus.msg",
+    "action_msgs/msg/GoalStatusArray" => "defs/action_msgs/msg/GoalStatusArray.msg",
+    "unique_identifier_msgs/msg/UUID" => "defs/unique_identifier_msgs/msg/UUID.msg",
     "rcl_interfaces/msg/FloatingPointRange" => "defs/rcl_interfaces/msg/FloatingPointRange.msg",
     "rcl_interfaces/msg/IntegerRange" => "defs/rcl_interfaces/msg/IntegerRange.msg",
     "rcl_interfaces/msg/ListParametersResult" => "defs/rcl_interfaces/msg/ListParametersResult.msg",
@@ -208,6 +212,10 @@ definitions! {
 /// Every service definition nosecap knows (the node's own and the parameter services
 /// ros2-client serves): (`pkg/srv/Type`, `.srv` text).
 pub const SERVICE_DEFINITIONS: &[(&str, &str)] = &[
+    (
+        "action_msgs/srv/CancelGoal",
+        include_str!("defs/action_msgs/srv/CancelGoal.srv"),
+    ),
     (
         "rcl_interfaces/srv/DescribeParameters",
         include_str!("defs/rcl_interfaces/srv/DescribeParameters.srv"),
@@ -238,6 +246,32 @@ pub const SERVICE_DEFINITIONS: &[(&str, &str)] = &[
     ),
 ];
 
+/// Every action definition nosecap knows: (`pkg/action/Type`, `.action` text).
+pub const ACTION_DEFINITIONS: &[(&str, &str)] = &[(
+    "nosecap_msgs/action/Separate",
+    include_str!("../../msg/action/Separate.action"),
+)];
+
+/// What an action's endpoints need to know about its type: the REP-2016 hashes rosidl gives
+/// the action and the parts its topics and services carry.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ActionInfo {
+    /// ROS name, e.g. `nosecap_msgs/action/Separate`.
+    pub name: &'static str,
+    /// The action type's hash.
+    pub hash: String,
+    /// `Name_SendGoal` (announced on the `send_goal` request and reply topics).
+    pub send_goal_hash: String,
+    /// `Name_GetResult` (the `get_result` topics).
+    pub get_result_hash: String,
+    /// `Name_FeedbackMessage` (the `feedback` topic).
+    pub feedback_message_hash: String,
+    /// `Name_Goal`, `Name_Result`, `Name_Feedback`.
+    pub goal_hash: String,
+    pub result_hash: String,
+    pub feedback_hash: String,
+}
+
 /// What a service endpoint needs to know about a service type.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ServiceInfo {
@@ -255,6 +289,7 @@ struct Registry {
     set: dynamic::TypeSet,
     infos: BTreeMap<&'static str, TypeInfo>,
     services: BTreeMap<&'static str, ServiceInfo>,
+    actions: BTreeMap<&'static str, ActionInfo>,
     /// Type hash by DDS type name (messages, and service request/response types).
     by_dds_name: BTreeMap<String, String>,
 }
@@ -273,6 +308,9 @@ fn build_registry() -> Result<Registry, dynamic::DynamicError> {
     }
     for (name, text) in SERVICE_DEFINITIONS {
         set.add_srv(name, text)?;
+    }
+    for (name, text) in ACTION_DEFINITIONS {
+        set.add_action(name, text)?;
     }
     let mut infos = BTreeMap::new();
     let mut by_dds_name = BTreeMap::new();
@@ -298,10 +336,37 @@ fn build_registry() -> Result<Registry, dynamic::DynamicError> {
         by_dds_name.insert(info.response_dds_name.clone(), info.hash.clone());
         services.insert(*name, info);
     }
+    let mut actions = BTreeMap::new();
+    for (name, _) in ACTION_DEFINITIONS {
+        let part = |suffix: &str| dynamic::rihs01(&set, &format!("{name}{suffix}"));
+        let info = ActionInfo {
+            name,
+            hash: dynamic::rihs01(&set, name)?,
+            send_goal_hash: part("_SendGoal")?,
+            get_result_hash: part("_GetResult")?,
+            feedback_message_hash: part("_FeedbackMessage")?,
+            goal_hash: part("_Goal")?,
+            result_hash: part("_Result")?,
+            feedback_hash: part("_Feedback")?,
+        };
+        // The rmws announce each service topic with its service's hash, the feedback topic
+        // with the FeedbackMessage's.
+        for (suffix, hash) in [
+            ("_SendGoal_Request", &info.send_goal_hash),
+            ("_SendGoal_Response", &info.send_goal_hash),
+            ("_GetResult_Request", &info.get_result_hash),
+            ("_GetResult_Response", &info.get_result_hash),
+            ("_FeedbackMessage", &info.feedback_message_hash),
+        ] {
+            by_dds_name.insert(dds_type_name(&format!("{name}{suffix}")), hash.clone());
+        }
+        actions.insert(*name, info);
+    }
     Ok(Registry {
         set,
         infos,
         services,
+        actions,
         by_dds_name,
     })
 }
@@ -320,6 +385,16 @@ pub fn type_info(name: &str) -> Option<&'static TypeInfo> {
 /// The [`ServiceInfo`] of a known service type, by ROS name `pkg/srv/Type`.
 pub fn service_info(name: &str) -> Option<&'static ServiceInfo> {
     REGISTRY.services.get(name)
+}
+
+/// The [`ActionInfo`] of a known action type, by ROS name `pkg/action/Type`.
+pub fn action_info(name: &str) -> Option<&'static ActionInfo> {
+    REGISTRY.actions.get(name)
+}
+
+/// Every known action type's [`ActionInfo`], sorted by name.
+pub fn all_action_infos() -> impl Iterator<Item = &'static ActionInfo> {
+    REGISTRY.actions.values()
 }
 
 /// Every known service type's [`ServiceInfo`], sorted by name.

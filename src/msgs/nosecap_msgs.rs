@@ -44,7 +44,7 @@ pub struct SeparationCommand {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ClearanceStatus {
     pub header: Header,
-    /// One of [`ClearanceStatus::IDLE`] ... [`ClearanceStatus::REJECTED`].
+    /// One of [`ClearanceStatus::IDLE`] ... [`ClearanceStatus::CANCELED`].
     pub phase: u8,
     pub command_id: u32,
     /// Time since separation, s.
@@ -65,6 +65,8 @@ impl ClearanceStatus {
     pub const CLEARED: u8 = 2;
     pub const CONTACT: u8 = 3;
     pub const REJECTED: u8 = 4;
+    /// The run was stopped by canceling its `~/separate` goal.
+    pub const CANCELED: u8 = 5;
 
     /// The constant's name for a phase value (`UNKNOWN` for others).
     pub fn phase_name(phase: u8) -> &'static str {
@@ -74,6 +76,7 @@ impl ClearanceStatus {
             Self::CLEARED => "CLEARED",
             Self::CONTACT => "CONTACT",
             Self::REJECTED => "REJECTED",
+            Self::CANCELED => "CANCELED",
             _ => "UNKNOWN",
         }
     }
@@ -162,6 +165,62 @@ pub struct CapState {
     pub clearance: f64,
     pub checking: bool,
 }
+
+/// `nosecap_msgs/action/Separate` goal: the fields of [`SeparationCommand`]
+/// (`msg/action/Separate.action`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SeparateGoal {
+    pub header: Header,
+    pub id: u32,
+    /// m/s.
+    pub delta_v: f64,
+    pub free_flight: bool,
+    /// s; 0 = the `duration` parameter.
+    pub duration: f64,
+}
+
+impl SeparateGoal {
+    /// The separation command this goal asks for.
+    pub fn command(&self) -> SeparationCommand {
+        SeparationCommand {
+            header: self.header.clone(),
+            id: self.id,
+            delta_v: self.delta_v,
+            free_flight: self.free_flight,
+            duration: self.duration,
+        }
+    }
+}
+
+/// `nosecap_msgs/action/Separate` result.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SeparateResult {
+    /// [`ClearanceStatus::CLEARED`], [`ClearanceStatus::CONTACT`] or
+    /// [`ClearanceStatus::CANCELED`].
+    pub outcome: u8,
+    /// DISTIN, m (NaN without a crossing).
+    pub distin: f64,
+    /// m.
+    pub min_clearance: f64,
+    pub contact: bool,
+}
+
+/// `nosecap_msgs/action/Separate` feedback: the step's clearance numbers.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SeparateFeedback {
+    /// s.
+    pub elapsed: f64,
+    /// m.
+    pub clearance: f64,
+    /// m.
+    pub min_clearance: f64,
+    /// m.
+    pub axial_separation: f64,
+}
+
+impl ros2_client::Message for SeparateGoal {}
+impl ros2_client::Message for SeparateResult {}
+impl ros2_client::Message for SeparateFeedback {}
 
 ros_message!(BoosterState, "nosecap_msgs/msg/BoosterState");
 ros_message!(SeparationCommand, "nosecap_msgs/msg/SeparationCommand");

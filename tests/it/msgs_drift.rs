@@ -400,7 +400,8 @@ fn the_issue_contract_field_names_are_present() {
             ("SEPARATING", "1"),
             ("CLEARED", "2"),
             ("CONTACT", "3"),
-            ("REJECTED", "4")
+            ("REJECTED", "4"),
+            ("CANCELED", "5")
         ]
     );
     assert_eq!(
@@ -409,9 +410,10 @@ fn the_issue_contract_field_names_are_present() {
             nosecap_msgs::ClearanceStatus::SEPARATING,
             nosecap_msgs::ClearanceStatus::CLEARED,
             nosecap_msgs::ClearanceStatus::CONTACT,
-            nosecap_msgs::ClearanceStatus::REJECTED
+            nosecap_msgs::ClearanceStatus::REJECTED,
+            nosecap_msgs::ClearanceStatus::CANCELED
         ),
-        (0, 1, 2, 3, 4)
+        (0, 1, 2, 3, 4, 5)
     );
 }
 

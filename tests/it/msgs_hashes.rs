@@ -268,8 +268,13 @@ fn hash_ignores_comments_constants_and_defaults_but_not_names_or_types() {
 #[test]
 fn rosidl_jazzy_hashes_of_every_registered_type_and_service() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/jazzy_type_hashes.json");
-    let golden: std::collections::BTreeMap<String, String> =
+    let golden_json: std::collections::BTreeMap<String, serde_json::Value> =
         serde_json::from_slice(&std::fs::read(&path).expect("golden")).expect("json");
+    // Actions also have `<name> parts`: the hashes of their services and messages.
+    let golden: std::collections::BTreeMap<String, String> = golden_json
+        .iter()
+        .filter_map(|(k, v)| v.as_str().map(|h| (k.clone(), h.to_string())))
+        .collect();
     let mut checked = 0;
     for info in msgs::every_type_info() {
         assert_eq!(Some(&info.hash), golden.get(info.name), "{}", info.name);
@@ -286,9 +291,54 @@ fn rosidl_jazzy_hashes_of_every_registered_type_and_service() {
         }
         checked += 1;
     }
+    let mut actions = 0;
+    for info in msgs::all_action_infos() {
+        assert_eq!(Some(&info.hash), golden.get(info.name), "{}", info.name);
+        let parts = &golden_json[&format!("{} parts", info.name)];
+        for (suffix, got) in [
+            ("_SendGoal", &info.send_goal_hash),
+            ("_GetResult", &info.get_result_hash),
+            ("_FeedbackMessage", &info.feedback_message_hash),
+            ("_Goal", &info.goal_hash),
+            ("_Result", &info.result_hash),
+            ("_Feedback", &info.feedback_hash),
+        ] {
+            assert_eq!(
+                parts[suffix].as_str(),
+                Some(got.as_str()),
+                "{}{suffix}",
+                info.name
+            );
+        }
+        // The DDS types of the action's topics carry them as the rmws announce them.
+        for (dds, want) in [
+            (
+                "nosecap_msgs::action::dds_::Separate_SendGoal_Request_",
+                &info.send_goal_hash,
+            ),
+            (
+                "nosecap_msgs::action::dds_::Separate_GetResult_Response_",
+                &info.get_result_hash,
+            ),
+            (
+                "nosecap_msgs::action::dds_::Separate_FeedbackMessage_",
+                &info.feedback_message_hash,
+            ),
+        ] {
+            assert_eq!(
+                msgs::type_hash_of_dds_name(dds),
+                Some(want.as_str()),
+                "{dds}"
+            );
+        }
+        // The action's entry and its `parts` entry.
+        checked += 2;
+        actions += 1;
+    }
+    assert_eq!(actions, 1);
     assert_eq!(
         checked,
-        golden.len(),
+        golden_json.len(),
         "every golden entry is a registered type"
     );
     assert_eq!(

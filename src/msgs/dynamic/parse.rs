@@ -450,6 +450,133 @@ impl TypeSet {
                     .into(),
             });
         }
+        let srv_name = |suffix: &str| format!("{pkg}/srv/{name}{suffix}");
+        for (suffix, body) in [("_Request", &request_text), ("_Response", &response_text)] {
+            // Parsed under a message name (`_` is not allowed in one), then renamed.
+            let placeholder = format!("{pkg}/msg/{name}{}", &suffix[1..]);
+            let mut def = parse_msg(&placeholder, body)?;
+            def.name = srv_name(suffix);
+            self.insert(def);
+        }
+        self.insert_service_defs(full_name, text);
+        Ok(())
+    }
+
+    /// Parse and add one `.action` text as rosidl describes an action `pkg/action/Name`
+    /// (rosidl_parser's `Action`): `Name_Goal`, `Name_Result`, `Name_Feedback` (the three
+    /// sections between `---` lines); the services `Name_SendGoal` (request
+    /// `unique_identifier_msgs/msg/UUID goal_id`, `Name_Goal goal`; response `bool accepted`,
+    /// `builtin_interfaces/msg/Time stamp`) and `Name_GetResult` (request `goal_id`; response
+    /// `int8 status`, `Name_Result result`), each with its request, response and event
+    /// messages; `Name_FeedbackMessage` (`goal_id`, `Name_Feedback feedback`); and the action
+    /// itself (`goal`, `result`, `feedback`, `send_goal_service`, `get_result_service`,
+    /// `feedback_message`), all named `pkg/action/...`.
+    pub fn add_action(&mut self, full_name: &str, text: &str) -> Result<(), DynamicError> {
+        let parts: Vec<&str> = full_name.split('/').collect();
+        let [pkg, "action", name] = parts.as_slice() else {
+            return Err(DynamicError::Parse {
+                type_name: full_name.to_string(),
+                line: 0,
+                message: "an action type name must be `pkg/action/Type`".into(),
+            });
+        };
+        let mut sections = vec![String::new()];
+        for line in text.split_inclusive('\n') {
+            if line.trim_end() == "---" {
+                sections.push(String::new());
+            } else if let Some(last) = sections.last_mut() {
+                last.push_str(line);
+            }
+        }
+        if sections.len() != 3 {
+            return Err(DynamicError::Parse {
+                type_name: full_name.to_string(),
+                line: 0,
+                message: format!(
+                    "an action definition has three sections (goal, result, feedback) between `---` lines, not {}",
+                    sections.len()
+                ),
+            });
+        }
+        let nested = |n: &str| BaseType::Nested {
+            written: n.to_string(),
+            name: n.to_string(),
+        };
+        let field = |fname: &str, base: BaseType| Field {
+            name: fname.to_string(),
+            ty: FieldType {
+                base,
+                array: ArrayKind::Single,
+            },
+            default: None,
+        };
+        let act = |suffix: &str| format!("{full_name}{suffix}");
+        for (suffix, body) in ["_Goal", "_Result", "_Feedback"].iter().zip(&sections) {
+            let placeholder = format!("{pkg}/msg/{name}{}", &suffix[1..]);
+            let mut def = parse_msg(&placeholder, body)?;
+            def.name = act(suffix);
+            self.insert(def);
+        }
+        let uuid = "unique_identifier_msgs/msg/UUID";
+        let msg = |n: String, fields: Vec<Field>| MsgDef {
+            name: n,
+            fields,
+            constants: Vec::new(),
+            text: String::new(),
+        };
+        self.insert(msg(
+            act("_SendGoal_Request"),
+            vec![
+                field("goal_id", nested(uuid)),
+                field("goal", nested(&act("_Goal"))),
+            ],
+        ));
+        self.insert(msg(
+            act("_SendGoal_Response"),
+            vec![
+                field("accepted", BaseType::Primitive(Primitive::Bool)),
+                field("stamp", nested("builtin_interfaces/msg/Time")),
+            ],
+        ));
+        self.insert_service_defs(&act("_SendGoal"), "");
+        self.insert(msg(
+            act("_GetResult_Request"),
+            vec![field("goal_id", nested(uuid))],
+        ));
+        self.insert(msg(
+            act("_GetResult_Response"),
+            vec![
+                field("status", BaseType::Primitive(Primitive::Int8)),
+                field("result", nested(&act("_Result"))),
+            ],
+        ));
+        self.insert_service_defs(&act("_GetResult"), "");
+        self.insert(msg(
+            act("_FeedbackMessage"),
+            vec![
+                field("goal_id", nested(uuid)),
+                field("feedback", nested(&act("_Feedback"))),
+            ],
+        ));
+        let mut action = msg(
+            full_name.to_string(),
+            vec![
+                field("goal", nested(&act("_Goal"))),
+                field("result", nested(&act("_Result"))),
+                field("feedback", nested(&act("_Feedback"))),
+                field("send_goal_service", nested(&act("_SendGoal"))),
+                field("get_result_service", nested(&act("_GetResult"))),
+                field("feedback_message", nested(&act("_FeedbackMessage"))),
+            ],
+        );
+        action.text = text.to_string();
+        self.insert(action);
+        Ok(())
+    }
+
+    /// Add the event message and the service description of service `full_name`, whose
+    /// `_Request` and `_Response` messages are in the set.
+    fn insert_service_defs(&mut self, full_name: &str, text: &str) {
         let nested = |n: String| BaseType::Nested {
             written: n.clone(),
             name: n,
@@ -459,14 +586,7 @@ impl TypeSet {
             ty: FieldType { base, array },
             default: None,
         };
-        let srv_name = |suffix: &str| format!("{pkg}/srv/{name}{suffix}");
-        for (suffix, body) in [("_Request", &request_text), ("_Response", &response_text)] {
-            // Parsed under a message name (`_` is not allowed in one), then renamed.
-            let placeholder = format!("{pkg}/msg/{name}{}", &suffix[1..]);
-            let mut def = parse_msg(&placeholder, body)?;
-            def.name = srv_name(suffix);
-            self.insert(def);
-        }
+        let srv_name = |suffix: &str| format!("{full_name}{suffix}");
         let event = MsgDef {
             name: srv_name("_Event"),
             fields: vec![
@@ -513,7 +633,6 @@ impl TypeSet {
             text: text.to_string(),
         };
         self.insert(service);
-        Ok(())
     }
 
     /// Parse an MCAP `ros2msg` schema (root text, then for each dependency
