@@ -354,6 +354,22 @@ impl Engine {
         Some(Ok(emit))
     }
 
+    /// Stop the running separation (its `~/separate` goal was canceled): the `CANCELED`
+    /// status of the last step taken, stamped `stamp`, and the run's summary so far. `None`
+    /// when nothing runs.
+    pub fn cancel(&mut self, stamp: Time) -> Option<(ClearanceStatus, crate::model::RunSummary)> {
+        let run = self.run.take()?;
+        let mut s = run.builder.final_status(&run.sep, stamp);
+        s.phase = ClearanceStatus::CANCELED;
+        s.detail = format!(
+            "canceled after {} of {} steps",
+            run.sep.current().step,
+            run.sep.total_steps()
+        );
+        self.last_status = s.clone();
+        Some((s, run.sep.summary()))
+    }
+
     /// The run in progress: its stepper (read-only).
     pub fn separation(&self) -> Option<&Separation> {
         self.run.as_ref().map(|r| &r.sep)

@@ -10,6 +10,7 @@
 //! - [`introspection`]: `~/get_type_description` and [`introspection::serve`] for services.
 //! - [`diagnostics`]: what `/diagnostics` reports.
 
+pub mod action;
 pub mod args;
 pub mod dds;
 pub mod diagnostics;

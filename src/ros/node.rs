@@ -228,6 +228,8 @@ struct Outputs {
     diagnostics: Topic<DiagnosticArray>,
     /// What `/diagnostics` reports.
     health: Mutex<Diagnostics>,
+    /// `~/separate`: feedback and result of the run a goal started.
+    action: Mutex<super::action::ActionNotify>,
 }
 
 /// `nosecap node --record DIR`: inputs as received and outputs as published, stamped with the
@@ -311,7 +313,19 @@ impl Outputs {
         }
     }
 
+    fn action(&self) -> std::sync::MutexGuard<'_, super::action::ActionNotify> {
+        self.action.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     fn emit(&self, e: StepEmit, log: &Logger) {
+        if e.publish || e.finished {
+            let summary = e.summary.as_ref().map(|s| super::action::Summary {
+                distin_m: s.crossing.map(|c| c.distance_up_pack_m),
+                contact: s.contact.is_some(),
+            });
+            self.action()
+                .status(e.command_id, &e.messages.clearance_status, summary);
+        }
         let m = e.messages;
         if let Some(c) = m.contact_event {
             log.warn(format!(
@@ -430,6 +444,8 @@ pub async fn run(
     });
     let type_description =
         super::introspection::serve_type_description(&mut node).map_err(NodeError::Dds)?;
+    let (mut action_requests, action_notify, action_task) =
+        super::action::start(&mut node).map_err(NodeError::Dds)?;
 
     let t = |rel: &str| setup.topic(rel);
     fn topic<T: RosMessage + Serialize>(
@@ -474,6 +490,7 @@ pub async fn run(
         }),
         tape,
         diagnostics: topic(&mut node, t(topics::DIAGNOSTICS)?, qos::diagnostics())?,
+        action: Mutex::new(action_notify),
     };
     let booster_topic = t(topics::BOOSTER_STATE)?;
     let command_topic = t(topics::SEPARATION_COMMAND)?;
@@ -571,69 +588,50 @@ pub async fn run(
                 None => std::future::pending().await,
             }
         };
+        // A command from the topic or from a ~/separate goal (with its answer).
+        let mut incoming: Option<(SeparationCommand, Option<GoalReply>)> = None;
         tokio::select! {
             biased;
             _ = &mut shutdown => break,
             cmd = command_stream.next() => match cmd {
                 Some(Ok((c, _))) => {
                     out.received(&command_topic, &qos::separation_command(), &c, &log);
-                    // Latch the latest booster state: take any that arrived before this command
-                    // but are not yet handled.
-                    loop {
-                        match booster_sub.take() {
-                            Ok(Some((b, _))) => {
-                                out.received(&booster_topic, &qos::booster_state(), &b, &log);
-                                engine.booster_state(b)
-                            }
-                            Ok(None) => break,
-                            Err(e) => {
-                                booster_errors.note(&log, &booster_topic, e);
-                                break;
-                            }
-                        }
-                    }
-                    sync_sim_time(&mut node, &mut clock_sub, &log)?;
-                    let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-                    let start_ns = clock.now_ns();
-                    match engine.command(&p, &c, Time::from_nanos(start_ns)) {
-                        CommandOutcome::Repeated(id) => {
-                            out.health().repeated += 1;
-                            log.info(format!(
-                                "ignored separation_command id {id}: this id was already handled"
-                            ))
-                        }
-                        CommandOutcome::Rejected(s) => {
-                            out.health().note_rejected(&s.detail);
-                            log.warn(format!("REJECTED separation_command id {}: {}", s.command_id, s.detail));
-                            out.publish(&out.status, s, &log);
-                        }
-                        CommandOutcome::Accepted(first) => {
-                            out.health().accepted += 1;
-                            let (_, step_s) = engine.next_step().unwrap_or((1, p.step_s));
-                            pace = Some(if clock.use_sim_time() {
-                                Pace::Sim(SimSchedule { t0_ns: clock.sim_ns(), step_s })
-                            } else if p.time_scale == 0.0 {
-                                Pace::Fast
-                            } else {
-                                Pace::Real(
-                                    Pacer { t0: Instant::now(), ros_t0_ns: start_ns, step_s, scale: p.time_scale },
-                                    PacingStats::default(),
-                                )
-                            });
-                            log.info(format!(
-                                "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
-                                c.id,
-                                c.delta_v,
-                                if c.free_flight { "free flight" } else { "afterbody present" },
-                                engine.separation().map(|s| s.total_steps()).unwrap_or(0),
-                                step_s,
-                            ));
-                            out.emit(*first, &log);
-                        }
-                    }
+                    incoming = Some((c, None));
                 }
                 Some(Err(e)) => command_errors.note(&log, &command_topic, e),
                 None => break,
+            },
+            r = action_requests.recv() => match r {
+                Some(super::action::Request::Goal { command, reply }) => {
+                    log.info(format!("~/{} goal: separation {}", super::action::SEPARATE, command.id));
+                    incoming = Some((command, Some(reply)));
+                }
+                Some(super::action::Request::Cancel { reply }) => {
+                    let active = out.action().active;
+                    let stopped = match active {
+                        Some(id) if engine.running_id() == Some(id) => engine.cancel(now(&clock)),
+                        _ => None,
+                    };
+                    let was_stopped = stopped.is_some();
+                    if let Some((s, summary)) = stopped {
+                        log.info(format!(
+                            "separation {} CANCELED after {:.6} s: min clearance {:.4} m",
+                            s.command_id, s.elapsed, s.min_clearance
+                        ));
+                        pace = None;
+                        out.action().status(
+                            s.command_id,
+                            &s,
+                            Some(super::action::Summary {
+                                distin_m: summary.crossing.map(|c| c.distance_up_pack_m),
+                                contact: summary.contact.is_some(),
+                            }),
+                        );
+                        out.publish(&out.status, s, &log);
+                    }
+                    let _ = reply.send(was_stopped);
+                }
+                None => {}
             },
             _ = timer => {
                 if let (Some(Pace::Real(p, stats)), Some((k, _))) = (&mut pace, next) {
@@ -699,8 +697,93 @@ pub async fn run(
                 sync_sim_time(&mut node, &mut clock_sub, &log)?
             }
         }
+        if let Some((c, reply)) = incoming {
+            let from_goal = reply.is_some();
+            let answer = {
+                // Latch the latest booster state: take any that arrived before this command
+                // but are not yet handled.
+                loop {
+                    match booster_sub.take() {
+                        Ok(Some((b, _))) => {
+                            out.received(&booster_topic, &qos::booster_state(), &b, &log);
+                            engine.booster_state(b)
+                        }
+                        Ok(None) => break,
+                        Err(e) => {
+                            booster_errors.note(&log, &booster_topic, e);
+                            break;
+                        }
+                    }
+                }
+                sync_sim_time(&mut node, &mut clock_sub, &log)?;
+                let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
+                let start_ns = clock.now_ns();
+                match engine.command(&p, &c, Time::from_nanos(start_ns)) {
+                    CommandOutcome::Repeated(id) => {
+                        out.health().repeated += 1;
+                        log.info(format!(
+                            "ignored separation_command id {id}: this id was already handled"
+                        ));
+                        Err(format!("id {id} was already handled"))
+                    }
+                    CommandOutcome::Rejected(s) => {
+                        out.health().note_rejected(&s.detail);
+                        log.warn(format!(
+                            "REJECTED separation_command id {}: {}",
+                            s.command_id, s.detail
+                        ));
+                        let detail = s.detail.clone();
+                        out.publish(&out.status, s, &log);
+                        Err(detail)
+                    }
+                    CommandOutcome::Accepted(first) => {
+                        if from_goal {
+                            out.action().active = Some(c.id);
+                        }
+                        out.health().accepted += 1;
+                        let (_, step_s) = engine.next_step().unwrap_or((1, p.step_s));
+                        pace = Some(if clock.use_sim_time() {
+                            Pace::Sim(SimSchedule {
+                                t0_ns: clock.sim_ns(),
+                                step_s,
+                            })
+                        } else if p.time_scale == 0.0 {
+                            Pace::Fast
+                        } else {
+                            Pace::Real(
+                                Pacer {
+                                    t0: Instant::now(),
+                                    ros_t0_ns: start_ns,
+                                    step_s,
+                                    scale: p.time_scale,
+                                },
+                                PacingStats::default(),
+                            )
+                        });
+                        log.info(format!(
+                            "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
+                            c.id,
+                            c.delta_v,
+                            if c.free_flight {
+                                "free flight"
+                            } else {
+                                "afterbody present"
+                            },
+                            engine.separation().map(|s| s.total_steps()).unwrap_or(0),
+                            step_s,
+                        ));
+                        out.emit(*first, &log);
+                        Ok(())
+                    }
+                }
+            };
+            if let Some(reply) = reply {
+                let _ = reply.send(answer);
+            }
+        }
     }
     log.info(format!("{} shutting down", setup.fqn()));
+    action_task.abort();
     type_description.abort();
     if let Some(tape) = &out.tape {
         tape.close(&log);
@@ -710,6 +793,9 @@ pub async fn run(
     let _ = tokio::time::timeout(std::time::Duration::from_secs(1), spin).await;
     Ok(())
 }
+
+/// The answer to a `~/separate` goal: accepted, or the REJECTED detail.
+type GoalReply = tokio::sync::oneshot::Sender<Result<(), String>>;
 
 /// Take one step and publish it; log the end of the run.
 fn step_once(

@@ -164,6 +164,35 @@ fn ros_type(dds: &str) -> String {
     format!("{}/{}/{ty}", parts[0], parts[1])
 }
 
+/// The Jazzy hash of the DDS type `dds`: a message's, a service's (its request and response
+/// types), or for an action's parts (`pkg::action::dds_::Name_SendGoal_Request_`, ...) the
+/// hash of that part (`<action> parts` in the golden file).
+fn golden_hash(golden: &serde_json::Value, dds: &str) -> String {
+    let parts: Vec<&str> = dds.split("::").collect();
+    if parts.get(1) == Some(&"action") {
+        let ty = parts.last().unwrap().trim_end_matches('_');
+        let ty = ty
+            .strip_suffix("_Request")
+            .or_else(|| ty.strip_suffix("_Response"))
+            .unwrap_or(ty);
+        for suffix in ["_SendGoal", "_GetResult", "_FeedbackMessage"] {
+            if let Some(action) = ty.strip_suffix(suffix) {
+                let key = format!("{}/action/{action} parts", parts[0]);
+                return golden[&key][suffix]
+                    .as_str()
+                    .unwrap_or_else(|| panic!("{dds}: no Jazzy hash"))
+                    .to_string();
+            }
+        }
+        panic!("{dds}: not a part of an action");
+    }
+    let ty = ros_type(dds);
+    golden[&ty]
+        .as_str()
+        .unwrap_or_else(|| panic!("{ty}: no Jazzy hash"))
+        .to_string()
+}
+
 /// The Jazzy rosidl hashes committed in `tests/data/jazzy_type_hashes.json` (see
 /// `tests/data/jazzy_type_hashes.py`).
 fn jazzy_hashes() -> serde_json::Value {
@@ -223,11 +252,19 @@ async fn cyclone_reads_every_endpoint_with_its_type_hash_and_no_clock_reader() {
         ] {
             assert!(topics.contains(&t), "{t} missing from {topics:?}");
         }
+        for t in [
+            "rq/nosecap/separate/_action/send_goalRequest",
+            "rr/nosecap/separate/_action/send_goalReply",
+            "rq/nosecap/separate/_action/cancel_goalRequest",
+            "rr/nosecap/separate/_action/get_resultReply",
+            "rt/nosecap/separate/_action/feedback",
+            "rt/nosecap/separate/_action/status",
+        ] {
+            assert!(topics.contains(&t), "{t} missing from {topics:?}");
+        }
         for e in &endpoints {
-            let ty = ros_type(e["type"].as_str().unwrap());
-            let hash = golden[&ty]
-                .as_str()
-                .unwrap_or_else(|| panic!("{ty}: no Jazzy hash"));
+            let dds = e["type"].as_str().unwrap();
+            let hash = golden_hash(&golden, dds);
             assert_eq!(e["user_data"], format!("typehash={hash};"), "{e}");
         }
         let clock: Vec<_> = endpoints
@@ -308,4 +345,76 @@ async fn cyclone_calls_the_introspection_services_and_reads_diagnostics() {
         ]
     );
     assert!(diag.iter().all(|d| d["level"] == 0), "{diag:?}");
+}
+
+/// The `~/separate` action driven by the Cyclone peer as an rclpy ActionClient does: goal,
+/// feedback, result, a second goal during a run rejected the way a second command is (its
+/// REJECTED status published too), and cancel (result CANCELED, final status CANCELED). The
+/// result and the final status equal the batch runner's on the same inputs.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn cyclone_drives_the_separate_action_goal_feedback_result_and_cancel() {
+    let name = "cyclone_drives_the_separate_action_goal_feedback_result_and_cancel";
+    require_netns();
+    if !cyclone_available(name) {
+        return;
+    }
+    let domain = domain();
+    // Ten times slower than real time: a run lasts about 1.6 s, long enough to send a second
+    // goal into it and to cancel one.
+    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.1"]));
+    let got = peer(&[
+        s("action"),
+        s("--domain"),
+        domain.to_string(),
+        s("--id"),
+        s("300"),
+    ])
+    .await;
+    node.stop().await;
+    let want = builtin_case("run0464_sled").unwrap().run().unwrap();
+    assert_eq!(got["accepted_1"], true, "{got}");
+    assert_eq!(got["accepted_2"], false, "{got}");
+    assert_eq!(
+        got["rejected_status_2"],
+        "busy: separation 300 is running; wait for its CLEARED or CONTACT status",
+        "{got}"
+    );
+    let r1 = &got["result_1"];
+    // action_msgs/msg/GoalStatus: STATUS_SUCCEEDED 4, STATUS_CANCELED 5.
+    assert_eq!(r1["status"], 4, "{got}");
+    assert_eq!(r1["outcome"], 2, "CLEARED: {got}");
+    assert_eq!(r1["contact"], false);
+    assert_eq!(f(r1, "min_clearance"), want.min_clearance_m);
+    let distin = want.crossing.unwrap().distance_up_pack_m;
+    assert!(
+        (r1["distin"].as_f64().unwrap() - distin).abs() < 1e-9,
+        "{got}"
+    );
+    assert!(got["feedback_1"].as_u64().unwrap() > 5, "{got}");
+    assert_eq!(got["feedback_1_elapsed_increasing"], true);
+    assert_eq!(
+        f(&got["feedback_1_last"], "min_clearance"),
+        want.min_clearance_m
+    );
+    assert_eq!(got["final_status_1"]["phase"], 2);
+    assert_eq!(
+        f(&got["final_status_1"], "min_clearance"),
+        want.min_clearance_m
+    );
+    // Cancel.
+    assert_eq!(got["accepted_3"], true, "{got}");
+    assert!(got["feedback_3_before_cancel"].as_u64().unwrap() >= 1);
+    assert_eq!(got["cancel_return_code"], 0, "{got}");
+    assert_eq!(got["cancel_goals"], serde_json::json!([true]), "{got}");
+    assert_eq!(got["result_3"]["status"], 5, "{got}");
+    assert_eq!(got["result_3"]["outcome"], 5, "{got}");
+    let final3 = &got["final_status_3"];
+    assert_eq!(final3["phase"], 5, "CANCELED: {got}");
+    assert!(final3["detail"]
+        .as_str()
+        .unwrap()
+        .starts_with("canceled after"));
+    // Stopped early: less elapsed than a whole run.
+    assert!(final3["elapsed"].as_f64().unwrap() < want.final_sample.elapsed_s);
 }

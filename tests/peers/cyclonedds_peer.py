@@ -24,6 +24,14 @@ Scenarios (each prints one JSON object on stdout and exits 0, or prints the fail
   introspect [--node /nosecap] ~/get_type_description for every nosecap_msgs type (the hash
                                recomputed from the served description), a wrong hash refused,
                                ~/describe_parameters, and one /diagnostics array.
+  action --id N [--node /nosecap]
+                               the ~/separate action as an rclpy ActionClient drives it (rmw
+                               naming: rq/<node>/separate/_action/send_goalRequest, ...): goal N
+                               accepted, goal N+1 sent while N runs rejected (and its REJECTED
+                               status published), feedback and result of N; goal N+2 canceled
+                               after its first feedback (cancel accepted, result CANCELED, final
+                               ClearanceStatus CANCELED). Run the node with a time_scale that
+                               makes a run last about a second.
   roundtrip --count N          Cyclone-to-Cyclone round trip on loopback (for the benchmark):
                                ping/pong of a BoosterState, print latency percentiles.
 """
@@ -432,6 +440,145 @@ def call(dp, node, service, pkg, srv, request_fields, want, timeout=20.0):
     return got
 
 
+def action_types():
+    """The IDL structs of nosecap_msgs/action/Separate as rosidl expands it (Goal, Result,
+    Feedback; SendGoal and GetResult requests and responses; FeedbackMessage)."""
+    with open(os.path.join(ROOT, "msg", "action", "Separate.action"), encoding="utf-8") as f:
+        goal, result, feedback = re.split(r"^---\s*$", f.read(), flags=re.M)
+    ns = "nosecap_msgs::action::dds_::Separate_"
+    part = {
+        name: TYPES.struct("nosecap_msgs", f"Separate_{name}", f"{ns}{name}_", text)
+        for name, text in (("Goal", goal), ("Result", result), ("Feedback", feedback))
+    }
+    UUID = TYPES.get("unique_identifier_msgs", "UUID")
+    Time = TYPES.get("builtin_interfaces", "Time")
+    t = {
+        "SendGoal_Request": {"goal_id": UUID, "goal": part["Goal"]},
+        "SendGoal_Response": {"accepted": types.uint8, "stamp": Time},
+        "GetResult_Request": {"goal_id": UUID},
+        "GetResult_Response": {"status": types.int8, "result": part["Result"]},
+        "FeedbackMessage": {"goal_id": UUID, "feedback": part["Feedback"]},
+    }
+    out = dict(part)
+    for name, fields in t.items():
+        if name == "SendGoal_Response":
+            fields = {"accepted": types.uint8, "stamp": Time}
+        out[name] = make_idl_struct(f"Separate_{name}_", f"{ns}{name}_", fields)
+    return out, UUID
+
+
+def scenario_action(args):
+    """Drive ~/separate as a ROS 2 action client does (see the module docstring)."""
+    import uuid as uuidlib
+
+    dp = DomainParticipant(args.domain)
+    node = args.node
+    base = f"{node}/separate/_action"
+    A, UUID = action_types()
+    CancelReq, CancelResp = TYPES.srv("action_msgs", "CancelGoal")
+    GoalInfo = TYPES.get("action_msgs", "GoalInfo")
+
+    def service(name, req, resp):
+        w = DataWriter(dp, Topic(dp, f"rq{base}/{name}Request", req), qos=qos(depth=100))
+        r = DataReader(dp, Topic(dp, f"rr{base}/{name}Reply", resp), qos=qos(depth=100))
+        wait_matched(w, f"{base}/{name}")
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end and r.get_subscription_matched_status().current_count == 0:
+            time.sleep(0.01)
+        return w, r
+
+    send_w, send_r = service("send_goal", A["SendGoal_Request"], A["SendGoal_Response"])
+    res_w, res_r = service("get_result", A["GetResult_Request"], A["GetResult_Response"])
+    can_w, can_r = service("cancel_goal", CancelReq, CancelResp)
+    fb_r = DataReader(dp, Topic(dp, f"rt{base}/feedback", A["FeedbackMessage"]), qos=qos(depth=1000))
+    bw, _, sr = endpoints(dp, args.ns)
+    wait_matched(bw, "booster_state")
+    for _ in range(5):
+        bw.write(booster_0464(time.time_ns()))
+        time.sleep(0.02)
+
+    def new_uuid():
+        return UUID(uuid=list(uuidlib.uuid4().bytes))
+
+    def key(u):
+        return bytes(u.uuid)
+
+    def reply(reader, what, timeout=20.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            got = reader.take(N=1)
+            if got:
+                return got[0]
+            time.sleep(0.005)
+        raise SystemExit(f"FAIL: no reply to {what} within {timeout} s")
+
+    def goal(cid, free_flight):
+        g = A["Goal"](header=header(time.time_ns()), id=cid, delta_v=23.1648,
+                      free_flight=free_flight, duration=0.0)
+        u = new_uuid()
+        send_w.write(A["SendGoal_Request"](goal_id=u, goal=g))
+        return u, reply(send_r, f"send_goal {cid}")
+
+    feedback = {}
+
+    def drain_feedback():
+        for m in fb_r.take(N=1000):
+            feedback.setdefault(key(m.goal_id), []).append(m.feedback)
+
+    statuses = []
+
+    def drain_status():
+        statuses.extend(sr.take(N=1000))
+
+    out = {}
+    cid = args.id
+    # Goal 1 accepted; its result requested at once, as rclpy's ActionClient does.
+    u1, r1 = goal(cid, True)
+    out["accepted_1"] = bool(r1.accepted)
+    res_w.write(A["GetResult_Request"](goal_id=u1))
+    # Goal 2 while 1 runs: rejected, with the REJECTED status of the topics path.
+    u2, r2 = goal(cid + 1, True)
+    out["accepted_2"] = bool(r2.accepted)
+    res1 = reply(res_r, "get_result 1", timeout=60.0)
+    drain_feedback()
+    drain_status()
+    out["result_1"] = {
+        "status": int(res1.status), "outcome": int(res1.result.outcome),
+        "distin": res1.result.distin, "min_clearance": res1.result.min_clearance,
+        "min_clearance_bits": bits(res1.result.min_clearance), "contact": bool(res1.result.contact),
+    }
+    fb1 = feedback.get(key(u1), [])
+    out["feedback_1"] = len(fb1)
+    out["feedback_1_elapsed_increasing"] = all(a.elapsed < b.elapsed for a, b in zip(fb1, fb1[1:]))
+    out["feedback_1_last"] = {"elapsed": fb1[-1].elapsed, "min_clearance_bits": bits(fb1[-1].min_clearance)} if fb1 else None
+    rejected = [s for s in statuses if int(s.command_id) == cid + 1 and int(s.phase) == 4]
+    out["rejected_status_2"] = rejected[0].detail if rejected else None
+    final1 = [s for s in statuses if int(s.command_id) == cid and int(s.phase) in (2, 3)]
+    out["final_status_1"] = status_dict(final1[-1]) if final1 else None
+
+    # Goal 3: canceled after its first feedback.
+    u3, r3 = goal(cid + 2, False)
+    out["accepted_3"] = bool(r3.accepted)
+    res_w.write(A["GetResult_Request"](goal_id=u3))
+    end = time.monotonic() + 20.0
+    while time.monotonic() < end and not feedback.get(key(u3)):
+        drain_feedback()
+        time.sleep(0.002)
+    out["feedback_3_before_cancel"] = len(feedback.get(key(u3), []))
+    can_w.write(CancelReq(goal_info=GoalInfo(goal_id=u3, stamp=stamp(0))))
+    cr = reply(can_r, "cancel_goal 3")
+    out["cancel_return_code"] = int(cr.return_code)
+    out["cancel_goals"] = [key(g.goal_id) == key(u3) for g in cr.goals_canceling]
+    res3 = reply(res_r, "get_result 3", timeout=30.0)
+    out["result_3"] = {"status": int(res3.status), "outcome": int(res3.result.outcome),
+                       "min_clearance": res3.result.min_clearance}
+    time.sleep(0.3)
+    drain_status()
+    final3 = [s for s in statuses if int(s.command_id) == cid + 2 and int(s.phase) not in (0, 1)]
+    out["final_status_3"] = status_dict(final3[-1]) if final3 else None
+    print(json.dumps(out))
+
+
 def scenario_introspect(args):
     """~/get_type_description for every nosecap type, ~/describe_parameters, one /diagnostics."""
     dp = DomainParticipant(args.domain)
@@ -582,7 +729,7 @@ def main():
         sys.stdout.flush()
         os._exit(code)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scenario", choices=["run", "clock", "roundtrip", "graph", "introspect"])
+    ap.add_argument("scenario", choices=["run", "clock", "roundtrip", "graph", "introspect", "action"])
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--id", type=int, default=1)
     ap.add_argument("--free-flight", action="store_true")
@@ -597,6 +744,7 @@ def main():
         "roundtrip": scenario_roundtrip,
         "graph": scenario_graph,
         "introspect": scenario_introspect,
+        "action": scenario_action,
     }[args.scenario](args)
     sys.stdout.flush()
     # Leave without tearing down the participants one by one (Cyclone's atexit does it).
