@@ -50,6 +50,8 @@ pub const MARKER_NS_CAP: &str = "cap";
 pub const MARKER_NS_TRACKED: &str = "tracked_points";
 pub const MARKER_NS_TRAIL: &str = "trail";
 pub const MARKER_NS_CONTACT: &str = "contact";
+/// The cap's outline at its mated position, on `markers_static`.
+pub const MARKER_NS_CAP_MATED: &str = "cap_mated";
 
 /// A point of the pitch plane in the booster frame, from a mated-body-frame vector (x1, z1)
 /// with the report's Z1 sign.
@@ -314,25 +316,29 @@ const TRACKED_COLOR: ColorRGBA = ColorRGBA::new(1.0, 1.0, 0.0, 1.0);
 const TRAIL_COLOR: ColorRGBA = ColorRGBA::new(0.0, 0.8, 1.0, 1.0);
 const CONTACT_COLOR: ColorRGBA = ColorRGBA::new(1.0, 0.0, 0.0, 1.0);
 
-/// `markers`: the pack outline (booster frame), the cap outline and its tracked points
-/// (nose_cap frame, moved by `/tf`), the CG trail (booster frame) and, after a contact, the
-/// contact point.
-pub fn markers(
-    sep: &Separation,
-    trail: &Trail,
-    contact: Option<Point>,
-    stamp: Time,
-    frames: &FrameIds,
-) -> MarkerArray {
-    let data = &sep.case().vehicle.data;
-    let mut pack: Vec<Point> = sep
-        .envelope()
+/// The pack outline (booster frame), closed, from the vehicle's envelope.
+fn pack_marker(vehicle: &model::Vehicle, stamp: Time, frames: &FrameIds) -> Marker {
+    let mut pack: Vec<Point> = vehicle
+        .envelope
         .outline()
         .iter()
         .map(|v| from_mated(*v))
         .collect();
     pack.push(pack[0]);
-    let g = &data.geometry;
+    line_marker(
+        MARKER_NS_PACK,
+        &frames.booster,
+        stamp,
+        Marker::LINE_STRIP,
+        pack,
+        0.02,
+        PACK_COLOR,
+    )
+}
+
+/// The cap outline in the cap's own frame (`frame`), closed, from the vehicle's geometry.
+fn cap_marker(vehicle: &model::Vehicle, ns: &str, frame: &str, stamp: Time) -> Marker {
+    let g = &vehicle.data.geometry;
     let nose_x = g.cg_fraction_from_nose * g.length_m;
     // P (report's -Z1, so +z here), the nose, Q, back to P.
     let cap = vec![
@@ -341,30 +347,50 @@ pub fn markers(
         Point::new(-g.base_offset_m, 0.0, -g.base_half_width_m),
         Point::new(-g.base_offset_m, 0.0, g.base_half_width_m),
     ];
+    line_marker(ns, frame, stamp, Marker::LINE_STRIP, cap, 0.02, CAP_COLOR)
+}
+
+/// `markers_static` (transient local, so a viewer started later has it): the pack outline and
+/// the cap's outline at its mated position, both in the booster frame (where `nose_cap` is at
+/// separation). The same outlines `markers` draws, from the same vehicle data.
+pub fn static_markers(vehicle: &model::Vehicle, stamp: Time, frames: &FrameIds) -> MarkerArray {
+    let mut mated = cap_marker(vehicle, MARKER_NS_CAP_MATED, &frames.booster, stamp);
+    mated.color.a = 0.5;
+    MarkerArray {
+        markers: vec![pack_marker(vehicle, stamp, frames), mated],
+    }
+}
+
+/// A `DELETEALL` marker: it clears every marker the display holds (what the previous run left,
+/// a contact point among them).
+pub fn delete_all(stamp: Time, frames: &FrameIds) -> Marker {
+    Marker {
+        header: Header::new(stamp, &frames.booster),
+        action: Marker::DELETEALL,
+        ..Default::default()
+    }
+}
+
+/// `markers`: the pack outline (booster frame), the cap outline and its tracked points
+/// (nose_cap frame, moved by `/tf`), the CG trail (booster frame) and, after a contact, the
+/// contact point, at the located contact point in the booster frame.
+pub fn markers(
+    sep: &Separation,
+    trail: &Trail,
+    contact: Option<Point>,
+    stamp: Time,
+    frames: &FrameIds,
+) -> MarkerArray {
+    let vehicle = &sep.case().vehicle;
+    let data = &vehicle.data;
     let tracked = data
         .tracked_points
         .iter()
         .map(|p| Point::new(p.x1_m, 0.0, -p.z1_m))
         .collect();
     let mut out = vec![
-        line_marker(
-            MARKER_NS_PACK,
-            &frames.booster,
-            stamp,
-            Marker::LINE_STRIP,
-            pack,
-            0.02,
-            PACK_COLOR,
-        ),
-        line_marker(
-            MARKER_NS_CAP,
-            &frames.nose_cap,
-            stamp,
-            Marker::LINE_STRIP,
-            cap,
-            0.02,
-            CAP_COLOR,
-        ),
+        pack_marker(vehicle, stamp, frames),
+        cap_marker(vehicle, MARKER_NS_CAP, &frames.nose_cap, stamp),
         line_marker(
             MARKER_NS_TRACKED,
             &frames.nose_cap,
@@ -478,10 +504,13 @@ impl OutputBuilder {
         }
     }
 
-    /// The messages of the initial sample (before the first step), phase SEPARATING.
+    /// The messages of the initial sample (before the first step), phase SEPARATING. Its
+    /// markers start with a `DELETEALL`, so a viewer drops what the previous run left.
     pub fn initial(&mut self, sep: &Separation, stamp: Time) -> StepMessages {
         let sample = *sep.current();
-        self.build(sep, &sample, ClearanceStatus::SEPARATING, None, stamp)
+        let mut m = self.build(sep, &sample, ClearanceStatus::SEPARATING, None, stamp);
+        m.markers.markers.insert(0, delete_all(stamp, &self.frames));
+        m
     }
 
     /// The messages of one step, stamped `stamp` (the sample's time). The status is SEPARATING,

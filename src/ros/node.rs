@@ -45,6 +45,7 @@ pub mod topics {
     pub const CLEARANCE_STATUS: &str = "clearance_status";
     pub const CONTACT_EVENT: &str = "contact_event";
     pub const MARKERS: &str = "markers";
+    pub const MARKERS_STATIC: &str = "markers_static";
     pub const TF: &str = "/tf";
     pub const TF_STATIC: &str = "/tf_static";
     pub const CLOCK: &str = "/clock";
@@ -224,6 +225,8 @@ struct Outputs {
     tf: Topic<TFMessage>,
     tf_static: Topic<TFMessage>,
     markers: Topic<MarkerArray>,
+    /// The pack and the cap's mated outline (transient local).
+    markers_static: Topic<MarkerArray>,
     tape: Option<Tape>,
     diagnostics: Topic<DiagnosticArray>,
     /// What `/diagnostics` reports.
@@ -343,6 +346,15 @@ impl Outputs {
         self.publish(&self.markers, m.markers, log);
         self.publish(&self.status, m.clearance_status, log);
     }
+}
+
+/// `markers_static` for the vehicle of parameters `p`.
+pub fn static_markers(p: &NodeParams, stamp: Time) -> MarkerArray {
+    let frames = outputs::FrameIds {
+        booster: p.frame_id.clone(),
+        nose_cap: p.child_frame_id.clone(),
+    };
+    outputs::static_markers(&p.vehicle, stamp, &frames)
 }
 
 /// Fixed frames, merged in one `/tf_static` message as tf2's static broadcaster does:
@@ -481,6 +493,7 @@ pub async fn run(
         tf: topic(&mut node, t(topics::TF)?, qos::tf())?,
         tf_static: topic(&mut node, t(topics::TF_STATIC)?, qos::tf_static())?,
         markers: topic(&mut node, t(topics::MARKERS)?, qos::stream())?,
+        markers_static: topic(&mut node, t(topics::MARKERS_STATIC)?, qos::markers_static())?,
         health: Mutex::new(Diagnostics {
             recorder: match &setup.record {
                 Some(dir) => RecorderState::Recording(dir.display().to_string()),
@@ -510,6 +523,7 @@ pub async fn run(
     {
         let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
         out.publish(&out.tf_static, static_transforms(&p, now(&clock)), &log);
+        out.publish(&out.markers_static, static_markers(&p, now(&clock)), &log);
         out.publish(
             &out.status,
             outputs::status(ClearanceStatus::IDLE, 0, "", now(&clock), &p.frame_id),
@@ -773,6 +787,8 @@ pub async fn run(
                             step_s,
                         ));
                         out.emit(*first, &log);
+                        // The run's vehicle (the `vehicle` parameter may have changed).
+                        out.publish(&out.markers_static, static_markers(&p, now(&clock)), &log);
                         Ok(())
                     }
                 }

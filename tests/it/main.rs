@@ -35,5 +35,6 @@ mod node_cyclonedds;
 mod node_dds;
 mod node_demo;
 mod node_graph;
+mod node_markers;
 mod seed_fortran;
 mod soak_node;
