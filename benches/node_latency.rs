@@ -11,8 +11,13 @@
 //! - `booster_state` at 10 kHz for 5 s: whether the node keeps up (the next command latches the
 //!   last state sent) and its CPU while doing so;
 //! - the node's CPU while idle;
-//! - Cyclone DDS's own round trip on the same machine (tests/peers/cyclonedds_peer.py), for
-//!   comparison.
+//! - a plain ros2-client/RustDDS echo (`--relay`: this binary as a process of its own, on the
+//!   same runtime layout as the node, taking `SeparationCommand` from `/relay_in` with the node's
+//!   reader QoS and republishing it on `/relay_out` with the node's writer QoS), measured by the
+//!   same peer interleaved with the node's command -> first `cap_pose`: the library's own round
+//!   trip beside the node's;
+//! - Cyclone DDS's C `ddsperf` ping/pong (Debian `cyclonedds-tools`), the floor of this machine,
+//!   and Cyclone's Python round trip (tests/peers/cyclonedds_peer.py).
 //!
 //! Everything stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST semantics on both ends).
 
@@ -163,8 +168,94 @@ fn is_final(s: &ClearanceStatus) -> bool {
     )
 }
 
+/// The echo: what the node does with a command, minus the node (same runtime layout).
+async fn relay() {
+    let ctx = DdsEnv::localhost(DOMAIN).context().expect("participant");
+    let node = ctx
+        .new_node(
+            NodeName::new("/", "relay").unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    let mut peer = Peer { node };
+    let spinner = peer.node.spinner().unwrap();
+    tokio::spawn(async move {
+        let _ = spinner.spin().await;
+    });
+    let input = peer.subscription::<SeparationCommand>(
+        "/relay_in",
+        nosecap::ros::qos::separation_command(),
+    );
+    let output =
+        peer.publisher::<SeparationCommand>("/relay_out", nosecap::ros::qos::stream());
+    let stream = input.async_stream();
+    futures::pin_mut!(stream);
+    while let Some(m) = stream.next().await {
+        if let Ok((c, _)) = m {
+            let _ = output.publish(c);
+        }
+    }
+}
+
+fn spawn_relay() -> Child {
+    Command::new(std::env::current_exe().expect("own path"))
+        .arg("--relay")
+        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("start the relay")
+}
+
+/// Cyclone's C `ddsperf` ping/pong on loopback for `secs` s: the medians of its per-second
+/// round-trip p50 and p99, in us, and its sample count.
+fn ddsperf(secs: u32) -> Result<(f64, f64, u64), String> {
+    let uri = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>";
+    let mut pong = Command::new("ddsperf")
+        .args(["-D", &(secs + 2).to_string(), "pong"])
+        .env("CYCLONEDDS_URI", uri)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .map_err(|e| format!("ddsperf not found ({e}): apt-get install cyclonedds-tools"))?;
+    std::thread::sleep(Duration::from_millis(500));
+    let ping = Command::new("ddsperf")
+        .args(["-D", &secs.to_string(), "ping", "1000Hz"])
+        .env("CYCLONEDDS_URI", uri)
+        .output()
+        .map_err(|e| e.to_string())?;
+    let _ = pong.wait();
+    let text = String::from_utf8_lossy(&ping.stdout);
+    let (mut p50, mut p99, mut cnt) = (Vec::new(), Vec::new(), 0u64);
+    let num = |l: &str, key: &str| -> Option<f64> {
+        l.split(key)
+            .nth(1)?
+            .split_whitespace()
+            .next()?
+            .trim_end_matches("us")
+            .parse()
+            .ok()
+    };
+    // Lines: "[pid] T  vm:peer size 12 mean Xus min Xus 50% Xus 90% Xus 99% Xus max Xus cnt N"
+    for l in text.lines().filter(|l| l.contains(" 50% ")) {
+        if let (Some(a), Some(b)) = (num(l, " 50% "), num(l, " 99% ")) {
+            p50.push(a);
+            p99.push(b);
+            cnt += num(l, " cnt ").unwrap_or(0.0) as u64;
+        }
+    }
+    if p50.is_empty() {
+        return Err(format!("no round trips in its output: {text}"));
+    }
+    Ok((pct(&mut p50, 0.5), pct(&mut p99, 0.5), cnt))
+}
+
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() {
+    if std::env::args().any(|a| a == "--relay") {
+        relay().await;
+        return;
+    }
     // `cargo test --all-targets` runs this binary without `--bench`: nothing to do then.
     if !std::env::args().any(|a| a == "--bench") {
         println!("node_latency: a benchmark; run benches/node_latency.sh (or cargo bench --bench node_latency inside a network namespace)");
@@ -254,8 +345,16 @@ async fn main() {
         .create_subscription::<Log>(&rosout_t, Some(rosout_qos))
         .unwrap();
 
+    let relay_in = peer
+        .publisher::<SeparationCommand>("/relay_in", reliable(10, Durability::Volatile));
+    let relay_out = peer
+        .subscription::<SeparationCommand>("/relay_out", reliable(100, Durability::Volatile));
+
     // ---- time_scale 0: latency and full-run time over DDS ----
+    let mut relay_child = spawn_relay();
     let mut child = spawn_node("0.0");
+    wait("relay_in", || relay_in.get_subscription_count(&peer.node) > 0).await;
+    wait("relay_out", || relay_out.get_publisher_count(&peer.node) > 0).await;
     wait("separation_command", || {
         cmd_pub.get_subscription_count(&peer.node) > 0
     })
@@ -276,10 +375,12 @@ async fn main() {
     }
     let mut first_pose = Vec::new();
     let mut full_run = Vec::new();
+    let mut echo = Vec::new();
     {
         let poses = pose_sub.async_stream();
         let statuses = status_sub.async_stream();
-        futures::pin_mut!(poses, statuses);
+        let echoes = relay_out.async_stream();
+        futures::pin_mut!(poses, statuses, echoes);
         while let Ok(Some(_)) =
             tokio::time::timeout(Duration::from_millis(200), statuses.next()).await
         {}
@@ -304,7 +405,44 @@ async fn main() {
             while let Ok(Some(_)) =
                 tokio::time::timeout(Duration::from_millis(20), poses.next()).await
             {}
+            // The plain echo, right after (same peer, same moment's machine load).
+            let t = Instant::now();
+            relay_in.publish(command(id)).unwrap();
+            loop {
+                match tokio::time::timeout(Duration::from_secs(5), echoes.next()).await {
+                    Ok(Some(Ok((c, _)))) if c.id == id => break,
+                    Ok(Some(_)) => continue,
+                    _ => panic!("no echo of {id} from the relay"),
+                }
+            }
+            echo.push(t.elapsed().as_secs_f64() * 1e6);
+            tokio::time::sleep(Duration::from_millis(5)).await;
         }
+    }
+    stop(&mut relay_child);
+    let echo_p50 = pct(&mut echo.clone(), 0.5);
+    let pose_p50 = pct(&mut first_pose.clone(), 0.5);
+    let floor = ddsperf(10);
+    summary(
+        "ros2-client/RustDDS echo round trip (relay process, same QoS and peer)",
+        "us",
+        &mut echo,
+    );
+    match &floor {
+        Ok((p50, p99, n)) => println!(
+            "| Cyclone DDS C round trip (ddsperf ping/pong 1 kHz, 10 s; medians of its per-second percentiles) | {p50:.1} us | {p99:.1} us | | {n} |"
+        ),
+        Err(e) => println!("| Cyclone DDS C round trip (ddsperf) | not run: {e} | | | |"),
+    }
+    println!(
+        "| command -> first cap_pose p50 / echo round trip p50 | {:.2}x | | | |",
+        pose_p50 / echo_p50
+    );
+    if let Ok((c50, _, _)) = floor {
+        println!(
+            "| echo round trip p50 / Cyclone C round trip p50 | {:.2}x | | | |",
+            echo_p50 / c50
+        );
     }
     summary(
         "command -> first cap_pose (time_scale 0)",
