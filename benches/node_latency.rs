@@ -197,6 +197,25 @@ async fn relay() {
     }
 }
 
+/// Context switches (voluntary and not) of every thread of process `pid` so far: each is a
+/// thread going to sleep or being woken, the cost a round trip pays per hop between threads.
+fn ctx_switches(pid: u32) -> u64 {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return 0;
+    };
+    tasks
+        .flatten()
+        .map(|t| {
+            std::fs::read_to_string(t.path().join("status"))
+                .unwrap_or_default()
+                .lines()
+                .filter(|l| l.contains("ctxt_switches:"))
+                .filter_map(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+                .sum::<u64>()
+        })
+        .sum()
+}
+
 fn spawn_relay() -> Child {
     Command::new(std::env::current_exe().expect("own path"))
         .arg("--relay")
@@ -209,7 +228,7 @@ fn spawn_relay() -> Child {
 
 /// Cyclone's C `ddsperf` ping/pong on loopback for `secs` s: the medians of its per-second
 /// round-trip p50 and p99, in us, and its sample count.
-fn ddsperf(secs: u32) -> Result<(f64, f64, u64), String> {
+fn ddsperf(secs: u32) -> Result<(f64, f64, u64, f64), String> {
     let uri = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>";
     let mut pong = Command::new("ddsperf")
         .args(["-D", &(secs + 2).to_string(), "pong"])
@@ -219,11 +238,13 @@ fn ddsperf(secs: u32) -> Result<(f64, f64, u64), String> {
         .spawn()
         .map_err(|e| format!("ddsperf not found ({e}): apt-get install cyclonedds-tools"))?;
     std::thread::sleep(Duration::from_millis(500));
+    let cs0 = ctx_switches(pong.id());
     let ping = Command::new("ddsperf")
         .args(["-D", &secs.to_string(), "ping", "1000Hz"])
         .env("CYCLONEDDS_URI", uri)
         .output()
         .map_err(|e| e.to_string())?;
+    let cs = ctx_switches(pong.id()).saturating_sub(cs0);
     let _ = pong.wait();
     let text = String::from_utf8_lossy(&ping.stdout);
     let (mut p50, mut p99, mut cnt) = (Vec::new(), Vec::new(), 0u64);
@@ -247,7 +268,12 @@ fn ddsperf(secs: u32) -> Result<(f64, f64, u64), String> {
     if p50.is_empty() {
         return Err(format!("no round trips in its output: {text}"));
     }
-    Ok((pct(&mut p50, 0.5), pct(&mut p99, 0.5), cnt))
+    Ok((
+        pct(&mut p50, 0.5),
+        pct(&mut p99, 0.5),
+        cnt,
+        cs as f64 / cnt.max(1) as f64,
+    ))
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
@@ -376,6 +402,7 @@ async fn main() {
     let mut first_pose = Vec::new();
     let mut full_run = Vec::new();
     let mut echo = Vec::new();
+    let mut relay_switches = 0u64;
     {
         let poses = pose_sub.async_stream();
         let statuses = status_sub.async_stream();
@@ -406,6 +433,7 @@ async fn main() {
                 tokio::time::timeout(Duration::from_millis(20), poses.next()).await
             {}
             // The plain echo, right after (same peer, same moment's machine load).
+            let cs0 = ctx_switches(relay_child.id());
             let t = Instant::now();
             relay_in.publish(command(id)).unwrap();
             loop {
@@ -416,6 +444,7 @@ async fn main() {
                 }
             }
             echo.push(t.elapsed().as_secs_f64() * 1e6);
+            relay_switches += ctx_switches(relay_child.id()).saturating_sub(cs0);
             tokio::time::sleep(Duration::from_millis(5)).await;
         }
     }
@@ -428,9 +457,13 @@ async fn main() {
         "us",
         &mut echo,
     );
+    println!(
+        "| thread context switches in the relay per echo | {:.1} | | | |",
+        relay_switches as f64 / f64::from(runs.max(1))
+    );
     match &floor {
-        Ok((p50, p99, n)) => println!(
-            "| Cyclone DDS C round trip (ddsperf ping/pong 1 kHz, 10 s; medians of its per-second percentiles) | {p50:.1} us | {p99:.1} us | | {n} |"
+        Ok((p50, p99, n, cs)) => println!(
+            "| Cyclone DDS C round trip (ddsperf ping/pong 1 kHz, 10 s; medians of its per-second percentiles) | {p50:.1} us | {p99:.1} us | | {n} |\n| thread context switches in ddsperf pong per round trip | {cs:.1} | | | |"
         ),
         Err(e) => println!("| Cyclone DDS C round trip (ddsperf) | not run: {e} | | | |"),
     }
@@ -438,7 +471,7 @@ async fn main() {
         "| command -> first cap_pose p50 / echo round trip p50 | {:.2}x | | | |",
         pose_p50 / echo_p50
     );
-    if let Ok((c50, _, _)) = floor {
+    if let Ok((c50, _, _, _)) = floor {
         println!(
             "| echo round trip p50 / Cyclone C round trip p50 | {:.2}x | | | |",
             echo_p50 / c50

@@ -1,8 +1,10 @@
 #!/bin/sh
 # Benchmark of the nosecap ROS 2 node over loopback DDS (see benches/node_latency.rs).
 # Builds in release, then runs inside a private network namespace (loopback only, with a
-# multicast route) so that no DDS traffic can leave the machine. Needs root (unshare -n) and,
-# for the Cyclone DDS comparison, `pip install cyclonedds`.
+# multicast route) so that no DDS traffic can leave the machine. Needs root (unshare -n); for
+# the floor, Cyclone DDS's C ddsperf (Debian: apt-get install cyclonedds-tools) and its Python
+# binding (pip install cyclonedds). The same run measures the node, a plain ros2-client/RustDDS
+# echo (this bench binary with --relay) and ddsperf ping/pong, interleaved or back to back.
 #   benches/node_latency.sh            # 200 runs
 #   NODE_BENCH_RUNS=1000 benches/node_latency.sh
 set -eu

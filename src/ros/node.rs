@@ -620,6 +620,8 @@ pub async fn run(
                                     PacingStats::default(),
                                 )
                             });
+                            // The first outputs go out before the log line (a /rosout write).
+                            out.emit(*first, &log);
                             log.info(format!(
                                 "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
                                 c.id,
@@ -628,7 +630,6 @@ pub async fn run(
                                 engine.separation().map(|s| s.total_steps()).unwrap_or(0),
                                 step_s,
                             ));
-                            out.emit(*first, &log);
                         }
                     }
                 }
