@@ -1,19 +1,25 @@
-//! Throughput of the analysis layer on the seed's run 0464 (issue 5):
+//! Throughput of the analysis layer on the seed's run 0464 (issues 5, 11 and 14):
 //!
 //! - `analysis/trajectory/*`: one plain `Case::run` (the unit every sweep and dispersion run
 //!   costs), single-threaded: trajectories per second per core.
-//! - `analysis/dispersion_10000/threads=N`: a whole 10,000-run campaign (100 runs when
-//!   `cargo test` runs it once as a check) with the built-in spec
-//!   (draws from 10 seeded streams, the vehicle rebuilt and validated, the applied values read
-//!   back, the run, the tally) on 1 thread and on every core: the scaling.
+//! - `analysis/dispersion_20000/threads=N`: a whole 20,000-run campaign on the sled (100 runs
+//!   when `cargo test` runs it once as a check) with the built-in spec (the draws from the
+//!   counter-based generator, the dispersed vehicle sharing the base's tables, the applied values
+//!   read back, the run, the tally) on 1 thread and on every core: per run against
+//!   `trajectory/run0464_sled`, and the scaling.
 //! - `analysis/dispersion_draw_and_build`: what a campaign adds to each trajectory (the draws,
-//!   the vehicle rebuilt and validated, the applied values read back).
+//!   the dispersed case, the applied values read back).
+//! - `analysis/reliability_grid/threads=N`: the grid phase of `nosecap reliability` on the sled
+//!   (0.999 at 90 %: 2,302 runs at each of DV 2, 22 and 42 m/s), on every core: per run against
+//!   `dispersion_20000/threads=N`.
 //! - `analysis/min_delta_v/*`: one checked bisection (scan + bisection, about 37 runs).
 //!
-//! Run: `cargo bench --bench analysis`; the numbers quoted in the README came from it.
+//! Run: `cargo bench --bench analysis`; the numbers quoted in the README came from it
+//! (`benches/fortran_baseline.sh` runs the dispersion and trajectory lines beside the Fortran).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use nosecap::analysis::dispersion::{Campaign, Spec};
+use nosecap::analysis::reliability::{self, Definition, Requirement, Study};
 use nosecap::analysis::search::{self, SearchOptions};
 use nosecap::config::builtin_case;
 use std::time::Duration;
@@ -37,7 +43,7 @@ fn analysis(c: &mut Criterion) {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     // `cargo test` runs each benchmark once, unoptimised, to check it works: a short campaign.
     let measuring = std::env::args().any(|a| a == "--bench");
-    let runs: u64 = if measuring { 10_000 } else { 100 };
+    let runs: u64 = if measuring { 20_000 } else { 100 };
     let campaign = Campaign::new(
         &builtin_case("run0464_sled").expect("built-in case"),
         Spec::builtin(),
@@ -61,8 +67,8 @@ fn analysis(c: &mut Criterion) {
             })
         });
     }
-    // The per-run cost a campaign adds to the trajectory: the draws (10 streams), the vehicle
-    // rebuilt and validated, the applied values read back and checked.
+    // The per-run cost a campaign adds to the trajectory: the draws, the dispersed case, the
+    // applied values read back and checked.
     g.throughput(Throughput::Elements(1));
     g.sample_size(50);
     g.measurement_time(Duration::from_secs(4));
@@ -72,6 +78,19 @@ fn analysis(c: &mut Criterion) {
             run = (run + 1) % runs;
             black_box(campaign.case_for(run).expect("builds"))
         })
+    });
+    // The grid phase of a reliability campaign, on every core.
+    let req =
+        Requirement::new(0.999, 0.9, reliability::Criterion::ZeroFailure).expect("requirement");
+    let def =
+        Definition::new(Spec::builtin(), 1, None, req, (2.0, 42.0), 3, 0.05).expect("definition");
+    let study = Study::new(&builtin_case("run0464_sled").expect("case"), &[], def).expect("study");
+    let p = pool(cores);
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(8));
+    g.throughput(Throughput::Elements(study.grid_runs(study.def.runs)));
+    g.bench_function(format!("reliability_grid/threads={cores}"), |b| {
+        b.iter(|| p.install(|| black_box(study.grid(None, &|| {}, &|_, _| {}).expect("runs"))))
     });
     g.sample_size(20);
     for name in ["run0464_proximity", "run0464_sled"] {

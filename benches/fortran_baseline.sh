@@ -68,6 +68,28 @@ done
 echo
 echo "Fortran: gfortran -O2, best of $TRIALS trials of $N trajectories; crate: criterion median."
 
+# Dispersions at the cost of a trajectory: a 20,000-run single-thread dispersion of run 0464 on
+# the sled (built-in spec; benches/analysis.rs), per run, beside the plain trajectory of the same
+# case in the same benchmark run and the Fortran program's sled trajectory.
+cargo bench --bench analysis --no-run >/dev/null 2>&1 || cargo bench --bench analysis --no-run
+taskset -c "$CPU" cargo bench --bench analysis -- --noplot \
+  'analysis/(trajectory/run0464_sled|dispersion_20000/threads=1)$' >"$out/analysis.log" 2>&1 ||
+  { cat "$out/analysis.log" >&2; exit 1; }
+python3 - "$target/criterion/analysis" "${fortran[sled]}" <<'PY'
+import glob, json, sys
+root, fortran = sys.argv[1], float(sys.argv[2])
+def median_us(pattern):
+    (path,) = glob.glob(f"{root}/{pattern}/new/estimates.json")
+    return json.load(open(path))["median"]["point_estimate"] / 1000.0
+traj = median_us("trajectory_run0464_sled")
+disp = median_us("dispersion_20000_threads=1") / 20000
+print()
+print("%-34s %10s %12s %12s" % ("run 0464 sled, one thread", "us/run", "/trajectory", "/Fortran"))
+print("%-34s %10.3f %11.2fx %11.2fx" % ("trajectory (Case::run)", traj, 1.0, traj / fortran))
+print("%-34s %10.3f %11.2fx %11.2fx" % ("dispersion, 20,000 runs, per run", disp, disp / traj, disp / fortran))
+print("targets: dispersion per run <= 1.2x the trajectory and <= 0.5x the Fortran trajectory")
+PY
+
 [[ "${INSTRUCTIONS:-0}" == 1 ]] || exit 0
 command -v valgrind >/dev/null || { echo "INSTRUCTIONS=1 needs valgrind" >&2; exit 2; }
 bench_bin=$(cargo bench --bench trajectory --no-run --message-format=json 2>/dev/null |

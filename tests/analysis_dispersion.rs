@@ -167,8 +167,34 @@ fn applied_values_are_the_drawn_values() {
             (case.conditions.angle_of_attack_rad.to_degrees() - named("angle_of_attack_deg")).abs()
                 < 1e-12
         );
-        let cn90 = case.vehicle.aero.data().normal_force[0].values[6];
-        assert!((cn90 / 0.55 - named("cn_scale")).abs() < 1e-12, "{cn90}");
+        // The factor is applied to the coefficients; the tables are the base vehicle's.
+        assert_eq!(case.vehicle.data.aero_scale.cn, named("cn_scale"));
+        assert!(std::sync::Arc::ptr_eq(
+            &case.vehicle.aero,
+            &c.base.vehicle.aero
+        ));
+        let alpha = 60f64.to_radians();
+        let mode = nosecap::model::AeroMode::FreeFlight;
+        let scaled = nosecap::model::dynamics::Dynamics::new(
+            case.vehicle.clone(),
+            case.pressure.clone(),
+            &case.conditions,
+            mode,
+            true,
+        )
+        .0;
+        let u = nosecap::model::dynamics::StateVector::from_row_slice(&[
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            100.0 * alpha.cos(),
+            100.0 * alpha.sin(),
+        ]);
+        let f = scaled.forces(&u, None);
+        let table = c.base.vehicle.aero.coefficients(alpha, 10.0, mode);
+        assert_eq!(f.coefficients.cn, table.cn * named("cn_scale"));
+        assert_eq!(f.coefficients.ca, table.ca * named("ca_scale"));
     }
     let t = c.tally(&c.run_range(0..50, &|| {}).unwrap(), None);
     assert!(t.max_applied_difference <= dispersion::APPLIED_TOLERANCE);

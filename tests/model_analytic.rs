@@ -95,12 +95,12 @@ fn smooth_case(integrator: Integrator, step: f64) -> Case {
             values: v.to_vec(),
         }]
     };
-    data.aero = AeroData {
+    data.aero = Arc::new(AeroData {
         alpha_deg: vec![0.0, 180.0],
         normal_force: curve([0.0, 1.8]),
         axial_force: curve([0.4, 0.4]),
         pitching_moment: curve([0.0, -0.2]),
-    };
+    });
     c.vehicle = Arc::new(Vehicle::new(data).unwrap());
     c.options.integrator = integrator;
     c.options.step_s = step;

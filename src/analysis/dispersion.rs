@@ -2,10 +2,10 @@
 //! uncertainties, the probability of contact with its Clopper-Pearson interval, and the
 //! order-statistics success statement.
 //!
-//! Reproducibility: each parameter has its own ChaCha20 stream (stream number: the first 8
-//! bytes of SHA-256 of its canonical name), keyed by the seed, and run `r` draws from word
-//! `r * 2^32` of that stream. A run's inputs therefore depend on (seed, parameter, run index)
-//! alone: not on the number of threads, on sharding, or on the other parameters.
+//! Reproducibility: every draw comes from the counter-based generator of [`super::rng`]
+//! (Philox4x32-10 keyed by the seed, the counter naming the run, the parameter and the draw), so
+//! a run's inputs depend on (seed, parameter, run index) alone: not on the number of threads, on
+//! sharding, or on the other parameters, and no generator is seeded per run.
 //!
 //! Sharding: shard `i/n` (1-based) takes runs `[(i-1) N / n, i N / n)`; [`Tally`] holds only
 //! quantities that merge exactly (counts, run lists, extremes with their run index), so merged
@@ -17,12 +17,12 @@
 //! the same result, bit for bit.
 
 use super::params::{self, Param, Quantity};
+use super::rng::{self, Draws};
 use super::stats;
 use super::AnalysisError;
 use crate::config::case::{AtmosphereFile, CaseFile, ConditionsFile, PressureFile, RunFile};
 use crate::model::{Case, Outcome, RunSummary};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha20Rng;
+use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
@@ -214,24 +214,12 @@ impl Spec {
     }
 }
 
-/// The stream number of a parameter: the first 8 bytes (little-endian) of the SHA-256 of
-/// `nosecap dispersion: ` followed by its canonical name.
-pub fn stream_id(quantity: Quantity) -> u64 {
-    let digest = Sha256::digest(format!("nosecap dispersion: {}", quantity.canonical()));
-    let mut b = [0u8; 8];
-    b.copy_from_slice(&digest[..8]);
-    u64::from_le_bytes(b)
+/// The counter word of a parameter ([`rng::param_id`] of its canonical name).
+pub fn stream_id(quantity: Quantity) -> u32 {
+    rng::param_id(quantity.canonical())
 }
 
-/// The generator for one parameter (by its stream number) of one run.
-pub fn stream(seed: u64, stream: u64, run: u64) -> ChaCha20Rng {
-    let mut rng = ChaCha20Rng::seed_from_u64(seed);
-    rng.set_stream(stream);
-    rng.set_word_pos(u128::from(run) << 32);
-    rng
-}
-
-/// Draw one value: `nominal` plus a deviation from `dist`.
+/// Draw one value: `nominal` plus a deviation from `dist`, for run `run` of seed `seed`.
 pub fn draw(
     seed: u64,
     quantity: Quantity,
@@ -240,7 +228,7 @@ pub fn draw(
     run: u64,
 ) -> Result<f64, AnalysisError> {
     draw_from(
-        stream(seed, stream_id(quantity), run),
+        Draws::new(seed, stream_id(quantity), run),
         quantity,
         dist,
         nominal,
@@ -248,7 +236,7 @@ pub fn draw(
 }
 
 fn draw_from(
-    mut rng: ChaCha20Rng,
+    mut rng: Draws,
     quantity: Quantity,
     dist: &Distribution,
     nominal: f64,
@@ -332,7 +320,7 @@ pub struct Campaign {
     pub seed: u64,
     pub runs: u64,
     nominals: Vec<f64>,
-    streams: Vec<u64>,
+    streams: Vec<u32>,
     case_digest: String,
 }
 
@@ -376,7 +364,7 @@ impl Campaign {
             .iter()
             .zip(self.nominals.iter().zip(&self.streams))
             .map(|((p, d), (nominal, id))| {
-                draw_from(stream(self.seed, *id, run), p.quantity, d, *nominal)
+                draw_from(Draws::new(self.seed, *id, run), p.quantity, d, *nominal)
             })
             .collect()
     }
@@ -439,12 +427,7 @@ impl Campaign {
         range: Range<u64>,
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Vec<RunRecord>, AnalysisError> {
-        if range.end > self.runs || range.start > range.end {
-            return Err(AnalysisError::input(format!(
-                "runs {}..{} lie outside the campaign's 0..{}",
-                range.start, range.end, self.runs
-            )));
-        }
+        self.check_range(&range)?;
         range
             .into_par_iter()
             .map(|r| {
@@ -453,6 +436,16 @@ impl Campaign {
                 rec
             })
             .collect()
+    }
+
+    fn check_range(&self, range: &Range<u64>) -> Result<(), AnalysisError> {
+        if range.end > self.runs || range.start > range.end {
+            return Err(AnalysisError::input(format!(
+                "runs {}..{} lie outside the campaign's 0..{}",
+                range.start, range.end, self.runs
+            )));
+        }
+        Ok(())
     }
 
     fn describe(&self, drawn: &[f64]) -> String {
@@ -489,6 +482,37 @@ impl Campaign {
 
     /// Tally records (a whole campaign, or one shard's range).
     pub fn tally(&self, records: &[RunRecord], shard: Option<Shard>) -> Tally {
+        let outcomes: Vec<RunOutcome> = records.iter().map(RunOutcome::of).collect();
+        self.tally_of(&outcomes, shard)
+    }
+
+    /// Run and tally runs `range` on the current rayon pool without keeping their records
+    /// (what a reliability study needs of each campaign point); `on_run` after each.
+    pub fn tally_outcomes(
+        &self,
+        range: Range<u64>,
+        on_run: &(dyn Fn() + Sync),
+    ) -> Result<Tally, AnalysisError> {
+        self.check_range(&range)?;
+        let outcomes: Vec<RunOutcome> = range
+            .clone()
+            .into_par_iter()
+            .map(|r| {
+                let rec = self.run_one(r)?;
+                on_run();
+                Ok(RunOutcome::of(&rec))
+            })
+            .collect::<Result<_, AnalysisError>>()?;
+        let shard = (range != (0..self.runs)).then_some(Shard {
+            index: 0,
+            count: 0,
+            first_run: range.start,
+            end_run: range.end,
+        });
+        Ok(self.tally_of(&outcomes, shard))
+    }
+
+    fn tally_of(&self, outcomes: &[RunOutcome], shard: Option<Shard>) -> Tally {
         let mut t = Tally {
             case: self.base.name.clone(),
             aero_mode: self.base.options.aero_mode,
@@ -498,7 +522,7 @@ impl Campaign {
             spec: self.spec.to_json(),
             campaign_runs: self.runs,
             shard,
-            runs: records.len() as u64,
+            runs: outcomes.len() as u64,
             contacts: 0,
             contact_runs: Vec::new(),
             min_clearance: None,
@@ -506,12 +530,12 @@ impl Campaign {
             max_applied_difference: 0.0,
             failed_cases: Vec::new(),
         };
-        for r in records {
-            if r.summary.outcome == Outcome::Contact {
+        for r in outcomes {
+            if r.contact {
                 t.contacts += 1;
                 t.contact_runs.push(r.run);
             }
-            let c = r.summary.min_clearance_m;
+            let c = r.min_clearance_m;
             if t.min_clearance.is_none_or(|m| c < m.value) {
                 t.min_clearance = Some(Extreme {
                     value: c,
@@ -524,12 +548,33 @@ impl Campaign {
                     run: r.run,
                 });
             }
-            for (d, a) in r.drawn.iter().zip(&r.applied) {
-                t.max_applied_difference =
-                    t.max_applied_difference.max(relative_difference(*d, *a));
-            }
+            t.max_applied_difference = t.max_applied_difference.max(r.max_applied_difference);
         }
         t
+    }
+}
+
+/// What a tally keeps of one run.
+struct RunOutcome {
+    run: u64,
+    contact: bool,
+    min_clearance_m: f64,
+    max_applied_difference: f64,
+}
+
+impl RunOutcome {
+    fn of(r: &RunRecord) -> Self {
+        Self {
+            run: r.run,
+            contact: r.summary.outcome == Outcome::Contact,
+            min_clearance_m: r.summary.min_clearance_m,
+            max_applied_difference: r
+                .drawn
+                .iter()
+                .zip(&r.applied)
+                .map(|(d, a)| relative_difference(*d, *a))
+                .fold(0.0, f64::max),
+        }
     }
 }
 
@@ -583,6 +628,77 @@ impl Shard {
             first_run: at(i - 1),
             end_run: at(i),
         })
+    }
+
+    /// `--shard auto`: the index and count a batch scheduler sets, from `env`:
+    /// Slurm job arrays (`SLURM_ARRAY_TASK_ID`, with `SLURM_ARRAY_TASK_COUNT`, or
+    /// `SLURM_ARRAY_TASK_MIN`/`MAX`; the index counts from the array's first task) or
+    /// Kubernetes Indexed Jobs (`JOB_COMPLETION_INDEX`, 0-based, with `count`, the Job's
+    /// `completions`). `count`, when given, must agree with Slurm's.
+    pub fn auto(
+        env: impl Fn(&str) -> Option<String>,
+        count: Option<u64>,
+        runs: u64,
+    ) -> Result<Self, AnalysisError> {
+        let num = |name: &str| -> Result<Option<u64>, AnalysisError> {
+            env(name)
+                .map(|v| {
+                    v.trim().parse::<u64>().map_err(|_| {
+                        AnalysisError::input(format!(
+                            "--shard auto: {name}={v:?} is not a whole number"
+                        ))
+                    })
+                })
+                .transpose()
+        };
+        let (index, n) = if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let slurm_count = match (num("SLURM_ARRAY_TASK_COUNT")?, num("SLURM_ARRAY_TASK_MAX")?) {
+                (Some(c), _) => Some(c),
+                (None, Some(max)) if max >= min => Some(max - min + 1),
+                _ => None,
+            };
+            let n = match (slurm_count, count) {
+                (Some(a), Some(b)) if a != b => {
+                    return Err(AnalysisError::input(format!(
+                        "--shard auto: the Slurm array has {a} tasks but --shard-count is {b}"
+                    )))
+                }
+                (Some(a), _) | (None, Some(a)) => a,
+                (None, None) => {
+                    return Err(AnalysisError::input(
+                        "--shard auto: SLURM_ARRAY_TASK_ID is set but neither                          SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX (give --shard-count)",
+                    ))
+                }
+            };
+            if id < min {
+                return Err(AnalysisError::input(format!(
+                    "--shard auto: SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"
+                )));
+            }
+            (id - min + 1, n)
+        } else if let Some(i) = num("JOB_COMPLETION_INDEX")? {
+            let n = count.ok_or_else(|| {
+                AnalysisError::input(
+                    "--shard auto: JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job): give                      the Job's completions as --shard-count",
+                )
+            })?;
+            (i + 1, n)
+        } else {
+            return Err(AnalysisError::input(
+                "--shard auto: neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor                  JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set",
+            ));
+        };
+        Self::parse(&format!("{index}/{n}"), runs)
+    }
+
+    /// `--shard i/n` or `--shard auto` (from the process environment).
+    pub fn from_arg(text: &str, count: Option<u64>, runs: u64) -> Result<Self, AnalysisError> {
+        if text.trim() == "auto" {
+            Self::auto(|k| std::env::var(k).ok(), count, runs)
+        } else {
+            Self::parse(text, runs)
+        }
     }
 
     pub fn range(&self) -> Range<u64> {

@@ -17,6 +17,8 @@
 pub mod dispersion;
 pub mod params;
 pub mod plot;
+pub mod reliability;
+pub mod rng;
 pub mod search;
 pub mod stats;
 pub mod sweep;

@@ -3,11 +3,14 @@
 //!
 //! Every name carries its unit: SI, with angles in degrees where the name says `_deg` (and in
 //! radians where it says `_rad`). An angle without a unit in its name is refused, so that no one
-//! has to guess. Vehicle parameters are applied to a copy of the case's vehicle data, which is
-//! then validated again with [`Vehicle::new`]; nothing here knows an equation of motion.
+//! has to guess. Vehicle parameters are applied to a copy of the case's vehicle data that shares
+//! its aerodynamic tables (built and validated once; the coefficient factors are applied where
+//! the model forms the forces), its scalars checked again by [`Vehicle::with_tables`]; nothing
+//! here knows an equation of motion or the geometry.
 
 use super::AnalysisError;
 use crate::config::case::resolve_atmosphere;
+use crate::model::vehicle::AeroScale;
 use crate::model::{AeroMode, Case, ModelError, Vehicle};
 use std::sync::Arc;
 
@@ -246,24 +249,19 @@ impl Param {
         Some(self.from_model(model))
     }
 
+    /// A scale factor of `case` relative to `base` (NaN unless both use the same tables).
+    fn scale_of(&self, case: &Case, base: &Case, pick: fn(&AeroScale) -> f64) -> f64 {
+        if !Arc::ptr_eq(&case.vehicle.aero, &base.vehicle.aero) {
+            return f64::NAN;
+        }
+        pick(&case.vehicle.data.aero_scale) / pick(&base.vehicle.data.aero_scale)
+    }
+
     /// The value this input has in `case`, read back from the case's own data, relative to
-    /// `base` for the scale factors (the ratio of the largest coefficient in magnitude). For the
+    /// `base` for the scale factors (the ratio of the factors, the tables being the same). For the
     /// altitude: `value` if the case's density and gravity are the standard ones at `value`,
     /// NaN otherwise.
     pub fn applied(&self, case: &Case, base: &Case, value: f64) -> f64 {
-        let ratio = |pick: fn(&crate::model::aero::AeroData) -> &Vec<crate::model::aero::Curve>| {
-            let b = pick(base.vehicle.aero.data());
-            let a = pick(case.vehicle.aero.data());
-            let mut best = (0.0f64, f64::NAN);
-            for (cb, ca) in b.iter().zip(a) {
-                for (vb, va) in cb.values.iter().zip(&ca.values) {
-                    if vb.abs() > best.0 {
-                        best = (vb.abs(), va / vb);
-                    }
-                }
-            }
-            best.1
-        };
         match self.quantity {
             Quantity::Altitude => {
                 match resolve_atmosphere(Some(self.to_model(value)), None, None) {
@@ -276,9 +274,9 @@ impl Param {
                     _ => f64::NAN,
                 }
             }
-            Quantity::CnScale => ratio(|d| &d.normal_force),
-            Quantity::CaScale => ratio(|d| &d.axial_force),
-            Quantity::CmScale => ratio(|d| &d.pitching_moment),
+            Quantity::CnScale => self.scale_of(case, base, |s| s.cn),
+            Quantity::CaScale => self.scale_of(case, base, |s| s.ca),
+            Quantity::CmScale => self.scale_of(case, base, |s| s.cm),
             _ => self.nominal(case).unwrap_or(f64::NAN),
         }
     }
@@ -289,7 +287,6 @@ impl Param {
 pub fn apply(base: &Case, values: &[(Param, f64)]) -> Result<Case, AnalysisError> {
     let mut case = base.clone();
     let mut data = None;
-    let (mut cn, mut ca, mut cm) = (1.0, 1.0, 1.0);
     // The altitude first, so that a density or gravity given beside it wins (as in case files).
     let mut ordered: Vec<&(Param, f64)> = values.iter().collect();
     ordered.sort_by_key(|(p, _)| p.quantity != Quantity::Altitude);
@@ -336,43 +333,22 @@ pub fn apply(base: &Case, values: &[(Param, f64)]) -> Result<Case, AnalysisError
                     .mass_properties
                     .pitch_inertia_kg_m2 = v
             }
-            Quantity::CgFraction => {
-                let d = data.get_or_insert_with(vehicle);
-                // Moving the CG aft by s moves every body point forward by s relative to it.
-                let shift = (v - d.geometry.cg_fraction_from_nose) * d.geometry.length_m;
-                d.geometry.cg_fraction_from_nose = v;
-                d.geometry.base_offset_m -= shift;
-                for p in &mut d.tracked_points {
-                    p.x1_m += shift;
-                }
-                d.envelope.base_corner_x1_m += shift;
-            }
+            Quantity::CgFraction => data.get_or_insert_with(vehicle).move_cg(v),
             Quantity::CpFraction => {
                 data.get_or_insert_with(vehicle)
                     .geometry
                     .cp_fraction_from_nose = v
             }
-            Quantity::CnScale => cn = v,
-            Quantity::CaScale => ca = v,
-            Quantity::CmScale => cm = v,
+            Quantity::CnScale => data.get_or_insert_with(vehicle).aero_scale.cn *= v,
+            Quantity::CaScale => data.get_or_insert_with(vehicle).aero_scale.ca *= v,
+            Quantity::CmScale => data.get_or_insert_with(vehicle).aero_scale.cm *= v,
         }
     }
     let vehicle_error =
         |e: ModelError| AnalysisError::input(format!("{}: vehicle data: {e}", describe(values)));
-    let tables = if (cn, ca, cm) != (1.0, 1.0, 1.0) {
-        Some(
-            base.vehicle
-                .aero
-                .scaled(cn, ca, cm)
-                .map_err(vehicle_error)?,
-        )
-    } else {
-        None
-    };
-    if data.is_some() || tables.is_some() {
-        let d = data.unwrap_or_else(|| base.vehicle.data.clone());
-        let tables = tables.unwrap_or_else(|| base.vehicle.aero.clone());
-        let vehicle = Vehicle::with_tables(d, tables).map_err(vehicle_error)?;
+    if let Some(d) = data {
+        // The tables are the base vehicle's, shared: only the changed scalars are new.
+        let vehicle = Vehicle::with_tables(d, base.vehicle.aero.clone()).map_err(vehicle_error)?;
         case.vehicle = Arc::new(vehicle);
     }
     case.conditions

@@ -23,9 +23,9 @@ pub enum Format {
 /// Arguments of `nosecap dispersion`.
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = "\
-Each run draws every parameter of the spec from its own seeded stream (ChaCha20, one stream per \
-parameter, one block per run index), so a campaign gives the same answer on any number of \
-threads and in any sharding. p_contact_interval is the two-sided Clopper-Pearson interval at the \
+Every draw comes from a counter-based generator (Philox4x32-10 keyed by the seed, the counter \
+naming the run, the parameter and the draw), so a run's inputs depend on (seed, parameter, run) \
+alone and a campaign gives the same answer on any number of threads and in any sharding. p_contact_interval is the two-sided Clopper-Pearson interval at the \
 spec's confidence (default 95 %); success is the one-sided order-statistics statement at \
 success_confidence (default 90 %): with no contact in N runs, (1 - C)^(1/N), e.g. 1,705 runs \
 show 99.865 % success at 90 % confidence.
@@ -63,9 +63,15 @@ pub struct Args {
     /// that `nosecap simulate --case` re-runs alone.
     #[arg(long, value_name = "DIR")]
     pub failed_dir: Option<PathBuf>,
-    /// Run shard i of n only (1 <= i <= n): runs [(i-1) N/n, i N/n).
-    #[arg(long, value_name = "i/n")]
+    /// Run shard i of n only (1 <= i <= n): runs [(i-1) N/n, i N/n); or `auto`: the index and
+    /// count from the scheduler's environment (a Slurm job array's SLURM_ARRAY_TASK_ID and
+    /// SLURM_ARRAY_TASK_COUNT, or a Kubernetes Indexed Job's JOB_COMPLETION_INDEX with
+    /// --shard-count).
+    #[arg(long, value_name = "i/n|auto")]
     pub shard: Option<String>,
+    /// Number of shards for --shard auto where the scheduler does not say (Kubernetes).
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<u64>,
     /// Merge shard results (JSON outputs of --shard runs) into the campaign's answer.
     #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["shard", "log", "failed_dir", "plot"])]
     pub merge: Vec<PathBuf>,
@@ -177,7 +183,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let shard = args
         .shard
         .as_deref()
-        .map(|s| Shard::parse(s, args.runs))
+        .map(|s| Shard::from_arg(s, args.shard_count, args.runs))
         .transpose()
         .map_err(cli_error)?;
     let range = shard.map(|s| s.range()).unwrap_or(0..args.runs);

@@ -9,6 +9,7 @@ pub mod case_args;
 pub mod demo;
 pub mod dispersion;
 pub mod node;
+pub mod reliability;
 pub mod replay;
 pub mod simulate;
 pub mod sweep;
@@ -35,6 +36,8 @@ pub enum Command {
     Sweep(sweep::Args),
     /// Monte Carlo dispersion of the separation.
     Dispersion(dispersion::Args),
+    /// Smallest DV meeting a reliability at a confidence, with the p_contact(DV) curve.
+    Reliability(reliability::Args),
     /// Inspect, recover and make rosbag2 bags.
     Bag(bag::Args),
     /// Start the node and a scenario driver over loopback DDS (run 0464, sled and afterbody).
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> anyhow::Result<u8> {
         Command::Replay(a) => replay::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Dispersion(a) => dispersion::run(a),
+        Command::Reliability(a) => reliability::run(a),
         Command::Bag(a) => bag::run(a),
         Command::Demo(a) => demo::run(a),
     }

@@ -9,6 +9,7 @@
 use super::tables::{locate, validate, Clamp, Grid};
 use super::ModelError;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Whether the booster afterbody is present.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -133,7 +134,7 @@ pub struct AeroTables {
     /// alpha columns `a` and `a + 1`: (CN, CA, CM) = `start + fa * slope`.
     last_row: Vec<[[f64; 3]; 2]>,
     alpha_len: usize,
-    data: AeroData,
+    data: Arc<AeroData>,
 }
 
 /// One (dX/D, alpha) cell of the tables for (CN, CA, CM), as the terms of its bilinear
@@ -174,6 +175,11 @@ pub struct Coefficients {
 impl AeroTables {
     /// Validate the data: alpha ascending within [0, 180] deg, every curve the same length.
     pub fn new(data: AeroData) -> Result<Self, ModelError> {
+        Self::from_shared(Arc::new(data))
+    }
+
+    /// [`Self::new`] from data held elsewhere too (a vehicle's data file).
+    pub fn from_shared(data: Arc<AeroData>) -> Result<Self, ModelError> {
         validate("aero alpha_deg", &data.alpha_deg, &data.alpha_deg, false)?;
         let (first, last) = (data.alpha_deg[0], data.alpha_deg[data.alpha_deg.len() - 1]);
         if first < 0.0 || last > 180.0 {
@@ -241,6 +247,11 @@ impl AeroTables {
         &self.data
     }
 
+    /// The same, shared.
+    pub fn shared_data(&self) -> &Arc<AeroData> {
+        &self.data
+    }
+
     /// Coefficients at angle of attack `alpha_rad` (any sign, within +-pi) and separation ratio
     /// `ratio` (dX/D), in the given mode.
     #[inline(always)]
@@ -291,29 +302,6 @@ impl AeroTables {
         let [start, slope] = &self.last_row[ia];
         let at = |k: usize| start[k] + fa * slope[k];
         [at(0), at(1), at(2)]
-    }
-
-    /// A copy with every coefficient scaled (dispersions) by the CN, CA, CM factors: the tables
-    /// of the scaled data, exactly as [`Self::new`] builds them from it (a case file written
-    /// from a dispersed run reproduces it bit for bit).
-    pub fn scaled(&self, cn: f64, ca: f64, cm: f64) -> Result<Self, ModelError> {
-        for (name, factor) in ["cn_scale", "ca_scale", "cm_scale"]
-            .iter()
-            .zip([cn, ca, cm])
-        {
-            super::require_finite(name, factor)?;
-        }
-        let mut data = self.data.clone();
-        for (curves, factor) in [
-            (&mut data.normal_force, cn),
-            (&mut data.axial_force, ca),
-            (&mut data.pitching_moment, cm),
-        ] {
-            for v in curves.iter_mut().flat_map(|c| c.values.iter_mut()) {
-                *v *= factor;
-            }
-        }
-        Self::new(data)
     }
 }
 

@@ -200,6 +200,8 @@ pub struct Dynamics {
     reference_diameter_m: f64,
     /// 1 / reference diameter, 1/m.
     inv_reference_diameter: f64,
+    /// The vehicle's factors on (CN, CA, CM).
+    aero_scale: [f64; 3],
 }
 
 impl Dynamics {
@@ -227,6 +229,10 @@ impl Dynamics {
             reference_area_m2: g.reference_area_m2,
             reference_diameter_m: g.reference_diameter_m,
             inv_reference_diameter: 1.0 / g.reference_diameter_m,
+            aero_scale: {
+                let s = &vehicle.data.aero_scale;
+                [s.cn, s.ca, s.cm]
+            },
             vehicle,
             pressure,
         };
@@ -355,7 +361,9 @@ impl Dynamics {
             )
         };
         let q_signed = q_area * sign;
-        let [cn, ca, cm] = m.values;
+        // The vehicle's factors on the coefficients (exactly 1 unless dispersed).
+        let [kn, ka, km] = self.aero_scale;
+        let [cn, ca, cm] = [m.values[0] * kn, m.values[1] * ka, m.values[2] * km];
         let normal = -q_signed * cn;
         let axial = -q_area * ca;
         let aero_moment = q_signed * cm * self.reference_diameter_m;

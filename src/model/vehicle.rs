@@ -5,6 +5,7 @@ use super::aero::{AeroData, AeroTables};
 use super::envelope::Envelope;
 use super::{require_finite, require_positive, require_range, ModelError};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// The built-in vehicle: the SRB nose cap of the seed's run 0464.
 pub const BUILTIN_SRB_NOSE_CAP: &str = include_str!("../../config/vehicles/srb_nose_cap.toml");
@@ -69,6 +70,45 @@ pub struct EnvelopeData {
     pub check_after_s: f64,
 }
 
+/// Factors on the aerodynamic coefficients (a dispersion's `cn_scale`, `ca_scale`, `cm_scale`),
+/// applied to the coefficients the tables give, where the forces are formed: the tables
+/// themselves are built once, from the data as written. 1 (the default, not written) leaves the
+/// coefficients exactly as the tables give them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroScale {
+    /// Factor on every normal-force coefficient CN.
+    #[serde(default = "one")]
+    pub cn: f64,
+    /// Factor on every axial-force coefficient CA.
+    #[serde(default = "one")]
+    pub ca: f64,
+    /// Factor on every pitching-moment coefficient CM.
+    #[serde(default = "one")]
+    pub cm: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for AeroScale {
+    fn default() -> Self {
+        Self {
+            cn: 1.0,
+            ca: 1.0,
+            cm: 1.0,
+        }
+    }
+}
+
+impl AeroScale {
+    /// All three factors 1.
+    pub fn is_unit(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// A vehicle data file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -79,14 +119,35 @@ pub struct VehicleData {
     pub geometry: Geometry,
     pub tracked_points: Vec<TrackedPoint>,
     pub envelope: EnvelopeData,
-    pub aero: AeroData,
+    /// The tables as written (shared: a dispersed copy of the vehicle does not copy them).
+    pub aero: Arc<AeroData>,
+    /// Factors on the coefficients (default 1: the tables as written).
+    #[serde(default, skip_serializing_if = "AeroScale::is_unit")]
+    pub aero_scale: AeroScale,
+}
+
+impl VehicleData {
+    /// Move the CG to `fraction` of the body length aft of the nose, keeping every body point
+    /// and the pack where they physically are: their coordinates from the CG (the base plane,
+    /// the tracked points, the pack's base corner) shift by the same amount.
+    pub fn move_cg(&mut self, fraction: f64) {
+        // Moving the CG aft by s moves every body point forward by s relative to it.
+        let shift = (fraction - self.geometry.cg_fraction_from_nose) * self.geometry.length_m;
+        self.geometry.cg_fraction_from_nose = fraction;
+        self.geometry.base_offset_m -= shift;
+        for p in &mut self.tracked_points {
+            p.x1_m += shift;
+        }
+        self.envelope.base_corner_x1_m += shift;
+    }
 }
 
 /// A validated vehicle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle {
     pub data: VehicleData,
-    pub aero: AeroTables,
+    /// The tables built from `data.aero` (shared between a vehicle and its dispersed copies).
+    pub aero: Arc<AeroTables>,
     /// The drogue-pack envelope, precomputed from `data.envelope`.
     pub envelope: Envelope,
 }
@@ -94,14 +155,14 @@ pub struct Vehicle {
 impl Vehicle {
     /// Validate vehicle data: every dimension finite and positive where it must be, tables sound.
     pub fn new(data: VehicleData) -> Result<Self, ModelError> {
-        let aero = AeroTables::new(data.aero.clone())?;
+        let aero = Arc::new(AeroTables::from_shared(data.aero.clone())?);
         Self::with_tables(data, aero)
     }
 
-    /// A vehicle from `data` with aerodynamic tables already built (a dispersed vehicle's scaled
-    /// tables): everything but the tables is validated as by [`Self::new`], and the tables' data
-    /// replaces `data.aero`.
-    pub fn with_tables(mut data: VehicleData, aero: AeroTables) -> Result<Self, ModelError> {
+    /// A vehicle from `data` whose tables `aero` are already built and validated (a dispersed
+    /// copy of a vehicle shares its tables): everything but the tables is validated as by
+    /// [`Self::new`], and the tables' data replaces `data.aero`.
+    pub fn with_tables(mut data: VehicleData, aero: Arc<AeroTables>) -> Result<Self, ModelError> {
         let m = &data.mass_properties;
         require_positive("mass_properties.mass_kg", m.mass_kg)?;
         require_positive("mass_properties.pitch_inertia_kg_m2", m.pitch_inertia_kg_m2)?;
@@ -158,8 +219,12 @@ impl Vehicle {
             f64::MAX,
             "must be a finite number, zero or more",
         )?;
-        if &data.aero != aero.data() {
-            data.aero = aero.data().clone();
+        let s = &data.aero_scale;
+        require_finite("aero_scale.cn", s.cn)?;
+        require_finite("aero_scale.ca", s.ca)?;
+        require_finite("aero_scale.cm", s.cm)?;
+        if !Arc::ptr_eq(&data.aero, aero.shared_data()) {
+            data.aero = aero.shared_data().clone();
         }
         let envelope = Envelope::new(&data.envelope);
         Ok(Self {
