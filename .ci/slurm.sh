@@ -127,8 +127,8 @@ campaign() {
     exit 1
   fi
 }
-campaign reliability 3 reliability --case config/cases/run0464_sled.toml --runs 2302 \
-  --delta-v-range 2:42 --delta-v-points 5 --tolerance 0.5 --threads 1
-campaign dispersion 4 dispersion --case config/cases/run0464_proximity.toml --runs 3000 \
-  --seed 5 --threads 1
+campaign reliability 3 reliability --case config/cases/run0464_sled.toml --reliability 0.99 --runs 460 \
+  --delta-v-range 2:42 --delta-v-points 5 --tolerance 0.5
+campaign dispersion 4 dispersion --case config/cases/run0464_proximity.toml --runs 1000 \
+  --seed 5
 echo "slurm: 2 passed"

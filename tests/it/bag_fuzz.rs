@@ -1,0 +1,84 @@
+//! A bounded fuzz campaign of the bag readers (proptest): mutated MCAP files, sqlite3
+//! databases and metadata.yaml texts (the mutators of `support::mutate`) must give an error or a (partial) read, never a panic.
+//! Crashes found are kept below as regression cases.
+
+use crate::support::mutate::{apply_bytes, byte_edit};
+use nosecap::bag::{recover, BagMetadata, BagReader, WriterOptions};
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn data() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bags")
+}
+
+fn read_all(path: &Path) {
+    if let Ok(mut r) = BagReader::open(path) {
+        let _ = r.time_range_ns();
+        for m in r.messages() {
+            if m.is_err() {
+                break;
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, .. ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_mcap_never_panics(ms in proptest::collection::vec(byte_edit(), 1..4)) {
+        let orig = std::fs::read(data().join("several/several_0.mcap")).unwrap();
+        let bytes = apply_bytes(orig, &ms);
+        let tmp = tempfile::tempdir().unwrap();
+        let f = tmp.path().join("f.mcap");
+        std::fs::write(&f, &bytes).unwrap();
+        read_all(&f);
+        let _ = recover(&f, &tmp.path().join("rec"), WriterOptions::default());
+    }
+
+    #[test]
+    fn mutated_sqlite3_never_panics(ms in proptest::collection::vec(byte_edit(), 1..4)) {
+        let orig = std::fs::read(data().join("humble_run0464_afterbody/humble_run0464_afterbody_0.db3")).unwrap();
+        let bytes = apply_bytes(orig, &ms);
+        let tmp = tempfile::tempdir().unwrap();
+        let f = tmp.path().join("f.db3");
+        std::fs::write(&f, &bytes).unwrap();
+        read_all(&f);
+    }
+
+    #[test]
+    fn mutated_metadata_never_panics(ms in proptest::collection::vec(byte_edit(), 1..6)) {
+        let orig = std::fs::read(data().join("several/metadata.yaml")).unwrap();
+        let bytes = apply_bytes(orig, &ms);
+        let _ = BagMetadata::parse_file_text(&String::from_utf8_lossy(&bytes));
+    }
+}
+
+/// Regression: a chunk record whose length is still the writer's placeholder (a killed
+/// writer) made the MCAP crate's linear reader overflow; recovery must stop there instead.
+#[test]
+fn placeholder_chunk_length_is_not_a_crash() {
+    let orig = std::fs::read(data().join("run0464_sled/run0464_sled_0.mcap")).unwrap();
+    // magic(8), header record, then the first data-section record: find the first chunk.
+    let mut at = 8;
+    let mut chunk_at = None;
+    while at + 9 <= orig.len() {
+        let op = orig[at];
+        let len = u64::from_le_bytes(orig[at + 1..at + 9].try_into().unwrap()) as usize;
+        if op == 0x06 {
+            chunk_at = Some(at);
+            break;
+        }
+        at += 9 + len;
+    }
+    let c = chunk_at.expect("a chunk");
+    let mut bytes = orig[..c + 40].to_vec();
+    bytes[c + 1..c + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+    let tmp = tempfile::tempdir().unwrap();
+    let f = tmp.path().join("killed.mcap");
+    std::fs::write(&f, &bytes).unwrap();
+    assert!(BagReader::open(&f).is_err());
+    let rep = recover(&f, &tmp.path().join("rec"), WriterOptions::default()).unwrap();
+    assert_eq!(rep.messages, 0);
+    assert!(rep.stopped.is_some());
+}

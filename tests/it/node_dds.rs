@@ -1,0 +1,89 @@
+//! The node over real DDS on loopback: a ros2-client peer publishes booster state and commands
+//! and checks what the node publishes against the batch runner (`Case::run`) on the same inputs.
+
+use crate::support::dds::*;
+use crate::support::fixtures;
+use nosecap::model::Outcome;
+use nosecap::msgs::nosecap_msgs::ClearanceStatus;
+use std::time::Duration;
+
+const T: Duration = Duration::from_secs(30);
+
+fn final_phase(s: &[ClearanceStatus], id: u32) -> bool {
+    s.iter().any(|m| {
+        m.command_id == id
+            && matches!(
+                m.phase,
+                ClearanceStatus::CLEARED | ClearanceStatus::CONTACT | ClearanceStatus::REJECTED
+            )
+    })
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn clearing_and_contact_runs_match_the_batch_runner() {
+    let mut rig = Rig::start(&["--ros-args", "-p", "time_scale:=1.0"], "tester");
+    let Io {
+        booster,
+        commands,
+        status,
+    } = rig.io().await;
+    let poses = rig.poses().await;
+    let contacts = rig.contacts().await;
+
+    // The node announced IDLE (transient local) at start.
+    let first = collect_until(&status, T, |s| !s.is_empty()).await;
+    assert_eq!(first[0].phase, ClearanceStatus::IDLE, "{first:?}");
+
+    send_booster(&booster, &run0464_booster()).await;
+
+    // Sled (no afterbody): clears.
+    let sled = fixtures::case("run0464_sled");
+    let want = sled.run().unwrap();
+    assert_eq!(want.outcome, Outcome::Cleared);
+    commands.publish(run0464_command(1, true)).unwrap();
+    let st = collect_until(&status, T, |s| final_phase(s, 1)).await;
+    let pose = collect_until(&poses, T, |p| p.len() >= 42).await;
+    let run: Vec<_> = st.iter().filter(|m| m.command_id == 1).collect();
+    assert!(run
+        .iter()
+        .take(run.len() - 1)
+        .all(|m| m.phase == ClearanceStatus::SEPARATING));
+    let last = run.last().unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CLEARED, "{last:?}");
+    assert_eq!(last.elapsed, want.final_sample.elapsed_s);
+    assert_eq!(last.min_clearance, want.min_clearance_m);
+    assert_eq!(last.header.frame_id, "booster");
+    // Real time: every step's pose arrives, in order, and the last is the batch runner's.
+    assert_eq!(pose.len(), 42, "steps 0..=41");
+    let p = pose.last().unwrap();
+    assert_eq!(p.pose.position.x, want.final_sample.booster.x_m);
+    assert_eq!(p.pose.position.z, want.final_sample.booster.z_m);
+    let stamps: Vec<i64> = pose.iter().map(|p| p.header.stamp.to_nanos()).collect();
+    assert!(
+        stamps.windows(2).all(|w| w[1] - w[0] == 3_906_250),
+        "{stamps:?}"
+    );
+
+    // Afterbody present: contact.
+    let prox = fixtures::case("run0464_proximity");
+    let want = prox.run().unwrap();
+    let want_contact = want
+        .contact
+        .expect("run 0464 with the afterbody makes contact");
+    commands.publish(run0464_command(2, false)).unwrap();
+    let st = collect_until(&status, T, |s| final_phase(s, 2)).await;
+    let last = st.iter().rev().find(|m| m.command_id == 2).unwrap();
+    assert_eq!(last.phase, ClearanceStatus::CONTACT, "{last:?}");
+    assert_eq!(last.min_clearance, want.min_clearance_m);
+    let c = collect_until(&contacts, T, |c| c.iter().any(|c| c.command_id == 2)).await;
+    let c = c.iter().find(|c| c.command_id == 2).unwrap();
+    assert_eq!(c.elapsed, want_contact.elapsed_s);
+    assert_eq!(c.distance_up_pack, want_contact.distance_up_pack_m);
+    assert_eq!(c.point.x, want_contact.point_booster.x);
+    assert_eq!(c.point.z, want_contact.point_booster.y);
+    assert_eq!(c.relative_speed, want_contact.relative_speed_mps);
+    assert_eq!(c.point_name, "thruster_post_corner");
+
+    rig.stop().await;
+}
