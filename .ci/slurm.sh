@@ -31,7 +31,7 @@ cleanup() {
   sleep 1
   for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done
   if [[ $rc -ne 0 ]]; then
-    for f in "$work"/*.log "$work"/out-*/*.log; do
+    for f in "$work"/*.log "$work"/*.out "$work"/out-*/*.log; do
       [[ -f $f ]] && { echo "--- $f"; tail -n 40 "$f"; }
     done
   fi
@@ -55,7 +55,8 @@ chmod 755 "$work/munge"
 chmod 400 "$work/munge/munge.key"
 munge_socket="$work/munge/munge.socket"
 munged --force --foreground --key-file="$work/munge/munge.key" --socket="$munge_socket" \
-  --pid-file="$work/munge/munged.pid" --log-file="$work/munge.log" --seed-file="$work/munge/seed" &
+  --pid-file="$work/munge/munged.pid" --log-file="$work/munge.log" --seed-file="$work/munge/seed" \
+  >"$work/munged.out" 2>&1 &
 pids+=($!)
 for _ in $(seq 50); do [[ -S $munge_socket ]] && break; sleep 0.1; done
 
@@ -92,9 +93,9 @@ SlurmdTimeout=60
 NodeName=localhost NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=1024 State=UNKNOWN
 PartitionName=ci Nodes=localhost Default=YES MaxTime=INFINITE State=UP
 CONF
-slurmctld -D -i -f "$SLURM_CONF" &
+slurmctld -D -i -f "$SLURM_CONF" >"$work/slurmctld.out" 2>&1 &
 pids+=($!)
-slurmd -D -N localhost -f "$SLURM_CONF" &
+slurmd -D -N localhost -f "$SLURM_CONF" >"$work/slurmd.out" 2>&1 &
 pids+=($!)
 for _ in $(seq 120); do
   state=$(sinfo -h -N -o '%T' 2>/dev/null | head -1 || true)
