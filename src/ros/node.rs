@@ -774,6 +774,8 @@ pub async fn run(
                                 PacingStats::default(),
                             )
                         });
+                        // The first outputs go out before the log line (a /rosout write).
+                        out.emit(*first, &log);
                         log.info(format!(
                             "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
                             c.id,
@@ -786,7 +788,6 @@ pub async fn run(
                             engine.separation().map(|s| s.total_steps()).unwrap_or(0),
                             step_s,
                         ));
-                        out.emit(*first, &log);
                         // The run's vehicle (the `vehicle` parameter may have changed).
                         out.publish(&out.markers_static, static_markers(&p, now(&clock)), &log);
                         Ok(())
