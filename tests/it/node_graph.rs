@@ -258,7 +258,7 @@ async fn a_late_subscriber_sees_the_current_phase_and_the_contact() {
     assert_eq!(got.last().unwrap().phase, ClearanceStatus::CONTACT);
     let c = collect_until(&contacts, T, |c| !c.is_empty()).await;
     assert_eq!(c[0].command_id, 5);
-    assert_eq!(c[0].point_name, "thruster_post_corner");
+    assert_eq!(c[0].point_name, "thruster_post_corner_plus_z1");
     // After the trim, a late joiner gets exactly the current phase (depth 1).
     tokio::time::sleep(Duration::from_secs(7)).await;
     let mut later = Peer::new(domain, "later_echo");
