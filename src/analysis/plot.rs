@@ -7,6 +7,10 @@
 //!   for two).
 //! - [`dispersion_figure`]: the dispersion scatter, minimum clearance against one drawn input,
 //!   contact cases marked.
+//! - [`reliability_figure`]: p_contact against DV with its Clopper-Pearson band and the
+//!   requirement line, one curve per condition.
+//!
+//! Every chart is set up by one function (`framed`: margins, label areas, named axes or none).
 //!
 //! Text needs a TrueType font, read at run time: the file named by the `NOSECAP_FONT`
 //! environment variable, else DejaVu Sans (Debian's and Ubuntu's `fonts-dejavu-core`, present
@@ -24,6 +28,7 @@ use super::AnalysisError;
 use crate::model::dynamics::{body_to_inertial, idx, inertial_to_body};
 use crate::model::{Case, RunSummary, Sample};
 use nalgebra::Vector2;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -114,6 +119,55 @@ fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>
 
 fn s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
+}
+
+/// Pixels for an axis' labels.
+fn labels(text: bool) -> u32 {
+    if text {
+        60
+    } else {
+        8
+    }
+}
+
+/// The figures' one chart set-up: a Cartesian chart on `area` with `label` pixels for each axis'
+/// labels, the axes named by `names` (or, without text, no axes at all), the mesh drawn when
+/// `grid`.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn framed<'a, DB, X, Y>(
+    area: &'a DrawingArea<DB, Shift>,
+    margin: u32,
+    label: u32,
+    x: X,
+    y: Y,
+    text: bool,
+    names: (String, String),
+    grid: bool,
+) -> Result<ChartContext<'a, DB, Cartesian2d<X::CoordDescType, Y::CoordDescType>>, String>
+where
+    DB: DrawingBackend + 'a,
+    X: AsRangedCoord,
+    Y: AsRangedCoord,
+    X::CoordDescType: ValueFormatter<X::Value>,
+    Y::CoordDescType: ValueFormatter<Y::Value>,
+{
+    let mut chart = ChartBuilder::on(area)
+        .margin(margin)
+        .x_label_area_size(label)
+        .y_label_area_size(label)
+        .build_cartesian_2d(x, y)
+        .map_err(s)?;
+    let mut mesh = chart.configure_mesh();
+    if !grid {
+        mesh.disable_mesh();
+    }
+    if text {
+        mesh.x_desc(names.0).y_desc(names.1);
+    } else {
+        mesh.disable_x_axis().disable_y_axis();
+    }
+    mesh.draw().map_err(s)?;
+    Ok(chart)
 }
 
 /// A figure that can be drawn on any plotters backend.
@@ -415,20 +469,11 @@ impl TrajectoryData {
         let (zc, xc) = (0.5 * (z0 + z1), 0.5 * (x0 + x1));
         let (z0, z1) = (zc - 0.5 * scale * pw, zc + 0.5 * scale * pw);
         let (x0, x1) = (xc - 0.5 * scale * ph, xc + 0.5 * scale * ph);
-        let mut chart = ChartBuilder::on(area)
-            .margin(10)
-            .x_label_area_size(label)
-            .y_label_area_size(label)
-            .build_cartesian_2d(z0..z1, x0..x1)
-            .map_err(s)?;
-        let mut mesh = chart.configure_mesh();
-        if text {
-            mesh.x_desc("z (booster frame), m")
-                .y_desc("x (booster axis, toward the nose), m");
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(s)?;
+        let names = (
+            "z (booster frame), m".into(),
+            "x (booster axis, toward the nose), m".into(),
+        );
+        let mut chart = framed(area, 10, label, z0..z1, x0..x1, text, names, true)?;
         chart
             .draw_series(std::iter::once(Polygon::new(
                 self.pack.clone(),
@@ -542,21 +587,20 @@ impl TrajectoryData {
             .max(3.0 * c0.abs())
             .max(2.0 * self.margin_m.unwrap_or(0.0).abs());
         let (c0, c1) = padded(c0, c1.min(near), 0.08);
-        let label = if text { 60 } else { 8 };
-        let mut chart = ChartBuilder::on(area)
-            .margin(10)
-            .x_label_area_size(label)
-            .y_label_area_size(label)
-            .build_cartesian_2d(t0.min(0.0)..t1, c0..c1)
-            .map_err(s)?;
-        let mut mesh = chart.configure_mesh();
-        if text {
-            mesh.x_desc("elapsed time, s")
-                .y_desc("clearance from the pack outline, m");
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(s)?;
+        let names = (
+            "elapsed time, s".into(),
+            "clearance from the pack outline, m".into(),
+        );
+        let mut chart = framed(
+            area,
+            10,
+            labels(text),
+            t0.min(0.0)..t1,
+            c0..c1,
+            text,
+            names,
+            true,
+        )?;
         chart
             .draw_series(LineSeries::new(vec![(t0.min(0.0), 0.0), (t1, 0.0)], BLACK))
             .map_err(s)?;
@@ -805,25 +849,13 @@ impl SweepFigure<'_> {
         let ((x0, x1), (y0, y1)) = bounds(&pts);
         let (x0, x1) = padded(x0, x1, 0.05);
         let (y0, y1) = padded(y0, y1, 0.08);
-        let label = if text { 60 } else { 8 };
-        let mut chart = ChartBuilder::on(area)
-            .margin(15)
-            .x_label_area_size(label)
-            .y_label_area_size(label)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(s)?;
-        let mut mesh = chart.configure_mesh();
         let xname = sw
             .axes
             .first()
             .map(|a| a.param.name.clone())
             .unwrap_or_else(|| "the case (no input varied)".into());
-        if text {
-            mesh.x_desc(xname).y_desc("minimum DV that clears, m/s");
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(s)?;
+        let names = (xname, "minimum DV that clears, m/s".into());
+        let mut chart = framed(area, 15, labels(text), x0..x1, y0..y1, text, names, true)?;
         let n = groups.len().max(2) - 1;
         for (g, (name, rows)) in groups.iter().enumerate() {
             let colour = if groups.len() == 1 {
@@ -934,22 +966,10 @@ impl SweepFigure<'_> {
         };
         let span = if vmax > vmin { vmax - vmin } else { 1.0 };
         let (main, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(130));
-        let label = if text { 60 } else { 8 };
-        let mut chart = ChartBuilder::on(&main)
-            .margin(15)
-            .x_label_area_size(label)
-            .y_label_area_size(label)
-            .build_cartesian_2d(x0.min(x1)..x0.max(x1), y0.min(y1)..y0.max(y1))
-            .map_err(s)?;
-        let mut mesh = chart.configure_mesh();
-        mesh.disable_mesh();
-        if text {
-            mesh.x_desc(ax.param.name.clone())
-                .y_desc(ay.param.name.clone());
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(s)?;
+        let label = labels(text);
+        let names = (ax.param.name.clone(), ay.param.name.clone());
+        let (xr, yr) = (x0.min(x1)..x0.max(x1), y0.min(y1)..y0.max(y1));
+        let mut chart = framed(&main, 15, label, xr, yr, text, names, false)?;
         let show_values = text && xv.len() <= 12 && yv.len() <= 12;
         for (k, row) in sw.rows.iter().enumerate() {
             let (i, j) = (k / ay.count, k % ay.count);
@@ -1095,21 +1115,11 @@ impl Figure for ScatterFigure<'_> {
         let ((x0, x1), (y0, y1)) = bounds(&pts);
         let (x0, x1) = padded(x0, x1, 0.04);
         let (y0, y1) = padded(y0, y1, 0.06);
-        let label = if text { 60 } else { 8 };
-        let mut chart = ChartBuilder::on(&root)
-            .margin(15)
-            .x_label_area_size(label)
-            .y_label_area_size(label)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(s)?;
-        let mut mesh = chart.configure_mesh();
-        if text {
-            mesh.x_desc(format!("{} (drawn)", self.x_name))
-                .y_desc("minimum clearance over the run, m");
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(s)?;
+        let names = (
+            format!("{} (drawn)", self.x_name),
+            "minimum clearance over the run, m".into(),
+        );
+        let mut chart = framed(&root, 15, labels(text), x0..x1, y0..y1, text, names, true)?;
         chart
             .draw_series(LineSeries::new(vec![(x0, 0.0), (x1, 0.0)], BLACK))
             .map_err(s)?;
@@ -1216,25 +1226,15 @@ impl Figure for ReliabilityFigure<'_> {
             dvs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             0.03,
         );
-        let label = if text { 60 } else { 8 };
-        let mut chart = ChartBuilder::on(&root)
-            .margin(15)
-            .x_label_area_size(label)
-            .y_label_area_size(label)
-            .build_cartesian_2d(x0..x1, (floor..1.0).log_scale())
-            .map_err(s)?;
-        let mut mesh = chart.configure_mesh();
-        if text {
-            mesh.x_desc("nominal separation velocity increment DV, m/s")
-                .y_desc(format!(
-                    "p_contact ({} % Clopper-Pearson band; no contact at the floor)",
-                    super::stats::percent(req.confidence)
-                ))
-                .y_label_formatter(&|v| format!("{v:.0e}"));
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(s)?;
+        let names = (
+            "nominal separation velocity increment DV, m/s".into(),
+            format!(
+                "p_contact ({} % Clopper-Pearson band; no contact at the floor)",
+                super::stats::percent(req.confidence)
+            ),
+        );
+        let y = (floor..1.0).log_scale();
+        let mut chart = framed(&root, 15, labels(text), x0..x1, y, text, names, true)?;
         let lifted = |v: f64| v.max(floor);
         let line = chart
             .draw_series(LineSeries::new(

@@ -344,3 +344,21 @@ fn run0464_reported_delta_v_meets_the_requirement_and_the_next_lower_does_not() 
         assert!(contacts(below) > 0, "{case}: DV {below}");
     }
 }
+
+#[test]
+fn the_figure_draws_the_curve_its_band_and_the_requirement() {
+    let file = "tests/data/analysis/reliability_run0464_proximity.json";
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    let r = Reliability::from_json(file, &v).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("reliability.svg");
+    nosecap::analysis::plot::reliability_figure(&r, &path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let count = |tag: &str| doc.descendants().filter(|n| n.has_tag_name(tag)).count();
+    // The band (a polygon), the requirement line, the curve and the min-DV marker (polylines),
+    // a dot per campaign point.
+    assert!(count("polygon") >= 1, "{text}");
+    assert!(count("polyline") >= 3);
+    assert!(count("circle") >= r.rows[0].points.len());
+}
