@@ -131,3 +131,23 @@ for integrator in legacy rk4; do
   done
 done
 echo "callgrind: instructions per trajectory (Fortran: subroutine TRAJECTORY; crate: Case::run)."
+
+# The same for a dispersion run: instructions inside Campaign::run_range (the draws, the
+# dispersed case, the run, the records) per run of the 20,000-run single-thread campaign.
+analysis_bin=$(cargo bench --bench analysis --no-run --message-format=json 2>/dev/null |
+  python3 -c 'import json,sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "analysis" and m.get("executable"):
+        print(m["executable"])')
+valgrind --tool=callgrind --callgrind-out-file="$out/cg.dispersion" \
+  --toggle-collect='*Campaign::run_range*' \
+  "$analysis_bin" --bench --profile-time 1 'analysis/dispersion_20000/threads=1' >/dev/null 2>&1
+valgrind --tool=callgrind --callgrind-out-file="$out/cg.trajectory_sled" \
+  --toggle-collect='*Case::run*' \
+  "$analysis_bin" --bench --profile-time 1 'analysis/trajectory/run0464_sled' >/dev/null 2>&1
+disp_instr=$(($(per_call "$out/cg.dispersion" Campaign::run_range) / 20000))
+traj_instr=$(per_call "$out/cg.trajectory_sled" Case::run)
+python3 -c 'import sys; d, t, f = map(int, sys.argv[1:]); print("%-34s %10d %11.2fx %11.2fx" % ("dispersion run (sled), instr", d, d / t, d / f))' \
+  "$disp_instr" "$traj_instr" "${fortran_instr[sled]}"
+echo "callgrind: dispersion instructions per run against Case::run (same case) and the Fortran."

@@ -379,12 +379,12 @@ impl Campaign {
 
     fn build(&self, run: u64) -> Result<(Case, Vec<f64>, Vec<f64>), AnalysisError> {
         let drawn = self.draws(run)?;
-        let values: Vec<(Param, f64)> = self
+        let values: Vec<(&Param, f64)> = self
             .spec
             .parameters
             .iter()
             .zip(&drawn)
-            .map(|((p, _), v)| (p.clone(), *v))
+            .map(|((p, _), v)| (p, *v))
             .collect();
         let mut case = params::apply(&self.base, &values)
             .map_err(|e| AnalysisError::input(format!("run {run}: {e}")))?;

@@ -12,6 +12,7 @@ use super::AnalysisError;
 use crate::config::case::resolve_atmosphere;
 use crate::model::vehicle::AeroScale;
 use crate::model::{AeroMode, Case, ModelError, Vehicle};
+use std::borrow::Borrow;
 use std::sync::Arc;
 
 /// A case input that can be varied.
@@ -284,13 +285,17 @@ impl Param {
 
 /// Apply `values` (each in its name's unit) to a copy of `base`. Conditions are checked with
 /// the model's rules and the vehicle is validated again; errors name the input and the rule.
-pub fn apply(base: &Case, values: &[(Param, f64)]) -> Result<Case, AnalysisError> {
+pub fn apply<P: Borrow<Param>>(base: &Case, values: &[(P, f64)]) -> Result<Case, AnalysisError> {
     let mut case = base.clone();
     let mut data = None;
     // The altitude first, so that a density or gravity given beside it wins (as in case files).
-    let mut ordered: Vec<&(Param, f64)> = values.iter().collect();
-    ordered.sort_by_key(|(p, _)| p.quantity != Quantity::Altitude);
+    let altitude = |p: &P| p.borrow().quantity == Quantity::Altitude;
+    let ordered = values
+        .iter()
+        .filter(|(p, _)| altitude(p))
+        .chain(values.iter().filter(|(p, _)| !altitude(p)));
     for (param, value) in ordered {
+        let param: &Param = param.borrow();
         let value = *value;
         if !value.is_finite() {
             return Err(AnalysisError::input(format!(
@@ -358,13 +363,13 @@ pub fn apply(base: &Case, values: &[(Param, f64)]) -> Result<Case, AnalysisError
 }
 
 /// `name = value, ...` for messages.
-pub fn describe(values: &[(Param, f64)]) -> String {
+pub fn describe<P: Borrow<Param>>(values: &[(P, f64)]) -> String {
     if values.is_empty() {
         return "the case".into();
     }
     values
         .iter()
-        .map(|(p, v)| format!("{} = {v}", p.name))
+        .map(|(p, v)| format!("{} = {v}", p.borrow().name))
         .collect::<Vec<_>>()
         .join(", ")
 }
