@@ -17,11 +17,11 @@
 //! Everything stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST semantics on both ends).
 
 use futures::StreamExt;
+use nosecap::engine::{CommandOutcome, Engine};
 use nosecap::msgs::geometry_msgs::PoseStamped;
 use nosecap::msgs::nosecap_msgs::{BoosterState, CapState, ClearanceStatus, SeparationCommand};
 use nosecap::msgs::RosMessage;
 use nosecap::ros::dds::DdsEnv;
-use nosecap::ros::engine::{CommandOutcome, Engine};
 use nosecap::ros::params::NodeParams;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{
@@ -193,7 +193,7 @@ async fn main() {
 
     // Engine alone: one 0.16 s run (41 steps) with every output message built.
     {
-        let p = NodeParams::default();
+        let p = NodeParams::default().engine;
         let mut v = Vec::new();
         for i in 0..2000u32 {
             let mut e = Engine::new();
@@ -344,7 +344,7 @@ async fn main() {
         let mut e = Engine::new();
         e.booster_state(booster(last_q));
         match e.command(
-            &NodeParams::default(),
+            &NodeParams::default().engine,
             &command(runs + 1),
             Default::default(),
         ) {

@@ -13,8 +13,6 @@ pub mod metadata;
 pub mod qos;
 pub mod reader;
 pub mod recover;
-pub mod replay;
-pub mod scenario;
 pub mod writer;
 pub(crate) mod yaml;
 

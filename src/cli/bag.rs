@@ -2,12 +2,15 @@
 //! killed recorder left (`recover`), and make input bags from scenario files (`make`).
 
 use super::InputError;
-use crate::bag::scenario::{self, MakeStorage, Scenario};
-use crate::bag::writer::{Compression, WriterOptions};
-use crate::bag::{recover, BagError, BagReader};
-use crate::msgs::{self, dynamic};
+use crate::bag::qos::from_dds;
+use crate::bag::writer::{BagSummary, BagWriter, Compression, TopicId, WriterOptions};
+use crate::bag::{recover, BagError, BagReader, QosProfile, TopicSpec};
+use crate::config::scenario::{InputMessage, Scenario};
+use crate::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
+use crate::msgs::rosgraph_msgs::Clock;
+use crate::msgs::{self, dynamic, RosMessage};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `nosecap bag`.
 #[derive(Debug, clap::Args)]
@@ -258,15 +261,15 @@ fn recover_cmd(input_path: PathBuf, output: PathBuf) -> anyhow::Result<u8> {
     Ok(0)
 }
 
-fn make(
+fn make_cmd(
     path: PathBuf,
     output: Option<PathBuf>,
     storage: String,
     zstd: bool,
     expect: Option<PathBuf>,
 ) -> anyhow::Result<u8> {
-    let s = Scenario::load(&path).map_err(input)?;
-    let out = output.unwrap_or_else(|| scenario::default_output(&s));
+    let s = Scenario::load(&path).map_err(|e| InputError(e.to_string()))?;
+    let out = output.unwrap_or_else(|| default_output(&s));
     let storage = if storage == "sqlite3" {
         MakeStorage::HumbleSqlite3
     } else {
@@ -280,7 +283,7 @@ fn make(
         },
         ..WriterOptions::default()
     };
-    let summary = scenario::make(&s, &out, storage, options).map_err(input)?;
+    let summary = make(&s, &out, storage, options).map_err(input)?;
     println!(
         "{}: {} messages ({}) into {}",
         s.name,
@@ -295,7 +298,7 @@ fn make(
     );
     if let Some(e) = expect {
         let params = crate::ros::params::NodeParams::default();
-        let exp = s.expectations(&params).map_err(input)?;
+        let exp = s.expectations(&params.engine);
         let v = serde_json::json!({
             "scenario": s.name,
             "origin": format!(
@@ -310,6 +313,94 @@ fn make(
     Ok(0)
 }
 
+/// Storage of a made bag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MakeStorage {
+    /// Jazzy: metadata.yaml v9 and MCAP.
+    Mcap,
+    /// Humble: metadata.yaml v5 and a sqlite3 `.db3` with Humble's schema.
+    HumbleSqlite3,
+}
+
+/// The topics of a scenario's bag, with the QoS an upstream node would offer them with (the
+/// node's own reader QoS; `/clock` as `ros2 bag play --clock` offers it).
+fn topic_specs(s: &Scenario) -> [TopicSpec; 3] {
+    use crate::engine::topics as t;
+    [
+        TopicSpec::of::<BoosterState>(
+            &s.topics.booster_state,
+            from_dds(&crate::ros::qos::of(&t::BOOSTER_STATE)),
+        ),
+        TopicSpec::of::<SeparationCommand>(
+            &s.topics.separation_command,
+            from_dds(&crate::ros::qos::of(&t::SEPARATION_COMMAND)),
+        ),
+        TopicSpec::of::<Clock>(&s.topics.clock, QosProfile::clock()),
+    ]
+}
+
+fn encode<M: RosMessage>(m: &M, out: &Path) -> Result<Vec<u8>, BagError> {
+    msgs::try_encode(m)
+        .map_err(|e| BagError::invalid(out, format!("encoding {}: {e}", M::TYPE_NAME)))
+}
+
+/// Write the input bag of `scenario` into new bag directory `out`.
+pub fn make(
+    scenario: &Scenario,
+    out: &Path,
+    storage: MakeStorage,
+    options: WriterOptions,
+) -> Result<BagSummary, BagError> {
+    let specs = topic_specs(scenario);
+    match storage {
+        MakeStorage::Mcap => {
+            let mut w = BagWriter::create(out, options)?;
+            let mut ids: Vec<TopicId> = Vec::new();
+            for (i, s) in specs.into_iter().enumerate() {
+                if i == 2 && scenario.clock_hz == 0.0 {
+                    continue;
+                }
+                ids.push(w.add_topic(s)?);
+            }
+            scenario.for_each_message(|t, m| match m {
+                InputMessage::Booster(b) => {
+                    let d = encode(&b, out)?;
+                    w.write(ids[0], t, t, &d)
+                }
+                InputMessage::Command(c) => {
+                    let d = encode(&c, out)?;
+                    w.write(ids[1], t, t, &d)
+                }
+                InputMessage::Clock(c) => {
+                    let d = encode(&c, out)?;
+                    w.write(ids[2], t, t, &d)
+                }
+            })?;
+            w.finish()
+        }
+        MakeStorage::HumbleSqlite3 => {
+            let topics: Vec<TopicSpec> = specs
+                .into_iter()
+                .enumerate()
+                .filter(|(i, _)| *i != 2 || scenario.clock_hz > 0.0)
+                .map(|(_, s)| s)
+                .collect();
+            let mut w = crate::bag::humble::HumbleWriter::create(out, &topics)?;
+            scenario.for_each_message(|t, m| match m {
+                InputMessage::Booster(b) => w.write(0, t, &encode(&b, out)?),
+                InputMessage::Command(c) => w.write(1, t, &encode(&c, out)?),
+                InputMessage::Clock(c) => w.write(2, t, &encode(&c, out)?),
+            })?;
+            w.finish()
+        }
+    }
+}
+
+/// The path of a scenario's default output bag: its name in the current directory.
+pub fn default_output(s: &Scenario) -> PathBuf {
+    PathBuf::from(s.name.replace(['/', ' '], "_"))
+}
+
 /// Run `nosecap bag`.
 pub fn run(args: Args) -> anyhow::Result<u8> {
     match args.command {
@@ -322,7 +413,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             storage,
             zstd,
             expect,
-        } => make(scenario, output, storage, zstd, expect),
+        } => make_cmd(scenario, output, storage, zstd, expect),
     }
 }
 

@@ -11,6 +11,7 @@
 use super::node::{external_lib_logs, shutdown_signal};
 use super::InputError;
 use crate::config::builtin_case;
+use crate::engine::topics;
 use crate::model::Outcome;
 use crate::msgs::geometry_msgs::PoseStamped;
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, ContactEvent, SeparationCommand};
@@ -147,7 +148,7 @@ async fn separation(
                     continue;
                 }
                 if last_phase != Some(s.phase) {
-                    println!("{}", yaml("/clearance_status", &s));
+                    println!("{}", yaml(&topics::CLEARANCE_STATUS.default_name(), &s));
                     last_phase = Some(s.phase);
                 }
                 if matches!(s.phase, ClearanceStatus::CLEARED | ClearanceStatus::CONTACT | ClearanceStatus::REJECTED) {
@@ -173,7 +174,7 @@ async fn separation(
             c = contact.next() => {
                 let Some(Ok((c, _))) = c else { continue };
                 if c.command_id == id {
-                    println!("{}", yaml("/contact_event", &c));
+                    println!("{}", yaml(&topics::CONTACT_EVENT.default_name(), &c));
                     contact_seen = Some(c);
                 }
             }
@@ -270,30 +271,49 @@ async fn demo(args: Args, env: DdsEnv, setup: NodeSetup) -> anyhow::Result<u8> {
         .durability(ros2_client::qos::Durability::TransientLocal)
         .history(ros2_client::qos::History::KeepLast { depth: 100 });
     let d = Driver {
-        booster: publisher(&mut node, "/booster_state", qos::booster_state())?,
-        command: publisher(&mut node, "/separation_command", qos::separation_command())?,
-        status: subscription(&mut node, "/clearance_status", status_qos)?,
+        booster: publisher(
+            &mut node,
+            &topics::BOOSTER_STATE.default_name(),
+            qos::of(&topics::BOOSTER_STATE),
+        )?,
+        command: publisher(
+            &mut node,
+            &topics::SEPARATION_COMMAND.default_name(),
+            qos::of(&topics::SEPARATION_COMMAND),
+        )?,
+        status: subscription(
+            &mut node,
+            &topics::CLEARANCE_STATUS.default_name(),
+            status_qos,
+        )?,
         pose: subscription(
             &mut node,
-            "/cap_pose",
-            qos::stream().history(ros2_client::qos::History::KeepLast { depth: 100 }),
+            &topics::CAP_POSE.default_name(),
+            qos::of(&topics::CAP_POSE).history(ros2_client::qos::History::KeepLast { depth: 100 }),
         )?,
-        contact: subscription(&mut node, "/contact_event", qos::contact_event())?,
+        contact: subscription(
+            &mut node,
+            &topics::CONTACT_EVENT.default_name(),
+            qos::of(&topics::CONTACT_EVENT),
+        )?,
         node,
     };
-    wait_for("/separation_command", || {
+    wait_for(&topics::SEPARATION_COMMAND.default_name(), || {
         d.command.get_subscription_count(&d.node) > 0
     })
     .await?;
-    wait_for("/booster_state", || {
+    wait_for(&topics::BOOSTER_STATE.default_name(), || {
         d.booster.get_subscription_count(&d.node) > 0
     })
     .await?;
-    wait_for("/clearance_status", || {
+    wait_for(&topics::CLEARANCE_STATUS.default_name(), || {
         d.status.get_publisher_count(&d.node) > 0
     })
     .await?;
-    wait_for("/cap_pose", || d.pose.get_publisher_count(&d.node) > 0).await?;
+    wait_for(&topics::CAP_POSE.default_name(), || {
+        d.pose.get_publisher_count(&d.node) > 0
+    })
+    .await?;
 
     let b = booster_0464(crate::ros::time::system_now_ns());
     println!(

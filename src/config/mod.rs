@@ -8,6 +8,7 @@
 pub mod case;
 pub mod dcap;
 pub mod report;
+pub mod scenario;
 
 use crate::model::vehicle::VehicleData;
 use crate::model::{ModelError, Vehicle};

@@ -14,25 +14,8 @@
 
 use super::log::Severity;
 use super::names::validate_topic_name;
+pub use super::names::{RemapKind, RemapRule};
 use super::params_file::{load_params_file, parse_param_value, ParamOverrides, ParamsError};
-
-/// What a remap rule renames.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum RemapKind {
-    /// `from:=to` for topics and services.
-    Topic { from: String, to: String },
-    /// `__node:=name` (or `__name:=name`).
-    NodeName(String),
-    /// `__ns:=/namespace`.
-    Namespace(String),
-}
-
-/// One `-r` rule, optionally for one node only (`node:from:=to`).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RemapRule {
-    pub node: Option<String>,
-    pub kind: RemapKind,
-}
 
 /// Everything the ROS arguments said.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,16 +1,18 @@
-//! The ROS 2 node `nosecap node`: a thin shell around the [`crate::model::Separation`] stepper,
-//! built on ros2-client (RustDDS) and tokio.
+//! The ROS 2 node `nosecap node`: a thin shell around the [`crate::engine`], built on
+//! ros2-client (RustDDS) and tokio. Owns what makes the engine a ROS 2 node: the DDS wiring and
+//! recording ([`node`]), the command line, parameters, names, QoS in DDS form, logging, and time
+//! (the ROS clock and real-time pacing, [`time`]).
 //!
+//! - [`node`]: the node's endpoints from the engine's topic table, and its event loop.
 //! - [`args`]: the `--ros-args` command line as rcl reads it; [`params_file`]: params YAML and
 //!   `-p` overrides as rcl gathers them; [`names`]: name expansion and remapping.
 //! - [`params`]: the node's parameters and their rules.
 //! - [`dds`]: the DDS participant from `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, ...
-//! - [`qos`]: the QoS of every topic.
+//! - [`qos`]: the DDS profile of each topic's QoS (the QoS itself is in the topic table).
 //! - [`log`]: console (rcutils format) and `/rosout` logging.
 
 pub mod args;
 pub mod dds;
-pub mod engine;
 pub mod log;
 pub mod names;
 pub mod node;

@@ -3,7 +3,23 @@
 //! relative names under the node's namespace) and remapping (`rcl_remap_topic_name`,
 //! `rcl_remap_node_name`, `rcl_remap_node_namespace`: the first matching rule wins).
 
-use super::args::{RemapKind, RemapRule};
+/// What a remap rule renames.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RemapKind {
+    /// `from:=to` for topics and services.
+    Topic { from: String, to: String },
+    /// `__node:=name` (or `__name:=name`).
+    NodeName(String),
+    /// `__ns:=/namespace`.
+    Namespace(String),
+}
+
+/// One `-r` rule, optionally for one node only (`node:from:=to`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RemapRule {
+    pub node: Option<String>,
+    pub kind: RemapKind,
+}
 
 /// Check a topic name (relative, absolute or `~`-private) against rcl's rules; the error says
 /// which rule is broken and where.

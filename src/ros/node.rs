@@ -3,24 +3,25 @@
 //! a test or the demo can run it in-process.
 
 use super::args::{RemapRule, RosArgs};
-use super::engine::{CommandOutcome, Engine, StepEmit};
 use super::log::{logger_name, Console, Logger, Severity};
 use super::names::{node_fqn, remap_node_name, remap_node_namespace, resolve_topic_name};
 use super::params::{NodeParams, ParamError, Typing};
 use super::qos;
-use super::time::{wait_until, Pacer, PacingStats, RosClock, SimSchedule};
+use super::time::{wait_until, Pacer, PacingStats, RosClock};
 use crate::bag::qos as bag_qos;
 use crate::bag::Recorder;
+use crate::engine::schedule::SimSchedule;
+use crate::engine::topics::{self, Topic};
+use crate::engine::{startup, CommandOutcome, Engine, Output, StepEmit};
 use crate::msgs::builtin_interfaces::Time;
-use crate::msgs::geometry_msgs::{PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
+use crate::msgs::geometry_msgs::PoseStamped;
 use crate::msgs::nosecap_msgs::{
     BoosterState, CapState, ClearanceStatus, ContactEvent, SeparationCommand,
 };
 use crate::msgs::rosgraph_msgs::Clock;
-use crate::msgs::std_msgs::Header;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::visualization_msgs::MarkerArray;
-use crate::msgs::{outputs, RosMessage};
+use crate::msgs::RosMessage;
 use futures::StreamExt;
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
@@ -33,20 +34,6 @@ use tokio::time::Instant;
 
 /// The node's name before remapping.
 pub const DEFAULT_NODE_NAME: &str = "nosecap";
-
-/// Relative topic names (so that a namespace and remapping apply).
-pub mod topics {
-    pub const BOOSTER_STATE: &str = "booster_state";
-    pub const SEPARATION_COMMAND: &str = "separation_command";
-    pub const CAP_POSE: &str = "cap_pose";
-    pub const CAP_STATE: &str = "cap_state";
-    pub const CLEARANCE_STATUS: &str = "clearance_status";
-    pub const CONTACT_EVENT: &str = "contact_event";
-    pub const MARKERS: &str = "markers";
-    pub const TF: &str = "/tf";
-    pub const TF_STATIC: &str = "/tf_static";
-    pub const CLOCK: &str = "/clock";
-}
 
 /// Everything [`run`] needs besides the context.
 #[derive(Debug, Clone)]
@@ -202,7 +189,7 @@ pub fn subscription<T: RosMessage>(
 }
 
 /// A publisher with its topic name and QoS (what a recording stores).
-struct Topic<T: Serialize> {
+struct Writer<T: Serialize> {
     publisher: Publisher<T>,
     name: String,
     qos: QosProfile,
@@ -210,13 +197,13 @@ struct Topic<T: Serialize> {
 
 /// The node's publishers, and the recording of everything it sends and receives.
 struct Outputs {
-    cap_pose: Topic<PoseStamped>,
-    cap_state: Topic<CapState>,
-    status: Topic<ClearanceStatus>,
-    contact: Topic<ContactEvent>,
-    tf: Topic<TFMessage>,
-    tf_static: Topic<TFMessage>,
-    markers: Topic<MarkerArray>,
+    cap_pose: Writer<PoseStamped>,
+    cap_state: Writer<CapState>,
+    status: Writer<ClearanceStatus>,
+    contact: Writer<ContactEvent>,
+    tf: Writer<TFMessage>,
+    tf_static: Writer<TFMessage>,
+    markers: Writer<MarkerArray>,
     tape: Option<Tape>,
 }
 
@@ -273,7 +260,7 @@ impl Tape {
 }
 
 impl Outputs {
-    fn publish<T: RosMessage + Serialize>(&self, t: &Topic<T>, m: T, log: &Logger) {
+    fn publish<T: RosMessage + Serialize>(&self, t: &Writer<T>, m: T, log: &Logger) {
         if let Some(tape) = &self.tape {
             tape.note(&t.name, &t.qos, &m, log);
         }
@@ -289,44 +276,29 @@ impl Outputs {
         }
     }
 
+    /// Publish (and record) one output on its topic.
+    fn output(&self, o: Output, log: &Logger) {
+        match o {
+            Output::TfStatic(m) => self.publish(&self.tf_static, m, log),
+            Output::CapPose(m) => self.publish(&self.cap_pose, m, log),
+            Output::CapState(m) => self.publish(&self.cap_state, m, log),
+            Output::Tf(m) => self.publish(&self.tf, m, log),
+            Output::Markers(m) => self.publish(&self.markers, m, log),
+            Output::ClearanceStatus(m) => self.publish(&self.status, m, log),
+            Output::ContactEvent(m) => self.publish(&self.contact, m, log),
+        }
+    }
+
     fn emit(&self, e: StepEmit, log: &Logger) {
-        let m = e.messages;
-        if let Some(c) = m.contact_event {
+        if let Some(c) = &e.messages.contact_event {
             log.warn(format!(
                 "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
                 e.command_id, c.point_name, c.elapsed, c.distance_up_pack, c.relative_speed
             ));
-            self.publish(&self.contact, c, log);
         }
-        if !e.publish {
-            return;
+        for o in e.outputs() {
+            self.output(o, log);
         }
-        self.publish(&self.cap_pose, m.cap_pose, log);
-        self.publish(&self.cap_state, m.cap_state, log);
-        self.publish(&self.tf, m.tf, log);
-        self.publish(&self.markers, m.markers, log);
-        self.publish(&self.status, m.clearance_status, log);
-    }
-}
-
-/// Fixed frames, merged in one `/tf_static` message as tf2's static broadcaster does:
-/// `<child>_mated` (the cap at separation) and `drogue_pack` (the pack's base plane on the
-/// axis), both children of the booster frame.
-pub fn static_transforms(p: &NodeParams, stamp: Time) -> TFMessage {
-    let e = &p.vehicle.data.envelope;
-    let frame = |child: String, x: f64| TransformStamped {
-        header: Header::new(stamp, &p.frame_id),
-        child_frame_id: child,
-        transform: Transform {
-            translation: Vector3::new(x, 0.0, 0.0),
-            rotation: Quaternion::IDENTITY,
-        },
-    };
-    TFMessage {
-        transforms: vec![
-            frame(format!("{}_mated", p.child_frame_id), 0.0),
-            frame("drogue_pack".into(), e.base_corner_x1_m),
-        ],
     }
 }
 
@@ -401,13 +373,15 @@ pub async fn run(
         let _ = spinner.spin().await;
     });
 
-    let t = |rel: &str| setup.topic(rel);
+    let t = |def: &Topic| setup.topic(def.name);
     fn topic<T: RosMessage + Serialize>(
         node: &mut Node,
-        name: String,
-        qos: QosProfile,
-    ) -> Result<Topic<T>, NodeError> {
-        Ok(Topic {
+        def: &Topic,
+        resolve: &impl Fn(&Topic) -> Result<String, NodeError>,
+    ) -> Result<Writer<T>, NodeError> {
+        let name = resolve(def)?;
+        let qos = qos::of(def);
+        Ok(Writer {
             publisher: publisher(node, &name, qos.clone())?,
             name,
             qos,
@@ -423,26 +397,25 @@ pub async fn run(
         None => None,
     };
     let out = Outputs {
-        cap_pose: topic(&mut node, t(topics::CAP_POSE)?, qos::stream())?,
-        cap_state: topic(&mut node, t(topics::CAP_STATE)?, qos::stream())?,
-        status: topic(
-            &mut node,
-            t(topics::CLEARANCE_STATUS)?,
-            qos::clearance_status(),
-        )?,
-        contact: topic(&mut node, t(topics::CONTACT_EVENT)?, qos::contact_event())?,
-        tf: topic(&mut node, t(topics::TF)?, qos::tf())?,
-        tf_static: topic(&mut node, t(topics::TF_STATIC)?, qos::tf_static())?,
-        markers: topic(&mut node, t(topics::MARKERS)?, qos::stream())?,
+        cap_pose: topic(&mut node, &topics::CAP_POSE, &t)?,
+        cap_state: topic(&mut node, &topics::CAP_STATE, &t)?,
+        status: topic(&mut node, &topics::CLEARANCE_STATUS, &t)?,
+        contact: topic(&mut node, &topics::CONTACT_EVENT, &t)?,
+        tf: topic(&mut node, &topics::TF, &t)?,
+        tf_static: topic(&mut node, &topics::TF_STATIC, &t)?,
+        markers: topic(&mut node, &topics::MARKERS, &t)?,
         tape,
     };
-    let booster_topic = t(topics::BOOSTER_STATE)?;
-    let command_topic = t(topics::SEPARATION_COMMAND)?;
-    let clock_topic = t(topics::CLOCK)?;
+    let booster_topic = t(&topics::BOOSTER_STATE)?;
+    let command_topic = t(&topics::SEPARATION_COMMAND)?;
+    let clock_topic = t(&topics::CLOCK)?;
+    let booster_qos = qos::of(&topics::BOOSTER_STATE);
+    let command_qos = qos::of(&topics::SEPARATION_COMMAND);
+    let clock_qos = qos::of(&topics::CLOCK);
     let booster_sub: Subscription<BoosterState> =
-        subscription(&mut node, &booster_topic, qos::booster_state())?;
+        subscription(&mut node, &booster_topic, booster_qos.clone())?;
     let command_sub: Subscription<SeparationCommand> =
-        subscription(&mut node, &command_topic, qos::separation_command())?;
+        subscription(&mut node, &command_topic, command_qos.clone())?;
     let mut clock_sub: Option<Subscription<Clock>> = None;
 
     for note in &setup.ignored_overrides {
@@ -453,21 +426,18 @@ pub async fn run(
     let now = |c: &RosClock| Time::from_nanos(c.now_ns());
     {
         let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-        out.publish(&out.tf_static, static_transforms(&p, now(&clock)), &log);
-        out.publish(
-            &out.status,
-            outputs::status(ClearanceStatus::IDLE, 0, "", now(&clock), &p.frame_id),
-            &log,
-        );
+        for o in startup(&p.engine, now(&clock)) {
+            out.output(o, &log);
+        }
         log.info(format!(
             "{} ready: subscribing {booster_topic}, {command_topic}; publishing {}; \
              time_scale {}, step {} s, duration {} s, integrator {}, vehicle {}, domain {}",
             setup.fqn(),
-            t(topics::CLEARANCE_STATUS)?,
+            t(&topics::CLEARANCE_STATUS)?,
             p.time_scale,
-            p.step_s,
-            p.duration_s,
-            p.integrator.name(),
+            p.engine.step_s,
+            p.engine.duration_s,
+            p.engine.integrator.name(),
             if p.vehicle_path.is_empty() {
                 "built-in SRB nose cap"
             } else {
@@ -503,7 +473,7 @@ pub async fn run(
             log.info(format!("use_sim_time is now {on}"));
         }
         if on && clock_sub.is_none() {
-            *clock_sub = Some(subscription(node, &clock_topic, qos::clock())?);
+            *clock_sub = Some(subscription(node, &clock_topic, clock_qos.clone())?);
         } else if !on && clock_sub.is_some() {
             *clock_sub = None;
         }
@@ -537,13 +507,13 @@ pub async fn run(
             _ = &mut shutdown => break,
             cmd = command_stream.next() => match cmd {
                 Some(Ok((c, _))) => {
-                    out.received(&command_topic, &qos::separation_command(), &c, &log);
+                    out.received(&command_topic, &command_qos, &c, &log);
                     // Latch the latest booster state: take any that arrived before this command
                     // but are not yet handled.
                     loop {
                         match booster_sub.take() {
                             Ok(Some((b, _))) => {
-                                out.received(&booster_topic, &qos::booster_state(), &b, &log);
+                                out.received(&booster_topic, &booster_qos, &b, &log);
                                 engine.booster_state(b)
                             }
                             Ok(None) => break,
@@ -556,7 +526,7 @@ pub async fn run(
                     sync_sim_time(&mut node, &mut clock_sub, &log)?;
                     let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
                     let start_ns = clock.now_ns();
-                    match engine.command(&p, &c, Time::from_nanos(start_ns)) {
+                    match engine.command(&p.engine, &c, Time::from_nanos(start_ns)) {
                         CommandOutcome::Repeated(id) => log.info(format!(
                             "ignored separation_command id {id}: this id was already handled"
                         )),
@@ -565,7 +535,7 @@ pub async fn run(
                             out.publish(&out.status, s, &log);
                         }
                         CommandOutcome::Accepted(first) => {
-                            let (_, step_s) = engine.next_step().unwrap_or((1, p.step_s));
+                            let (_, step_s) = engine.next_step().unwrap_or((1, p.engine.step_s));
                             pace = Some(if clock.use_sim_time() {
                                 Pace::Sim(SimSchedule { t0_ns: clock.sim_ns(), step_s })
                             } else if p.time_scale == 0.0 {
@@ -600,7 +570,7 @@ pub async fn run(
             },
             b = booster_stream.next() => match b {
                 Some(Ok((b, _))) => {
-                    out.received(&booster_topic, &qos::booster_state(), &b, &log);
+                    out.received(&booster_topic, &booster_qos, &b, &log);
                     engine.booster_state(b)
                 }
                 Some(Err(e)) => booster_errors.note(&log, &booster_topic, e),
@@ -608,7 +578,7 @@ pub async fn run(
             },
             m = clock_msg => match m {
                 Ok((m, _)) => {
-                    out.received(&clock_topic, &qos::clock(), &m, &log);
+                    out.received(&clock_topic, &clock_qos, &m, &log);
                     let ns = m.clock.to_nanos();
                     if last_clock_ns.is_some_and(|last| ns < last) {
                         log.warn(format!(

@@ -15,44 +15,33 @@
 //!
 //! Changes made while a separation runs apply from the next separation.
 
-use crate::model::separation::{DEFAULT_DURATION_S, DEFAULT_STEP_S};
-use crate::model::{Integrator, RunOptions, Vehicle};
+use crate::engine::EngineConfig;
+use crate::model::{Integrator, RunOptions};
 use ros2_client::ParameterValue;
 use std::collections::BTreeMap;
-use std::sync::Arc;
 
 /// Largest accepted `time_scale`.
 pub const MAX_TIME_SCALE: f64 = 1.0e6;
 
-/// The node's settings, validated.
+/// The node's settings, validated: the engine's (`step`, `duration`, `integrator`, `vehicle`,
+/// `frame_id`, `child_frame_id`, `publish_every`) and the node's own pacing and clock.
 #[derive(Debug, Clone)]
 pub struct NodeParams {
     pub time_scale: f64,
-    pub step_s: f64,
-    pub duration_s: f64,
-    pub integrator: Integrator,
     /// The `vehicle` parameter as given.
     pub vehicle_path: String,
-    pub vehicle: Arc<Vehicle>,
-    pub frame_id: String,
-    pub child_frame_id: String,
-    pub publish_every: u32,
     pub use_sim_time: bool,
+    /// Step, duration, integrator, vehicle, frames, publish_every.
+    pub engine: EngineConfig,
 }
 
 impl Default for NodeParams {
     fn default() -> Self {
         Self {
             time_scale: 1.0,
-            step_s: DEFAULT_STEP_S,
-            duration_s: DEFAULT_DURATION_S,
-            integrator: Integrator::Rk4,
             vehicle_path: String::new(),
-            vehicle: crate::config::builtin_vehicle(),
-            frame_id: "booster".into(),
-            child_frame_id: "nose_cap".into(),
-            publish_every: 1,
             use_sim_time: false,
+            engine: EngineConfig::with_vehicle(crate::config::builtin_vehicle()),
         }
     }
 }
@@ -178,21 +167,24 @@ impl NodeParams {
     pub fn to_values(&self) -> Vec<(&'static str, ParameterValue)> {
         vec![
             ("time_scale", ParameterValue::Double(self.time_scale)),
-            ("step", ParameterValue::Double(self.step_s)),
-            ("duration", ParameterValue::Double(self.duration_s)),
+            ("step", ParameterValue::Double(self.engine.step_s)),
+            ("duration", ParameterValue::Double(self.engine.duration_s)),
             (
                 "integrator",
-                ParameterValue::String(self.integrator.name().into()),
+                ParameterValue::String(self.engine.integrator.name().into()),
             ),
             ("vehicle", ParameterValue::String(self.vehicle_path.clone())),
-            ("frame_id", ParameterValue::String(self.frame_id.clone())),
+            (
+                "frame_id",
+                ParameterValue::String(self.engine.frames.booster.clone()),
+            ),
             (
                 "child_frame_id",
-                ParameterValue::String(self.child_frame_id.clone()),
+                ParameterValue::String(self.engine.frames.nose_cap.clone()),
             ),
             (
                 "publish_every",
-                ParameterValue::Integer(self.publish_every as i64),
+                ParameterValue::Integer(self.engine.publish_every as i64),
             ),
             ("use_sim_time", ParameterValue::Boolean(self.use_sim_time)),
         ]
@@ -221,9 +213,9 @@ impl NodeParams {
             "step" | "duration" => {
                 let x = as_f64(name, v, typing)?;
                 let mut o = RunOptions {
-                    integrator: self.integrator,
-                    step_s: self.step_s,
-                    duration_s: self.duration_s,
+                    integrator: self.engine.integrator,
+                    step_s: self.engine.step_s,
+                    duration_s: self.engine.duration_s,
                     ..RunOptions::default()
                 };
                 if name == "step" {
@@ -241,37 +233,37 @@ impl NodeParams {
                             .unwrap_or_else(|| e.to_string()),
                     )
                 })?;
-                self.step_s = o.step_s;
-                self.duration_s = o.duration_s;
+                self.engine.step_s = o.step_s;
+                self.engine.duration_s = o.duration_s;
             }
             "integrator" => {
                 let s = as_str(name, v)?;
-                self.integrator = s.parse::<Integrator>().map_err(|e| perr(name, v, e))?;
+                self.engine.integrator = s.parse::<Integrator>().map_err(|e| perr(name, v, e))?;
             }
             "vehicle" => {
                 let s = as_str(name, v)?;
                 let vehicle = crate::config::load_vehicle(std::path::Path::new(s))
                     .map_err(|e| perr(name, v, format!("cannot load the vehicle: {e}")))?;
-                self.vehicle = vehicle;
+                self.engine.vehicle = vehicle;
                 self.vehicle_path = s.to_string();
             }
             "frame_id" => {
                 let s = frame_rule(name, v)?;
-                if s == self.child_frame_id {
+                if s == self.engine.frames.nose_cap {
                     return Err(perr(name, v, "must differ from child_frame_id"));
                 }
-                self.frame_id = s;
+                self.engine.frames.booster = s;
             }
             "child_frame_id" => {
                 let s = frame_rule(name, v)?;
-                if s == self.frame_id {
+                if s == self.engine.frames.booster {
                     return Err(perr(name, v, "must differ from frame_id"));
                 }
-                self.child_frame_id = s;
+                self.engine.frames.nose_cap = s;
             }
             "publish_every" => match v {
                 ParameterValue::Integer(i) if (1..=1_000_000).contains(i) => {
-                    self.publish_every = *i as u32
+                    self.engine.publish_every = *i as u32
                 }
                 ParameterValue::Integer(_) => {
                     return Err(perr(name, v, "must lie within 1..1000000"))
@@ -326,15 +318,15 @@ impl NodeParams {
             for (name, v) in &deferred {
                 let s = frame_rule(name, v)?;
                 if name.as_str() == "frame_id" {
-                    p.frame_id = s;
+                    p.engine.frames.booster = s;
                 } else {
-                    p.child_frame_id = s;
+                    p.engine.frames.nose_cap = s;
                 }
             }
-            if p.frame_id == p.child_frame_id {
+            if p.engine.frames.booster == p.engine.frames.nose_cap {
                 return Err(ParamError {
                     name: "child_frame_id".into(),
-                    value: format!("'{}'", p.child_frame_id),
+                    value: format!("'{}'", p.engine.frames.nose_cap),
                     rule: "must differ from frame_id".into(),
                 });
             }
@@ -351,11 +343,14 @@ mod tests {
     #[test]
     fn defaults_are_the_seed_run() {
         let p = NodeParams::default();
-        assert_eq!(p.step_s, 0.00390625);
-        assert_eq!(p.duration_s, 0.16);
-        assert_eq!(p.integrator, Integrator::Rk4);
+        assert_eq!(p.engine.step_s, 0.00390625);
+        assert_eq!(p.engine.duration_s, 0.16);
+        assert_eq!(p.engine.integrator, Integrator::Rk4);
         assert_eq!(
-            (p.frame_id.as_str(), p.child_frame_id.as_str()),
+            (
+                p.engine.frames.booster.as_str(),
+                p.engine.frames.nose_cap.as_str()
+            ),
             ("booster", "nose_cap")
         );
         assert_eq!(p.to_values().len(), SPECS.len());
@@ -374,8 +369,8 @@ mod tests {
         .collect();
         let (p, unknown) = NodeParams::from_overrides(&m).unwrap();
         assert_eq!(p.time_scale, 0.0);
-        assert_eq!(p.integrator, Integrator::Legacy);
-        assert_eq!(p.frame_id, "nose_cap");
+        assert_eq!(p.engine.integrator, Integrator::Legacy);
+        assert_eq!(p.engine.frames.booster, "nose_cap");
         assert_eq!(unknown, ["other_node_thing"]);
     }
 

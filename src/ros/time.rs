@@ -1,12 +1,9 @@
 //! Time for the node: ROS time (system time, or `/clock` with `use_sim_time`; 0 until the first
-//! `/clock`), and the pacing of a separation's steps.
-//!
-//! With `time_scale` > 0, step k of a run started at instant t0 is due at
-//! `t0 + k * step / time_scale`, computed from k each time (absolute deadlines, so a late step
-//! does not delay the next ones and the run does not drift). With `time_scale` 0 the steps run
-//! as fast as possible. With `use_sim_time`, step k is due once `/clock` has reached
-//! `t0 + k * step` (sim time), so a clock jump is caught up in whole steps.
+//! `/clock`), and the wall-clock form of the step schedule ([`crate::engine::schedule`]): with
+//! `time_scale` > 0, step k of a run started at instant t0 is due at `t0 + k * step /
+//! time_scale`.
 
+use crate::engine::schedule::step_offset_ns;
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::Arc;
 use tokio::time::{Duration, Instant};
@@ -65,11 +62,6 @@ impl RosClock {
     }
 }
 
-/// Offset of step `k` from the start of a run, ns: `k * step / scale`.
-pub fn step_offset_ns(k: u64, step_s: f64, scale: f64) -> i64 {
-    (k as f64 * step_s / scale * 1e9).round() as i64
-}
-
 /// The deadlines of one real-time (or accelerated) run.
 #[derive(Debug, Clone, Copy)]
 pub struct Pacer {
@@ -114,27 +106,6 @@ pub async fn wait_until(deadline: Instant, fine: bool) {
     let now = Instant::now();
     if deadline > now {
         std::thread::sleep(deadline - now);
-    }
-}
-
-/// The sim-time schedule of one run: starts at the first `/clock` at or after the command.
-#[derive(Debug, Clone, Copy)]
-pub struct SimSchedule {
-    /// Sim time of step 0, ns (set by the first clock when none had arrived).
-    pub t0_ns: Option<i64>,
-    pub step_s: f64,
-}
-
-impl SimSchedule {
-    /// The sim stamp of step `k`, ns.
-    pub fn stamp_ns(&self, k: u64) -> Option<i64> {
-        self.t0_ns
-            .map(|t0| t0 + step_offset_ns(k, self.step_s, 1.0))
-    }
-
-    /// Whether step `k` is due at sim time `now_ns`.
-    pub fn is_due(&self, k: u64, now_ns: i64) -> bool {
-        self.stamp_ns(k).is_some_and(|t| t <= now_ns)
     }
 }
 
@@ -228,18 +199,6 @@ mod tests {
         assert!(fired[100..125].iter().all(|t| *t == fired[100]));
         assert!(fired[1999] - p.due(2000) < ms);
         assert_eq!(p.due(2000) - t0, Duration::from_nanos(3_906_250_000));
-    }
-
-    #[test]
-    fn sim_schedule_waits_for_the_first_clock() {
-        let mut s = SimSchedule {
-            t0_ns: None,
-            step_s: 0.5,
-        };
-        assert!(!s.is_due(0, i64::MAX));
-        s.t0_ns = Some(10_000_000_000);
-        assert!(s.is_due(2, 11_000_000_000));
-        assert!(!s.is_due(3, 11_000_000_000));
     }
 
     #[test]

@@ -2,11 +2,12 @@
 //! clear error or warning (never a panic); a killed writer's file and a disk-full writer's file
 //! are recovered up to their last whole chunk, and nothing written before is lost.
 
-use nosecap::bag::replay::{self, ReplayError, ReplayOptions};
-use nosecap::bag::scenario::{MakeStorage, Scenario};
 use nosecap::bag::{
     BagError, BagMessage, BagReader, BagWriter, QosProfile, TopicSpec, WriterOptions,
 };
+use nosecap::cli::bag::MakeStorage;
+use nosecap::cli::replay::{self, ReplayError, ReplayOptions};
+use nosecap::config::scenario::Scenario;
 use nosecap::msgs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -31,7 +32,7 @@ fn chunky(dir: &Path) -> PathBuf {
         chunk_size_bytes: 4096,
         ..Default::default()
     };
-    nosecap::bag::scenario::make(&s, dir, MakeStorage::Mcap, opts).unwrap();
+    nosecap::cli::bag::make(&s, dir, MakeStorage::Mcap, opts).unwrap();
     dir.join(format!(
         "{}_0.mcap",
         dir.file_name().unwrap().to_string_lossy()
@@ -357,12 +358,12 @@ fn unknown_topics_are_ignored_with_a_warning_and_echo_names_the_topics() {
     w.write(bs, 1_699_999_999_000_000_000, 0, &[0, 1, 0, 0, 1])
         .unwrap();
     s.for_each_message(|t, m| match m {
-        nosecap::bag::scenario::InputMessage::Booster(b) => w.write(bs, t, t, &msgs::encode(&b)),
-        nosecap::bag::scenario::InputMessage::Command(c) => {
+        nosecap::config::scenario::InputMessage::Booster(b) => w.write(bs, t, t, &msgs::encode(&b)),
+        nosecap::config::scenario::InputMessage::Command(c) => {
             w.write(ch, t, t, &cdr_string("go"))?;
             w.write(sc, t, t, &msgs::encode(&c))
         }
-        nosecap::bag::scenario::InputMessage::Clock(_) => Ok(()),
+        nosecap::config::scenario::InputMessage::Clock(_) => Ok(()),
     })
     .unwrap();
     w.finish().unwrap();
@@ -495,9 +496,9 @@ fn killed_writer_leaves_whole_chunks_that_recover_restores() {
     s.for_each_message(|t, m| {
         if k < got.len() {
             let data = match m {
-                nosecap::bag::scenario::InputMessage::Booster(b) => msgs::encode(&b),
-                nosecap::bag::scenario::InputMessage::Command(c) => msgs::encode(&c),
-                nosecap::bag::scenario::InputMessage::Clock(c) => msgs::encode(&c),
+                nosecap::config::scenario::InputMessage::Booster(b) => msgs::encode(&b),
+                nosecap::config::scenario::InputMessage::Command(c) => msgs::encode(&c),
+                nosecap::config::scenario::InputMessage::Clock(c) => msgs::encode(&c),
             };
             assert_eq!(
                 (got[k].log_time_ns, &got[k].data),
@@ -506,7 +507,7 @@ fn killed_writer_leaves_whole_chunks_that_recover_restores() {
             );
         }
         k += 1;
-        Ok(())
+        Ok::<(), ()>(())
     })
     .unwrap();
     assert_eq!(rosbags_count(&out), got.len() as u64);
@@ -568,7 +569,9 @@ fn recorder_writes_a_bag_rosbags_reads() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("rec");
     let mut r = Recorder::open(&dir).unwrap();
-    let q = nosecap::bag::qos::from_dds(&nosecap::ros::qos::clearance_status());
+    let q = nosecap::bag::qos::from_dds(&nosecap::ros::qos::of(
+        &nosecap::engine::topics::CLEARANCE_STATUS,
+    ));
     for i in 0..100u32 {
         let st = ClearanceStatus {
             phase: ClearanceStatus::SEPARATING,

@@ -7,9 +7,10 @@
 //! 1e-9 rad, final elapsed time within 1e-12 s (replay and the batch runner run the same stepper,
 //! so the figures agree to rounding).
 
-use nosecap::bag::replay::{self, ReplayOptions, ReplayReport};
-use nosecap::bag::scenario::{MakeStorage, Scenario};
 use nosecap::bag::{BagReader, WriterOptions};
+use nosecap::cli::bag::MakeStorage;
+use nosecap::cli::replay::{self, ReplayOptions, ReplayReport};
+use nosecap::config::scenario::Scenario;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -303,7 +304,7 @@ fn committed_bags_are_what_the_scenarios_make() {
     ] {
         let s = Scenario::load(&data().join("scenarios").join(format!("{scenario}.toml"))).unwrap();
         let out = tmp.path().join(name);
-        nosecap::bag::scenario::make(&s, &out, storage, WriterOptions::default()).unwrap();
+        nosecap::cli::bag::make(&s, &out, storage, WriterOptions::default()).unwrap();
         let mut a = BagReader::open(&data().join(name)).unwrap();
         let mut b = BagReader::open(&out).unwrap();
         let ta: Vec<String> = a.topics().iter().map(|t| t.name.clone()).collect();
@@ -315,9 +316,7 @@ fn committed_bags_are_what_the_scenarios_make() {
             ma, mb,
             "{name}: messages differ from the scenario's (run tests/data/bags/regenerate.sh)"
         );
-        let exp = s
-            .expectations(&nosecap::ros::params::NodeParams::default())
-            .unwrap();
+        let exp = s.expectations(&nosecap::ros::params::NodeParams::default().engine);
         let committed = expected(name);
         assert_eq!(
             exp.len(),
@@ -348,7 +347,7 @@ fn remapped_topics_and_params_file() {
     s.topics.booster_state = "/sim/state".into();
     s.topics.separation_command = "/sim/go".into();
     let bag = tmp.path().join("remapped");
-    nosecap::bag::scenario::make(&s, &bag, MakeStorage::Mcap, WriterOptions::default()).unwrap();
+    nosecap::cli::bag::make(&s, &bag, MakeStorage::Mcap, WriterOptions::default()).unwrap();
     let params = tmp.path().join("p.yaml");
     std::fs::write(
         &params,
@@ -437,8 +436,8 @@ fn an_input_bag_written_by_rosbags_replays() {
     // What the script wrote: booster state of run 0464 (afterbody), commands 1 (afterbody) at
     // 0.2 s (+1 us) and 2 (sled) at 0.6 s (+1 us).
     let b = crate::support::fixtures::run0464_booster();
-    let p = nosecap::ros::params::NodeParams::default();
-    let engine = nosecap::ros::engine::Engine::new();
+    let p = nosecap::ros::params::NodeParams::default().engine;
+    let engine = nosecap::engine::Engine::new();
     for (s, free_flight) in report.separations.iter().zip([false, true]) {
         let c = crate::support::fixtures::run0464_command(s.command_id, free_flight);
         let want = engine.case_for(&p, &b, &c).unwrap().run().unwrap();

@@ -16,8 +16,8 @@
 //! `tests/data/fuzz/proptest-regressions.txt`.
 
 use crate::support::mutate::*;
-use nosecap::bag::replay::{self, ReplayOptions};
 use nosecap::bag::BagReader;
+use nosecap::cli::replay::{self, ReplayOptions};
 use nosecap::config;
 use nosecap::model::Case;
 use nosecap::msgs::dynamic::{self, Value};

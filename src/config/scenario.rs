@@ -1,26 +1,26 @@
 //! Scenario files: a booster-state history and separation commands, from which `nosecap bag
-//! make` writes an input bag (for tests, and for users with no upstream simulation yet). TOML
-//! or YAML by extension; the commented example is `config/scenarios/example.toml`.
+//! make` (`crate::cli::bag::make`) writes an input bag (for tests, and for users with no
+//! upstream simulation yet). TOML or YAML by extension; the commented example is
+//! `config/scenarios/example.toml`.
 //!
 //! Times are seconds from the scenario start (bag time `start_time_s`). The booster state is
 //! published at `booster_rate_hz` from 0 to `duration_s`, each field linear between the history
 //! points and constant outside them; commands at their times; `/clock` at `clock_hz` (0: none).
 //!
 //! [`Scenario::expectations`] gives what a replay of the bag must produce, from the batch runner
-//! [`crate::model::Case::run`] on the same inputs (the booster state latched at each command),
-//! with the node's rule that a command arriving while a separation runs is refused.
+//! [`crate::model::Case::run`] on the same inputs (the booster state latched at each command,
+//! the case built by the engine's [`crate::engine::Engine::case_for`]), with the node's rule
+//! that a command arriving while a separation runs is refused.
 
-use super::qos::from_dds;
-use super::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
-use super::{BagError, QosProfile, TopicSpec};
+use super::ConfigError;
+use crate::engine::schedule::due_ns;
+use crate::engine::{topics, EngineConfig};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
 use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::std_msgs::Header;
-use crate::msgs::{self, RosMessage};
-use crate::ros::params::NodeParams;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn default_start() -> f64 {
     1_700_000_000.0
@@ -41,9 +41,9 @@ pub struct ScenarioTopics {
 impl Default for ScenarioTopics {
     fn default() -> Self {
         Self {
-            booster_state: "/booster_state".into(),
-            separation_command: "/separation_command".into(),
-            clock: "/clock".into(),
+            booster_state: topics::BOOSTER_STATE.default_name(),
+            separation_command: topics::SEPARATION_COMMAND.default_name(),
+            clock: topics::CLOCK.default_name(),
         }
     }
 }
@@ -150,8 +150,8 @@ pub struct ExpectedCommand {
     pub final_theta_rad: Option<f64>,
 }
 
-fn err(path: &Path, msg: impl Into<String>) -> BagError {
-    BagError::invalid(path, msg)
+fn err(path: &Path, msg: impl Into<String>) -> ConfigError {
+    ConfigError::invalid(&path.display().to_string(), msg)
 }
 
 fn angle(
@@ -160,7 +160,7 @@ fn angle(
     rad: Option<f64>,
     deg: Option<f64>,
     i: usize,
-) -> Result<f64, BagError> {
+) -> Result<f64, ConfigError> {
     match (rad, deg) {
         (Some(_), Some(_)) => Err(err(
             path,
@@ -192,8 +192,8 @@ struct Resolved {
 
 impl Scenario {
     /// Load and check a scenario file (`.toml`, `.yaml` or `.yml`).
-    pub fn load(path: &Path) -> Result<Self, BagError> {
-        let text = std::fs::read_to_string(path).map_err(|e| BagError::io(path, e))?;
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = super::read_text(path)?;
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
         let s: Scenario = match ext {
             "toml" => toml::from_str(&text)
@@ -211,7 +211,7 @@ impl Scenario {
         Ok(s)
     }
 
-    fn check(&self, path: &Path) -> Result<(), BagError> {
+    fn check(&self, path: &Path) -> Result<(), ConfigError> {
         let pos = |what: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -385,10 +385,10 @@ impl Scenario {
 
     /// Call `f(bag time ns, message)` for every input message in time order (at equal times:
     /// `/clock`, then booster_state, then commands). Streams: memory does not grow with length.
-    pub fn for_each_message(
+    pub fn for_each_message<E>(
         &self,
-        mut f: impl FnMut(u64, InputMessage) -> Result<(), BagError>,
-    ) -> Result<(), BagError> {
+        mut f: impl FnMut(u64, InputMessage) -> Result<(), E>,
+    ) -> Result<(), E> {
         let points = self.resolved();
         let t0 = ns(self.start_time_s);
         let commands = self.commands();
@@ -455,8 +455,8 @@ impl Scenario {
     }
 
     /// What replaying this scenario's bag under `params` must give, command by command.
-    pub fn expectations(&self, params: &NodeParams) -> Result<Vec<ExpectedCommand>, BagError> {
-        let engine = crate::ros::engine::Engine::new();
+    pub fn expectations(&self, params: &EngineConfig) -> Vec<ExpectedCommand> {
+        let engine = crate::engine::Engine::new();
         let mut latest: Option<BoosterState> = None;
         let mut busy_until: Option<u64> = None;
         let mut seen = std::collections::HashSet::new();
@@ -505,8 +505,7 @@ impl Scenario {
                             return Ok(());
                         }
                     };
-                    busy_until =
-                        Some(t_ns + (steps as f64 * case.options.step_s * 1e9).round() as u64);
+                    busy_until = Some(due_ns(t_ns, steps, case.options.step_s));
                     let f = &s.final_sample;
                     out.push(ExpectedCommand {
                         id: c.id,
@@ -527,98 +526,16 @@ impl Scenario {
                 }
             }
             Ok(())
-        })?;
-        Ok(out)
+        })
+        .unwrap_or_else(|never: std::convert::Infallible| match never {});
+        out
     }
-}
-
-/// Storage of a made bag.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MakeStorage {
-    /// Jazzy: metadata.yaml v9 and MCAP.
-    Mcap,
-    /// Humble: metadata.yaml v5 and a sqlite3 `.db3` with Humble's schema.
-    HumbleSqlite3,
-}
-
-/// The topics of a scenario's bag, with the QoS an upstream node would offer them with.
-fn topic_specs(s: &Scenario) -> [TopicSpec; 3] {
-    use crate::ros::qos as q;
-    [
-        TopicSpec::of::<BoosterState>(&s.topics.booster_state, from_dds(&q::booster_state())),
-        TopicSpec::of::<SeparationCommand>(
-            &s.topics.separation_command,
-            from_dds(&q::separation_command()),
-        ),
-        TopicSpec::of::<Clock>(&s.topics.clock, QosProfile::clock()),
-    ]
-}
-
-fn encode<M: RosMessage>(m: &M, out: &Path) -> Result<Vec<u8>, BagError> {
-    msgs::try_encode(m)
-        .map_err(|e| BagError::invalid(out, format!("encoding {}: {e}", M::TYPE_NAME)))
-}
-
-/// Write the input bag of `scenario` into new bag directory `out`.
-pub fn make(
-    scenario: &Scenario,
-    out: &Path,
-    storage: MakeStorage,
-    options: WriterOptions,
-) -> Result<BagSummary, BagError> {
-    let specs = topic_specs(scenario);
-    match storage {
-        MakeStorage::Mcap => {
-            let mut w = BagWriter::create(out, options)?;
-            let mut ids: Vec<TopicId> = Vec::new();
-            for (i, s) in specs.into_iter().enumerate() {
-                if i == 2 && scenario.clock_hz == 0.0 {
-                    continue;
-                }
-                ids.push(w.add_topic(s)?);
-            }
-            scenario.for_each_message(|t, m| match m {
-                InputMessage::Booster(b) => {
-                    let d = encode(&b, out)?;
-                    w.write(ids[0], t, t, &d)
-                }
-                InputMessage::Command(c) => {
-                    let d = encode(&c, out)?;
-                    w.write(ids[1], t, t, &d)
-                }
-                InputMessage::Clock(c) => {
-                    let d = encode(&c, out)?;
-                    w.write(ids[2], t, t, &d)
-                }
-            })?;
-            w.finish()
-        }
-        MakeStorage::HumbleSqlite3 => {
-            let topics: Vec<TopicSpec> = specs
-                .into_iter()
-                .enumerate()
-                .filter(|(i, _)| *i != 2 || scenario.clock_hz > 0.0)
-                .map(|(_, s)| s)
-                .collect();
-            let mut w = super::humble::HumbleWriter::create(out, &topics)?;
-            scenario.for_each_message(|t, m| match m {
-                InputMessage::Booster(b) => w.write(0, t, &encode(&b, out)?),
-                InputMessage::Command(c) => w.write(1, t, &encode(&c, out)?),
-                InputMessage::Clock(c) => w.write(2, t, &encode(&c, out)?),
-            })?;
-            w.finish()
-        }
-    }
-}
-
-/// The path of a scenario's default output bag: its name in the current directory.
-pub fn default_output(s: &Scenario) -> PathBuf {
-    PathBuf::from(s.name.replace(['/', ' '], "_"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
         let p = dir.join(name);
@@ -647,7 +564,7 @@ mod tests {
         let mut seen = Vec::new();
         a.for_each_message(|t, m| {
             seen.push((t, m));
-            Ok(())
+            Ok::<(), ()>(())
         })
         .unwrap();
         // 3 booster states (0, 0.05, 0.1 s) and commands 3 and 4 at 0.05 and 0.06 s.

@@ -1,18 +1,35 @@
-//! The node's behaviour without DDS or time: commands in, messages out.
+//! The engine: booster state and separation commands in, the node's output messages out, with
+//! no DDS, no clock and no I/O. The live node (`crate::ros`), replay (`nosecap replay`), the
+//! demo and `nosecap bag make` all drive it, so they answer the same inputs with the same
+//! messages in the same order.
 //!
-//! A command latches the latest booster state as the initial conditions and starts a
-//! [`Separation`]; each [`Engine::step`] advances it one step and returns the messages of that
-//! sample (built by [`crate::msgs::outputs`]); the run ends in `CLEARED` or `CONTACT`. A command
-//! with no booster state yet, a non-finite or out-of-range field, or a command while a
-//! separation runs is `REJECTED` with a detail saying why; a repeated id is ignored.
+//! Owns: the command rules (a command latches the latest booster state as the initial conditions
+//! and starts a [`Separation`]; one with no booster state yet, a non-finite or out-of-range
+//! field, or one arriving while a separation runs is `REJECTED` with a detail saying why; a
+//! repeated id is ignored), the [`EngineConfig`] the node's parameters wrap, the table of the
+//! node's topics ([`topics`]), the one [`Output`] enum and its order ([`output`]), the start-up
+//! messages, the step schedule ([`schedule`]) and replay in bag time ([`replay`]).
+//!
+//! Each [`Engine::step`] advances the running separation one step and returns the messages of
+//! that sample (built by [`crate::msgs::outputs`]); the run ends in `CLEARED` or `CONTACT`.
+//!
+//! Depends on [`crate::model`] and [`crate::msgs`] only.
 
-use super::params::NodeParams;
+pub mod config;
+pub mod output;
+pub mod replay;
+pub mod schedule;
+pub mod topics;
+
+pub use config::EngineConfig;
+pub use output::{startup, static_transforms, Output};
+
 use crate::model::separation::MAX_STEPS;
 use crate::model::tables::Table1;
 use crate::model::{atmosphere, AeroMode, Case, Conditions, RunOptions, Separation};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
-use crate::msgs::outputs::{self, FrameIds, OutputBuilder, StepMessages, DEFAULT_TRAIL_POINTS};
+use crate::msgs::outputs::{self, OutputBuilder, StepMessages, DEFAULT_TRAIL_POINTS};
 use std::collections::{HashSet, VecDeque};
 use std::sync::Arc;
 
@@ -36,6 +53,27 @@ pub struct StepEmit {
     pub messages: StepMessages,
     /// The run's summary, on its last step.
     pub summary: Option<crate::model::RunSummary>,
+}
+
+impl StepEmit {
+    /// The messages to publish, in the one order: the per-step streams when due (`cap_pose`,
+    /// `cap_state`, `/tf`, `markers`, `clearance_status`), then the step's `contact_event`.
+    pub fn outputs(&self) -> impl Iterator<Item = Output> + '_ {
+        let m = &self.messages;
+        let streams = self.publish.then(|| {
+            [
+                Output::CapPose(m.cap_pose.clone()),
+                Output::CapState(m.cap_state.clone()),
+                Output::Tf(m.tf.clone()),
+                Output::Markers(m.markers.clone()),
+                Output::ClearanceStatus(m.clearance_status.clone()),
+            ]
+        });
+        streams
+            .into_iter()
+            .flatten()
+            .chain(m.contact_event.clone().map(Output::ContactEvent))
+    }
 }
 
 /// What became of a command.
@@ -155,8 +193,8 @@ pub fn conditions(b: &BoosterState, c: &SeparationCommand) -> Result<Conditions,
     Ok(cond)
 }
 
-/// The run options of a command under the node's parameters.
-pub fn run_options(p: &NodeParams, c: &SeparationCommand) -> Result<RunOptions, String> {
+/// The run options of a command under the engine's settings.
+pub fn run_options(p: &EngineConfig, c: &SeparationCommand) -> Result<RunOptions, String> {
     let duration = finite("separation_command.duration", c.duration)?;
     if duration < 0.0 {
         return Err(format!(
@@ -229,7 +267,7 @@ impl Engine {
     /// The case a command would run: the same inputs [`Case::run`] takes.
     pub fn case_for(
         &self,
-        p: &NodeParams,
+        p: &EngineConfig,
         b: &BoosterState,
         c: &SeparationCommand,
     ) -> Result<Case, String> {
@@ -242,10 +280,10 @@ impl Engine {
         })
     }
 
-    /// Handle a command under parameters `p`; outputs are stamped `stamp`.
+    /// Handle a command under settings `p`; outputs are stamped `stamp`.
     pub fn command(
         &mut self,
-        p: &NodeParams,
+        p: &EngineConfig,
         c: &SeparationCommand,
         stamp: Time,
     ) -> CommandOutcome {
@@ -270,17 +308,18 @@ impl Engine {
         let sep = match detail {
             Ok(sep) => sep,
             Err(detail) => {
-                let s =
-                    outputs::status(ClearanceStatus::REJECTED, c.id, detail, stamp, &p.frame_id);
+                let s = outputs::status(
+                    ClearanceStatus::REJECTED,
+                    c.id,
+                    detail,
+                    stamp,
+                    &p.frames.booster,
+                );
                 self.last_status = s.clone();
                 return CommandOutcome::Rejected(s);
             }
         };
-        let frames = FrameIds {
-            booster: p.frame_id.clone(),
-            nose_cap: p.child_frame_id.clone(),
-        };
-        let mut builder = OutputBuilder::new(c.id, frames, DEFAULT_TRAIL_POINTS);
+        let mut builder = OutputBuilder::new(c.id, p.frames.clone(), DEFAULT_TRAIL_POINTS);
         let messages = builder.initial(&sep, stamp);
         self.last_status = messages.clearance_status.clone();
         self.run = Some(Run {
@@ -363,7 +402,11 @@ impl Engine {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Outcome;
+    use crate::model::{Outcome, Vehicle};
+
+    fn config() -> EngineConfig {
+        EngineConfig::with_vehicle(Arc::new(Vehicle::srb_nose_cap()))
+    }
 
     /// Run 0464 as a booster state and command (200 lb/ft^2, 80 deg, DV 76 ft/s, sea-level
     /// density 0.002378 slug/ft^3 and 32.2 ft/s^2 gravity, in SI).
@@ -400,7 +443,7 @@ mod tests {
     #[test]
     fn a_run_matches_the_batch_runner_and_ends_in_its_outcome() {
         for free_flight in [false, true] {
-            let p = NodeParams::default();
+            let p = config();
             let mut e = Engine::new();
             let (b, c) = run0464(free_flight);
             e.booster_state(b.clone());
@@ -449,7 +492,7 @@ mod tests {
 
     #[test]
     fn rejections_say_why_and_repeats_are_ignored() {
-        let p = NodeParams::default();
+        let p = config();
         let mut e = Engine::new();
         let (b, c) = run0464(false);
         let t = Time::default();
@@ -545,9 +588,9 @@ mod tests {
 
     #[test]
     fn publish_every_thins_the_streams_but_keeps_the_last_step() {
-        let p = NodeParams {
+        let p = EngineConfig {
             publish_every: 10,
-            ..NodeParams::default()
+            ..config()
         };
         let mut e = Engine::new();
         let (b, c) = run0464(true);
