@@ -10,7 +10,7 @@
 
 use super::InputError;
 use crate::bag::qos::from_dds;
-use crate::bag::writer::{BagSummary, BagWriter, Compression, TopicId, WriterOptions};
+use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
 use crate::bag::{BagError, BagReader, TopicSpec};
 use crate::engine::replay::{Input as EngineInput, RejectedCommand, Replay, SeparationReport};
 use crate::engine::topics::{self, Direction, Topic};
@@ -36,9 +36,9 @@ pub struct Args {
     /// Output bag directory (created; must not exist).
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
-    /// Compress the output's chunks with zstd.
-    #[arg(long)]
-    pub zstd: bool,
+    /// How the output bag is written.
+    #[command(flatten)]
+    pub bag: super::bag_args::BagWriteArgs,
     /// Write only the node's outputs (by default the inputs are copied too).
     #[arg(long)]
     pub no_inputs: bool,
@@ -82,14 +82,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
         params,
         topics,
         copy_inputs: !a.no_inputs,
-        writer: WriterOptions {
-            compression: if a.zstd {
-                Compression::Zstd
-            } else {
-                Compression::None
-            },
-            ..WriterOptions::default()
-        },
+        writer: a.bag.options(WriterOptions::default())?,
     };
     let bar = indicatif::ProgressBar::hidden();
     let show = !a.quiet;

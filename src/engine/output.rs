@@ -30,6 +30,17 @@ pub enum Output {
 }
 
 impl Output {
+    /// The topics of the outputs, in their order.
+    pub const TOPICS: [&'static Topic; 7] = [
+        &topics::TF_STATIC,
+        &topics::CAP_POSE,
+        &topics::CAP_STATE,
+        &topics::TF,
+        &topics::MARKERS,
+        &topics::CLEARANCE_STATUS,
+        &topics::CONTACT_EVENT,
+    ];
+
     /// The topic it goes on.
     pub fn topic(&self) -> &'static Topic {
         match self {

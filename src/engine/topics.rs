@@ -7,6 +7,7 @@
 //! or publisher on the other end expects. The DDS and rosbag2 forms of a [`Qos`] are made by
 //! `crate::ros::qos` and `crate::bag::qos`.
 
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::PoseStamped;
 use crate::msgs::nosecap_msgs::{
     BoosterState, CapState, ClearanceStatus, ContactEvent, SeparationCommand,
@@ -141,6 +142,14 @@ pub const MARKERS: Topic = Topic {
     qos: qos(Reliable, Volatile, 10),
     direction: Out,
 };
+/// `markers_static` writer: reliable, transient local, depth 1 (one MarkerArray with the pack
+/// and the cap's mated outline, which an RViz started later still receives).
+pub const MARKERS_STATIC: Topic = Topic {
+    name: "markers_static",
+    type_name: MarkerArray::TYPE_NAME,
+    qos: qos(Reliable, TransientLocal, 1),
+    direction: Out,
+};
 /// `clearance_status` writer: reliable, transient local, depth 1 (a late subscriber sees the
 /// current phase).
 pub const CLEARANCE_STATUS: Topic = Topic {
@@ -157,8 +166,18 @@ pub const CONTACT_EVENT: Topic = Topic {
     direction: Out,
 };
 
-/// Every topic of the node: inputs, then outputs in the order of [`super::Output`].
-pub const TOPICS: [Topic; 10] = [
+/// `/diagnostics` writer (the node's own health, not the engine's): reliable, volatile, depth 1
+/// (as diagnostic_updater).
+pub const DIAGNOSTICS: Topic = Topic {
+    name: "/diagnostics",
+    type_name: DiagnosticArray::TYPE_NAME,
+    qos: qos(Reliable, Volatile, 1),
+    direction: Out,
+};
+
+/// Every topic of the node: inputs, then the engine's outputs in the order of
+/// [`super::Output`], then the node's own.
+pub const TOPICS: [Topic; 12] = [
     BOOSTER_STATE,
     SEPARATION_COMMAND,
     CLOCK,
@@ -169,6 +188,8 @@ pub const TOPICS: [Topic; 10] = [
     MARKERS,
     CLEARANCE_STATUS,
     CONTACT_EVENT,
+    MARKERS_STATIC,
+    DIAGNOSTICS,
 ];
 
 #[cfg(test)]

@@ -10,9 +10,13 @@
 //! - [`dds`]: the DDS participant from `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, ...
 //! - [`qos`]: the DDS profile of each topic's QoS (the QoS itself is in the topic table).
 //! - [`log`]: console (rcutils format) and `/rosout` logging.
+//! - [`introspection`]: `~/get_type_description` and [`introspection::serve`] for services.
+//! - [`diagnostics`]: what `/diagnostics` reports.
 
 pub mod args;
 pub mod dds;
+pub mod diagnostics;
+pub mod introspection;
 pub mod log;
 pub mod names;
 pub mod node;
