@@ -200,7 +200,7 @@ pub fn describe(req: &GetTypeDescriptionRequest) -> GetTypeDescriptionResponse {
 /// rmw's services default QoS (`rmw_qos_profile_services_default`): reliable, volatile, keep
 /// last 10.
 pub fn service_qos() -> QosProfile {
-    super::qos::separation_command()
+    super::qos::services()
 }
 
 /// Serve `service` (`pkg/srv/Type`) under the node's name (`~/<relative>`) with `answer`, on

@@ -16,6 +16,7 @@
 pub mod args;
 pub mod dds;
 pub mod diagnostics;
+pub mod driver;
 pub mod introspection;
 pub mod log;
 pub mod names;

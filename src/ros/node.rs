@@ -4,16 +4,16 @@
 
 use super::args::{RemapRule, RosArgs};
 use super::diagnostics::{Diagnostics, RecorderState};
+use super::driver::{Driver, Input, Inputs, Note, Sink, Timer};
 use super::log::{logger_name, Console, Logger, Severity};
 use super::names::{node_fqn, remap_node_name, remap_node_namespace, resolve_topic_name};
 use super::params::{NodeParams, ParamError, Typing};
 use super::qos;
-use super::time::{wait_until, Pacer, PacingStats, RosClock};
+use super::time::RosClock;
 use crate::bag::qos as bag_qos;
 use crate::bag::Recorder;
-use crate::engine::schedule::SimSchedule;
 use crate::engine::topics::{self, Topic};
-use crate::engine::{startup, CommandOutcome, Engine, Output, StepEmit};
+use crate::engine::{startup, Output};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::PoseStamped;
@@ -24,15 +24,14 @@ use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::visualization_msgs::MarkerArray;
 use crate::msgs::RosMessage;
-use futures::StreamExt;
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
     QosProfile, Subscription,
 };
 use serde::Serialize;
+use std::collections::VecDeque;
 use std::future::Future;
 use std::sync::{Arc, Mutex};
-use tokio::time::Instant;
 
 /// The node's name before remapping.
 pub const DEFAULT_NODE_NAME: &str = "nosecap";
@@ -309,25 +308,6 @@ impl Outputs {
             Output::ContactEvent(m) => self.publish(&self.contact, m, log),
         }
     }
-
-    fn emit(&self, e: StepEmit, log: &Logger) {
-        if let Some(c) = &e.messages.contact_event {
-            log.warn(format!(
-                "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
-                e.command_id, c.point_name, c.elapsed, c.distance_up_pack, c.relative_speed
-            ));
-        }
-        for o in e.outputs() {
-            self.output(o, log);
-        }
-    }
-}
-
-/// How the running separation is paced.
-enum Pace {
-    Fast,
-    Real(Pacer, PacingStats),
-    Sim(SimSchedule),
 }
 
 /// Counts subscription read errors so a flood of garbage is logged, not echoed line by line.
@@ -454,7 +434,6 @@ pub async fn run(
         subscription(&mut node, &booster_topic, booster_qos.clone())?;
     let command_sub: Subscription<SeparationCommand> =
         subscription(&mut node, &command_topic, command_qos.clone())?;
-    let mut clock_sub: Option<Subscription<Clock>> = None;
 
     for note in &setup.ignored_overrides {
         log.debug(format!(
@@ -485,190 +464,41 @@ pub async fn run(
         ));
     }
 
-    let mut engine = Engine::new();
-    let mut pace: Option<Pace> = None;
-    let mut booster_errors = ErrorCount::default();
-    let mut command_errors = ErrorCount::default();
-    let mut clock_errors = ErrorCount::default();
-    let mut last_clock_ns: Option<i64> = None;
-    let booster_stream = booster_sub.async_stream();
-    let command_stream = command_sub.async_stream();
-    futures::pin_mut!(booster_stream, command_stream, shutdown);
-    let mut housekeeping = tokio::time::interval(std::time::Duration::from_secs(1));
-    housekeeping.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-
-    // Follow the use_sim_time parameter (set on the command line or by `ros2 param set`).
-    let sync_sim_time = |node: &mut Node,
-                         clock_sub: &mut Option<Subscription<Clock>>,
-                         log: &Logger|
-     -> Result<(), NodeError> {
-        let on = matches!(
-            node.get_parameter("use_sim_time"),
-            Some(ParameterValue::Boolean(true))
-        );
-        if on != clock.use_sim_time() {
-            clock.set_use_sim_time(on);
-            log.info(format!("use_sim_time is now {on}"));
-        }
-        if on && clock_sub.is_none() {
-            *clock_sub = Some(subscription(node, &clock_topic, clock_qos.clone())?);
-        } else if !on && clock_sub.is_some() {
-            *clock_sub = None;
-        }
-        Ok(())
+    let mut inputs = NodeInputs {
+        node: &mut node,
+        out: &out,
+        log: &log,
+        clock: &clock,
+        fqn: setup.fqn(),
+        booster_sub,
+        command_sub,
+        clock_sub: None,
+        booster_topic: &booster_topic,
+        command_topic: &command_topic,
+        clock_topic: &clock_topic,
+        clock_qos: &clock_qos,
+        pending: VecDeque::new(),
+        housekeeping: tokio::time::interval(std::time::Duration::from_secs(1)),
+        errors: Default::default(),
+        failed: None,
     };
-    sync_sim_time(&mut node, &mut clock_sub, &log)?;
-
-    loop {
-        let running = engine.is_running();
-        let next = engine.next_step();
-        let timer = async {
-            match (&pace, next) {
-                (Some(Pace::Real(p, _)), Some((k, _))) => wait_until(p.due(k), true).await,
-                _ => std::future::pending().await,
-            }
-        };
-        let fast = async {
-            match pace {
-                Some(Pace::Fast) if running => tokio::task::yield_now().await,
-                _ => std::future::pending().await,
-            }
-        };
-        let clock_msg = async {
-            match &clock_sub {
-                Some(s) => s.async_take().await,
-                None => std::future::pending().await,
-            }
-        };
-        tokio::select! {
-            biased;
-            _ = &mut shutdown => break,
-            cmd = command_stream.next() => match cmd {
-                Some(Ok((c, _))) => {
-                    out.received(&command_topic, &command_qos, &c, &log);
-                    // Latch the latest booster state: take any that arrived before this command
-                    // but are not yet handled.
-                    loop {
-                        match booster_sub.take() {
-                            Ok(Some((b, _))) => {
-                                out.received(&booster_topic, &booster_qos, &b, &log);
-                                engine.booster_state(b)
-                            }
-                            Ok(None) => break,
-                            Err(e) => {
-                                booster_errors.note(&log, &booster_topic, e);
-                                break;
-                            }
-                        }
-                    }
-                    sync_sim_time(&mut node, &mut clock_sub, &log)?;
-                    let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-                    let start_ns = clock.now_ns();
-                    match engine.command(&p.engine, &c, Time::from_nanos(start_ns)) {
-                        CommandOutcome::Repeated(id) => {
-                            out.health().repeated += 1;
-                            log.info(format!(
-                                "ignored separation_command id {id}: this id was already handled"
-                            ))
-                        }
-                        CommandOutcome::Rejected(s) => {
-                            out.health().note_rejected(&s.detail);
-                            log.warn(format!("REJECTED separation_command id {}: {}", s.command_id, s.detail));
-                            out.publish(&out.status, s, &log);
-                        }
-                        CommandOutcome::Accepted(first) => {
-                            out.health().accepted += 1;
-                            let (_, step_s) = engine.next_step().unwrap_or((1, p.engine.step_s));
-                            pace = Some(if clock.use_sim_time() {
-                                Pace::Sim(SimSchedule { t0_ns: clock.sim_ns(), step_s })
-                            } else if p.time_scale == 0.0 {
-                                Pace::Fast
-                            } else {
-                                Pace::Real(
-                                    Pacer { t0: Instant::now(), ros_t0_ns: start_ns, step_s, scale: p.time_scale },
-                                    PacingStats::default(),
-                                )
-                            });
-                            log.info(format!(
-                                "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
-                                c.id,
-                                c.delta_v,
-                                if c.free_flight { "free flight" } else { "afterbody present" },
-                                engine.separation().map(|s| s.total_steps()).unwrap_or(0),
-                                step_s,
-                            ));
-                            out.emit(*first, &log);
-                        }
-                    }
-                }
-                Some(Err(e)) => command_errors.note(&log, &command_topic, e),
-                None => break,
-            },
-            _ = timer => {
-                if let (Some(Pace::Real(p, stats)), Some((k, _))) = (&mut pace, next) {
-                    stats.push((Instant::now() - p.due(k)).as_nanos() as i64);
-                    let stamp = Time::from_nanos(p.stamp_ns(k));
-                    step_once(&mut engine, stamp, &out, &log, &mut pace);
-                }
-            },
-            b = booster_stream.next() => match b {
-                Some(Ok((b, _))) => {
-                    out.received(&booster_topic, &booster_qos, &b, &log);
-                    engine.booster_state(b)
-                }
-                Some(Err(e)) => booster_errors.note(&log, &booster_topic, e),
-                None => break,
-            },
-            m = clock_msg => match m {
-                Ok((m, _)) => {
-                    out.received(&clock_topic, &clock_qos, &m, &log);
-                    let ns = m.clock.to_nanos();
-                    if last_clock_ns.is_some_and(|last| ns < last) {
-                        log.warn(format!(
-                            "/clock jumped back from {:.9} s to {:.9} s",
-                            last_clock_ns.unwrap_or(0) as f64 * 1e-9,
-                            ns as f64 * 1e-9
-                        ));
-                    }
-                    last_clock_ns = Some(ns);
-                    clock.set_sim_ns(ns);
-                    // Catch up in whole steps to the new clock.
-                    while let (Some(Pace::Sim(s)), Some((k, _))) = (&mut pace, engine.next_step()) {
-                        if s.t0_ns.is_none() {
-                            s.t0_ns = Some(ns);
-                        }
-                        if !s.is_due(k, ns) {
-                            break;
-                        }
-                        let stamp = Time::from_nanos(s.stamp_ns(k).unwrap_or(ns));
-                        step_once(&mut engine, stamp, &out, &log, &mut pace);
-                    }
-                }
-                Err(e) => clock_errors.note(&log, &clock_topic, e),
-            },
-            _ = fast => {
-                let stamp = now(&clock);
-                step_once(&mut engine, stamp, &out, &log, &mut pace);
-            },
-            _ = housekeeping.tick() => {
-                if let Some(tape) = &out.tape {
-                    tape.flush(&log);
-                }
-                {
-                    let mut h = out.health();
-                    h.set_undecodable(&booster_topic, booster_errors.0);
-                    h.set_undecodable(&command_topic, command_errors.0);
-                    h.set_undecodable(&clock_topic, clock_errors.0);
-                    if let Some(e) = out.tape.as_ref().and_then(Tape::failure) {
-                        h.recorder = RecorderState::Failed(e);
-                    }
-                }
-                let report = out.health().report(&setup.fqn(), now(&clock));
-                out.publish(&out.diagnostics, report, &log);
-                sync_sim_time(&mut node, &mut clock_sub, &log)?
-            }
-        }
+    inputs
+        .housekeeping
+        .set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    inputs.sync_sim_time()?;
+    let mut sink = NodeSink {
+        out: &out,
+        log: &log,
+        booster: (&booster_topic, &booster_qos),
+        command: (&command_topic, &command_qos),
+        clock: (&clock_topic, &clock_qos),
+    };
+    let mut driver = Driver::new(clock.clone(), shared.clone(), log.clone(), Timer::Precise);
+    driver.run(&mut inputs, &mut sink, shutdown).await;
+    if let Some(e) = inputs.failed.take() {
+        return Err(e);
     }
+    drop(inputs);
     log.info(format!("{} shutting down", setup.fqn()));
     type_description.abort();
     if let Some(tape) = &out.tape {
@@ -680,47 +510,165 @@ pub async fn run(
     Ok(())
 }
 
-/// Take one step and publish it; log the end of the run.
-fn step_once(
-    engine: &mut Engine,
-    stamp: Time,
-    out: &Outputs,
-    log: &Logger,
-    pace: &mut Option<Pace>,
-) {
-    match engine.step(stamp) {
-        None => *pace = None,
-        Some(Err(s)) => {
-            log.error(format!("separation {}: {}", s.command_id, s.detail));
-            out.publish(&out.status, s, log);
-            *pace = None;
+/// The node's inputs from DDS, in the order they are taken: a command comes after every
+/// booster state that arrived before it (latched first); `/clock` only with `use_sim_time`.
+/// Between inputs, once a second: the recording is flushed, `/diagnostics` published and the
+/// `use_sim_time` parameter followed.
+struct NodeInputs<'a> {
+    node: &'a mut Node,
+    out: &'a Outputs,
+    log: &'a Logger,
+    clock: &'a RosClock,
+    fqn: String,
+    booster_sub: Subscription<BoosterState>,
+    command_sub: Subscription<SeparationCommand>,
+    clock_sub: Option<Subscription<Clock>>,
+    booster_topic: &'a str,
+    command_topic: &'a str,
+    clock_topic: &'a str,
+    clock_qos: &'a QosProfile,
+    pending: VecDeque<Input>,
+    housekeeping: tokio::time::Interval,
+    /// Undecodable messages on booster_state, separation_command, /clock.
+    errors: [ErrorCount; 3],
+    /// A DDS failure that ended the inputs.
+    failed: Option<NodeError>,
+}
+
+impl NodeInputs<'_> {
+    /// Follow the use_sim_time parameter (set on the command line or by `ros2 param set`).
+    fn sync_sim_time(&mut self) -> Result<(), NodeError> {
+        let on = matches!(
+            self.node.get_parameter("use_sim_time"),
+            Some(ParameterValue::Boolean(true))
+        );
+        if on != self.clock.use_sim_time() {
+            self.clock.set_use_sim_time(on);
+            self.log.info(format!("use_sim_time is now {on}"));
         }
-        Some(Ok(e)) => {
-            if e.finished {
-                let s = &e.messages.clearance_status;
-                let mut line = format!(
-                    "separation {} {} after {:.6} s: min clearance {:.4} m",
-                    e.command_id,
-                    ClearanceStatus::phase_name(s.phase),
-                    s.elapsed,
-                    s.min_clearance
-                );
-                if let Some(Pace::Real(_, stats)) = pace {
-                    if let Some((p50, p99, max)) = stats.summary() {
-                        out.health().note_paced_run((p50, p99, max), stats.len());
-                        line.push_str(&format!(
-                            "; pacing error p50 {:.1} us, p99 {:.1} us, max {:.1} us over {} steps",
-                            p50 as f64 / 1e3,
-                            p99 as f64 / 1e3,
-                            max as f64 / 1e3,
-                            stats.len()
-                        ));
+        if on && self.clock_sub.is_none() {
+            self.clock_sub = Some(subscription(
+                self.node,
+                self.clock_topic,
+                self.clock_qos.clone(),
+            )?);
+        } else if !on && self.clock_sub.is_some() {
+            self.clock_sub = None;
+        }
+        Ok(())
+    }
+
+    fn housekeep(&mut self) -> Result<(), NodeError> {
+        if let Some(tape) = &self.out.tape {
+            tape.flush(self.log);
+        }
+        {
+            let mut h = self.out.health();
+            h.set_undecodable(self.booster_topic, self.errors[0].0);
+            h.set_undecodable(self.command_topic, self.errors[1].0);
+            h.set_undecodable(self.clock_topic, self.errors[2].0);
+            if let Some(e) = self.out.tape.as_ref().and_then(Tape::failure) {
+                h.recorder = RecorderState::Failed(e);
+            }
+        }
+        let report = self
+            .out
+            .health()
+            .report(&self.fqn, Time::from_nanos(self.clock.now_ns()));
+        self.out.publish(&self.out.diagnostics, report, self.log);
+        self.sync_sim_time()
+    }
+}
+
+impl Inputs for NodeInputs<'_> {
+    async fn next(&mut self) -> Option<Input> {
+        if let Some(i) = self.pending.pop_front() {
+            return Some(i);
+        }
+        loop {
+            let clock_msg = async {
+                match &self.clock_sub {
+                    Some(s) => s.async_take().await,
+                    None => std::future::pending().await,
+                }
+            };
+            tokio::select! {
+                biased;
+                c = self.command_sub.async_take() => match c {
+                    Ok((c, _)) => {
+                        // Latch the latest booster state: the ones that arrived before this
+                        // command but are not handled yet come first.
+                        loop {
+                            match self.booster_sub.take() {
+                                Ok(Some((b, _))) => self.pending.push_back(Input::Booster(b)),
+                                Ok(None) => break,
+                                Err(e) => {
+                                    self.errors[0].note(self.log, self.booster_topic, e);
+                                    break;
+                                }
+                            }
+                        }
+                        if let Err(e) = self.sync_sim_time() {
+                            self.failed = Some(e);
+                            return None;
+                        }
+                        self.pending.push_back(Input::Command(c));
+                        return self.pending.pop_front();
+                    }
+                    Err(e) => self.errors[1].note(self.log, self.command_topic, e),
+                },
+                b = self.booster_sub.async_take() => match b {
+                    Ok((b, _)) => return Some(Input::Booster(b)),
+                    Err(e) => self.errors[0].note(self.log, self.booster_topic, e),
+                },
+                m = clock_msg => match m {
+                    Ok((m, _)) => return Some(Input::Clock(m)),
+                    Err(e) => self.errors[2].note(self.log, self.clock_topic, e),
+                },
+                _ = self.housekeeping.tick() => {
+                    if let Err(e) = self.housekeep() {
+                        self.failed = Some(e);
+                        return None;
                     }
                 }
-                log.info(line);
-                *pace = None;
             }
-            out.emit(e, log);
+        }
+    }
+}
+
+/// Where the driver's outputs go: published, and recorded with the inputs.
+struct NodeSink<'a> {
+    out: &'a Outputs,
+    log: &'a Logger,
+    booster: (&'a str, &'a QosProfile),
+    command: (&'a str, &'a QosProfile),
+    clock: (&'a str, &'a QosProfile),
+}
+
+impl Sink for NodeSink<'_> {
+    fn input(&mut self, input: &Input) {
+        match input {
+            Input::Booster(m) => self
+                .out
+                .received(self.booster.0, self.booster.1, m, self.log),
+            Input::Command(m) => self
+                .out
+                .received(self.command.0, self.command.1, m, self.log),
+            Input::Clock(m) => self.out.received(self.clock.0, self.clock.1, m, self.log),
+        }
+    }
+
+    fn output(&mut self, output: Output) {
+        self.out.output(output, self.log);
+    }
+
+    fn note(&mut self, note: Note<'_>) {
+        let mut h = self.out.health();
+        match note {
+            Note::Accepted => h.accepted += 1,
+            Note::Rejected(detail) => h.note_rejected(detail),
+            Note::Repeated => h.repeated += 1,
+            Note::PacedRun { summary, steps } => h.note_paced_run(summary, steps),
         }
     }
 }

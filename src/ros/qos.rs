@@ -25,3 +25,13 @@ pub fn dds(q: &Qos) -> QosProfile {
 pub fn of(t: &topics::Topic) -> QosProfile {
     dds(&t.qos)
 }
+
+/// rmw's services default QoS (`rmw_qos_profile_services_default`): reliable, volatile, keep
+/// last 10.
+pub fn services() -> QosProfile {
+    dds(&Qos {
+        reliability: topics::Reliability::Reliable,
+        durability: topics::Durability::Volatile,
+        depth: 10,
+    })
+}

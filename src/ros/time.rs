@@ -85,30 +85,6 @@ impl Pacer {
     }
 }
 
-/// How long before a deadline the coarse (tokio, millisecond-grained) sleep ends and the fine
-/// sleep takes over. tokio wakes a sleep up to about 2 ms after its deadline (rounded up to the
-/// next millisecond, then the driver's tick), so 3 ms leaves the fine sleep some margin.
-pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
-
-/// Wait until `deadline`. With `fine`, tokio's timer (which rounds to whole milliseconds)
-/// sleeps to within [`FINE_WINDOW`] and the thread then sleeps the rest (the OS timer, tens of
-/// microseconds); without it (a paused test clock) tokio's timer alone.
-pub async fn wait_until(deadline: Instant, fine: bool) {
-    if !fine {
-        tokio::time::sleep_until(deadline).await;
-        return;
-    }
-    if let Some(coarse) = deadline.checked_sub(FINE_WINDOW) {
-        if coarse > Instant::now() {
-            tokio::time::sleep_until(coarse).await;
-        }
-    }
-    let now = Instant::now();
-    if deadline > now {
-        std::thread::sleep(deadline - now);
-    }
-}
-
 /// Pacing errors of a run (actual minus due, ns), for the log and the benchmark.
 #[derive(Debug, Default, Clone)]
 pub struct PacingStats {
@@ -177,7 +153,7 @@ mod tests {
         };
         let mut fired = Vec::new();
         for k in 1..=2000u64 {
-            wait_until(p.due(k), false).await;
+            tokio::time::sleep_until(p.due(k)).await;
             fired.push(Instant::now());
             if k == 100 {
                 // A 50 ms stall: steps 101.. are overdue and run back to back.

@@ -322,10 +322,10 @@ fn bags_rosbags_writes_compressed_read_as_their_uncompressed_twin() {
         all.push(msgs);
         // The node's replay takes it as input, as it takes the uncompressed one.
         let out = tmp.path().join(format!("out_{}", mode.unwrap_or("plain")));
-        let report = nosecap::bag::replay::replay(
+        let report = nosecap::cli::replay::replay(
             &bag,
             &out,
-            &nosecap::bag::replay::ReplayOptions::default(),
+            &nosecap::cli::replay::ReplayOptions::default(),
             &mut |_, _| {},
         )
         .unwrap();

@@ -51,7 +51,7 @@ fn rviz_config_shows_the_nodes_topics_in_the_booster_frame_facing_the_pitch_plan
     let params = nosecap::ros::params::NodeParams::default();
     assert_eq!(
         vm["Global Options"]["Fixed Frame"].as_str(),
-        Some(params.frame_id.as_str())
+        Some(params.engine.frames.booster.as_str())
     );
     let displays = vm["Displays"].as_sequence().unwrap();
     let class_of = |c: &str| -> Vec<&serde_yaml_ng::Value> {
@@ -67,9 +67,18 @@ fn rviz_config_shows_the_nodes_topics_in_the_booster_frame_facing_the_pitch_plan
     );
     // Every topic display: a topic of the node, with a QoS that matches the node's writer.
     let writers = [
-        ("/markers", nosecap::ros::qos::stream()),
-        ("/markers_static", nosecap::ros::qos::markers_static()),
-        ("/cap_pose", nosecap::ros::qos::stream()),
+        (
+            "/markers",
+            nosecap::ros::qos::of(&nosecap::engine::topics::MARKERS),
+        ),
+        (
+            "/markers_static",
+            nosecap::ros::qos::of(&nosecap::engine::topics::MARKERS_STATIC),
+        ),
+        (
+            "/cap_pose",
+            nosecap::ros::qos::of(&nosecap::engine::topics::CAP_POSE),
+        ),
     ];
     let mut seen = Vec::new();
     for d in displays.iter().filter(|d| !d["Topic"].is_null()) {
@@ -161,7 +170,10 @@ fn foxglove_layout_panels_read_the_nodes_topics_and_fields() {
     // r cos phi) from the target.
     let p3 = &panels["3D!nosecap"];
     let params = nosecap::ros::params::NodeParams::default();
-    assert_eq!(p3["followTf"].as_str(), Some(params.frame_id.as_str()));
+    assert_eq!(
+        p3["followTf"].as_str(),
+        Some(params.engine.frames.booster.as_str())
+    );
     for t in ["/markers", "/markers_static", "/cap_pose"] {
         assert_eq!(p3["topics"][t]["visible"], true, "{t}");
     }

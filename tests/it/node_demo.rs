@@ -49,8 +49,7 @@ fn demo_prints_the_sled_and_afterbody_runs_as_topic_echo_would() {
 /// not the loopback (here: none, as on a host whose multicast goes out of its Ethernet
 /// interface), while the node discovers on `lo` only. Leaving a multicast group on "any
 /// interface" then fails, which is what a clean stop on such a machine used to print as errors.
-const MULTICAST_NOT_ON_LO: &str =
-    "ip link set lo up && ip link set lo multicast on && exec \"$@\"";
+const MULTICAST_NOT_ON_LO: &str = "ip link set lo up && ip link set lo multicast on && exec \"$@\"";
 
 fn nested(args: &[&str]) -> Command {
     let mut c = Command::new("unshare");

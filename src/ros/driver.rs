@@ -1,0 +1,728 @@
+//! The node's loop without DDS: the [`Driver`] runs the [`Engine`] over a stream of [`Input`]s,
+//! hands what it emits to a [`Sink`], and paces each separation by one of three strategies
+//! ([`Pace`]): as fast as possible (`time_scale` 0), real time or N times real time
+//! (`time_scale` N: wall-clock deadlines), or sim time (`use_sim_time`: steps follow `/clock`).
+//! `crate::ros::node` feeds it from DDS and publishes and records what the sink receives; tests
+//! feed it from a channel under tokio's paused clock.
+//!
+//! Pacing is decided when a command is accepted, from the parameters then: `use_sim_time`
+//! first, then `time_scale`. While a separation runs, inputs are still handled between steps, so
+//! a command that arrives meanwhile is refused as busy (by the engine's rule).
+//!
+//! Real time: step k of a run started at instant t0 is due at `t0 + k * step / time_scale`
+//! ([`Pacer`]); the wait sleeps on tokio's timer to within [`FINE_WINDOW`] of the deadline, then
+//! waits the rest precisely on a thread of the blocking pool (OS sleep, then a short spin), so
+//! no runtime worker blocks ([`Timer::Precise`]). Under a paused test clock [`Timer::Tokio`]
+//! waits on tokio's timer alone.
+
+use super::log::Logger;
+use super::params::NodeParams;
+use super::time::{Pacer, PacingStats, RosClock};
+use crate::engine::schedule::SimSchedule;
+use crate::engine::{CommandOutcome, Engine, Output, StepEmit};
+use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
+use crate::msgs::rosgraph_msgs::Clock;
+use std::future::Future;
+use std::sync::{Arc, Mutex};
+use tokio::time::{Duration, Instant};
+
+/// One input of the node, as received.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Input {
+    Booster(BoosterState),
+    Command(SeparationCommand),
+    Clock(Clock),
+}
+
+/// Where the driver's inputs come from.
+pub trait Inputs {
+    /// The next input; `None` ends the loop.
+    fn next(&mut self) -> impl Future<Output = Option<Input>>;
+}
+
+/// What the driver tells the node besides its outputs (for `/diagnostics`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Note<'a> {
+    Accepted,
+    Rejected(&'a str),
+    Repeated,
+    /// A real-time run ended: pacing error (p50, p99, max) in ns over `steps` steps.
+    PacedRun {
+        summary: (i64, i64, i64),
+        steps: usize,
+    },
+}
+
+/// Where the driver's outputs go.
+pub trait Sink {
+    /// An input, before it is handled (a recording keeps it).
+    fn input(&mut self, _input: &Input) {}
+    /// A message to publish, in the engine's order.
+    fn output(&mut self, output: Output);
+    /// A command's fate or a run's pacing.
+    fn note(&mut self, _note: Note<'_>) {}
+}
+
+/// How a real-time deadline is waited for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Timer {
+    /// tokio's timer to within [`FINE_WINDOW`], then a blocking-pool thread (the node).
+    Precise,
+    /// tokio's timer alone (millisecond-grained; a paused test clock).
+    Tokio,
+}
+
+/// How long before a deadline the coarse (tokio, millisecond-grained) sleep ends and the precise
+/// wait takes over. tokio wakes a sleep up to about 2 ms after its deadline (rounded up to the
+/// next millisecond, then the driver's tick), so 3 ms leaves margin.
+pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
+
+/// The last part of a precise wait is a spin (an OS sleep wakes tens of microseconds late).
+const SPIN: std::time::Duration = std::time::Duration::from_micros(100);
+
+/// Sleep the calling thread until `deadline`: an OS sleep to within [`SPIN`], then a spin.
+pub fn precise_sleep_until(deadline: std::time::Instant) {
+    loop {
+        let now = std::time::Instant::now();
+        if now >= deadline {
+            return;
+        }
+        let left = deadline - now;
+        if left > SPIN {
+            std::thread::sleep(left - SPIN);
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// How the running separation is paced.
+#[derive(Debug)]
+pub enum Pace {
+    /// `time_scale` 0: step after step, yielding between steps so inputs are still handled.
+    Fast,
+    /// `time_scale` > 0: wall-clock deadlines, and the pacing error of each step.
+    Real(Pacer, PacingStats),
+    /// `use_sim_time`: steps due by `/clock`, caught up in whole steps.
+    Sim(SimSchedule),
+}
+
+/// A precise wait in progress: its deadline and the blocking-pool task sleeping until it (kept
+/// across loop turns, so an input arriving during the wait does not start another).
+type Waiting = Option<(Instant, tokio::task::JoinHandle<()>)>;
+
+/// Wait for `deadline` by `timer`, reusing the wait in `slot` if it is for the same deadline.
+async fn wait_until(deadline: Instant, timer: Timer, slot: &mut Waiting) {
+    if timer == Timer::Tokio {
+        tokio::time::sleep_until(deadline).await;
+        return;
+    }
+    if slot.as_ref().map(|s| s.0) != Some(deadline) {
+        if let Some(coarse) = deadline.checked_sub(FINE_WINDOW) {
+            if coarse > Instant::now() {
+                tokio::time::sleep_until(coarse).await;
+            }
+        }
+        if Instant::now() >= deadline {
+            return;
+        }
+        let d = deadline.into_std();
+        *slot = Some((
+            deadline,
+            tokio::task::spawn_blocking(move || precise_sleep_until(d)),
+        ));
+    }
+    if let Some((_, h)) = slot.as_mut() {
+        let _ = h.await;
+    }
+    *slot = None;
+}
+
+/// The engine, its pacing and its clock.
+pub struct Driver {
+    engine: Engine,
+    pace: Option<Pace>,
+    clock: Arc<RosClock>,
+    params: Arc<Mutex<NodeParams>>,
+    log: Logger,
+    timer: Timer,
+    waiting: Waiting,
+    last_clock_ns: Option<i64>,
+    /// Every real-time step's pacing error since the start, ns (for a benchmark).
+    history: Option<Vec<i64>>,
+}
+
+impl Driver {
+    /// A driver reading ROS time from `clock` and the current parameters from `params`.
+    pub fn new(
+        clock: Arc<RosClock>,
+        params: Arc<Mutex<NodeParams>>,
+        log: Logger,
+        timer: Timer,
+    ) -> Self {
+        Self {
+            engine: Engine::new(),
+            pace: None,
+            clock,
+            params,
+            log,
+            timer,
+            waiting: None,
+            last_clock_ns: None,
+            history: None,
+        }
+    }
+
+    /// Keep every real-time step's pacing error (see [`Driver::pacing_history`]).
+    pub fn keep_pacing_history(&mut self) {
+        self.history = Some(Vec::new());
+    }
+
+    /// Every real-time step's pacing error (actual minus due), ns, when kept.
+    pub fn pacing_history(&self) -> &[i64] {
+        self.history.as_deref().unwrap_or(&[])
+    }
+
+    /// The engine (read-only).
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// How the running separation is paced.
+    pub fn pace(&self) -> Option<&Pace> {
+        self.pace.as_ref()
+    }
+
+    fn params(&self) -> NodeParams {
+        self.params
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+    }
+
+    /// Run until `shutdown` resolves or the inputs end.
+    pub async fn run(
+        &mut self,
+        inputs: &mut impl Inputs,
+        sink: &mut impl Sink,
+        shutdown: impl Future<Output = ()>,
+    ) {
+        futures::pin_mut!(shutdown);
+        loop {
+            let next = self.engine.next_step().map(|(k, _)| k);
+            let due = match (&self.pace, next) {
+                (Some(Pace::Real(p, _)), Some(k)) => Some(Due::At(p.due(k))),
+                (Some(Pace::Fast), Some(_)) => Some(Due::Now),
+                _ => None,
+            };
+            let timer = self.timer;
+            let waiting = &mut self.waiting;
+            let step_due = async move {
+                match due {
+                    Some(Due::At(t)) => wait_until(t, timer, waiting).await,
+                    Some(Due::Now) => tokio::task::yield_now().await,
+                    None => std::future::pending().await,
+                }
+            };
+            tokio::select! {
+                biased;
+                _ = &mut shutdown => break,
+                i = inputs.next() => match i {
+                    Some(i) => self.input(i, sink),
+                    None => break,
+                },
+                _ = step_due => self.step_due(sink),
+            }
+        }
+    }
+
+    /// Handle one input.
+    pub fn input(&mut self, input: Input, sink: &mut impl Sink) {
+        sink.input(&input);
+        match input {
+            Input::Booster(b) => self.engine.booster_state(b),
+            Input::Command(c) => self.command(&c, sink),
+            Input::Clock(m) => self.clock_tick(m.clock.to_nanos(), sink),
+        }
+    }
+
+    fn command(&mut self, c: &SeparationCommand, sink: &mut impl Sink) {
+        let p = self.params();
+        let start_ns = self.clock.now_ns();
+        match self
+            .engine
+            .command(&p.engine, c, Time::from_nanos(start_ns))
+        {
+            CommandOutcome::Repeated(id) => {
+                sink.note(Note::Repeated);
+                self.log.info(format!(
+                    "ignored separation_command id {id}: this id was already handled"
+                ));
+            }
+            CommandOutcome::Rejected(s) => {
+                sink.note(Note::Rejected(&s.detail));
+                self.log.warn(format!(
+                    "REJECTED separation_command id {}: {}",
+                    s.command_id, s.detail
+                ));
+                sink.output(Output::ClearanceStatus(s));
+            }
+            CommandOutcome::Accepted(first) => {
+                sink.note(Note::Accepted);
+                let (_, step_s) = self.engine.next_step().unwrap_or((1, p.engine.step_s));
+                self.pace = Some(if self.clock.use_sim_time() {
+                    Pace::Sim(SimSchedule {
+                        t0_ns: self.clock.sim_ns(),
+                        step_s,
+                    })
+                } else if p.time_scale == 0.0 {
+                    Pace::Fast
+                } else {
+                    Pace::Real(
+                        Pacer {
+                            t0: Instant::now(),
+                            ros_t0_ns: start_ns,
+                            step_s,
+                            scale: p.time_scale,
+                        },
+                        PacingStats::default(),
+                    )
+                });
+                self.log.info(format!(
+                    "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
+                    c.id,
+                    c.delta_v,
+                    if c.free_flight {
+                        "free flight"
+                    } else {
+                        "afterbody present"
+                    },
+                    self.engine
+                        .separation()
+                        .map(|s| s.total_steps())
+                        .unwrap_or(0),
+                    step_s,
+                ));
+                self.emit(*first, sink);
+            }
+        }
+    }
+
+    /// A `/clock` value: ROS time follows it; a sim-time run catches up in whole steps.
+    fn clock_tick(&mut self, ns: i64, sink: &mut impl Sink) {
+        if let Some(last) = self.last_clock_ns.filter(|&last| ns < last) {
+            self.log.warn(format!(
+                "/clock jumped back from {:.9} s to {:.9} s",
+                last as f64 * 1e-9,
+                ns as f64 * 1e-9
+            ));
+        }
+        self.last_clock_ns = Some(ns);
+        self.clock.set_sim_ns(ns);
+        while let (Some(Pace::Sim(s)), Some((k, _))) = (&mut self.pace, self.engine.next_step()) {
+            if s.t0_ns.is_none() {
+                s.t0_ns = Some(ns);
+            }
+            if !s.is_due(k, ns) {
+                break;
+            }
+            let stamp = Time::from_nanos(s.stamp_ns(k).unwrap_or(ns));
+            self.step(stamp, sink);
+        }
+    }
+
+    /// The step the timer (real time) or the yield (fast) was waiting for.
+    fn step_due(&mut self, sink: &mut impl Sink) {
+        let Some((k, _)) = self.engine.next_step() else {
+            return;
+        };
+        let stamp = match &mut self.pace {
+            Some(Pace::Real(p, stats)) => {
+                let late = (Instant::now() - p.due(k)).as_nanos() as i64;
+                stats.push(late);
+                if let Some(h) = self.history.as_mut() {
+                    h.push(late);
+                }
+                Time::from_nanos(p.stamp_ns(k))
+            }
+            Some(Pace::Fast) => Time::from_nanos(self.clock.now_ns()),
+            _ => return,
+        };
+        self.step(stamp, sink);
+    }
+
+    /// Take one step and emit it; log the end of the run.
+    fn step(&mut self, stamp: Time, sink: &mut impl Sink) {
+        match self.engine.step(stamp) {
+            None => self.pace = None,
+            Some(Err(s)) => {
+                self.log
+                    .error(format!("separation {}: {}", s.command_id, s.detail));
+                sink.output(Output::ClearanceStatus(s));
+                self.pace = None;
+            }
+            Some(Ok(e)) => {
+                if e.finished {
+                    let s = &e.messages.clearance_status;
+                    let mut line = format!(
+                        "separation {} {} after {:.6} s: min clearance {:.4} m",
+                        e.command_id,
+                        ClearanceStatus::phase_name(s.phase),
+                        s.elapsed,
+                        s.min_clearance
+                    );
+                    if let Some(Pace::Real(_, stats)) = &self.pace {
+                        if let Some((p50, p99, max)) = stats.summary() {
+                            sink.note(Note::PacedRun {
+                                summary: (p50, p99, max),
+                                steps: stats.len(),
+                            });
+                            line.push_str(&format!(
+                                "; pacing error p50 {:.1} us, p99 {:.1} us, max {:.1} us over {} steps",
+                                p50 as f64 / 1e3,
+                                p99 as f64 / 1e3,
+                                max as f64 / 1e3,
+                                stats.len()
+                            ));
+                        }
+                    }
+                    self.log.info(line);
+                    self.pace = None;
+                }
+                self.emit(e, sink);
+            }
+        }
+    }
+
+    fn emit(&self, e: StepEmit, sink: &mut impl Sink) {
+        if let Some(c) = &e.messages.contact_event {
+            self.log.warn(format!(
+                "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
+                e.command_id, c.point_name, c.elapsed, c.distance_up_pack, c.relative_speed
+            ));
+        }
+        for o in e.outputs() {
+            sink.output(o);
+        }
+    }
+}
+
+/// When the next step is due.
+#[derive(Clone, Copy)]
+enum Due {
+    At(Instant),
+    Now,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros::log::{Console, Severity};
+    use tokio::sync::mpsc;
+
+    /// Inputs from a channel; the loop ends when the sender is dropped.
+    struct Chan(mpsc::UnboundedReceiver<Input>);
+
+    impl Inputs for Chan {
+        async fn next(&mut self) -> Option<Input> {
+            self.0.recv().await
+        }
+    }
+
+    /// Everything the driver hands out, with the (paused) instant it came.
+    #[derive(Default)]
+    struct Tape {
+        inputs: Vec<(Instant, Input)>,
+        outputs: Vec<(Instant, Output)>,
+        notes: Vec<String>,
+    }
+
+    impl Sink for Tape {
+        fn input(&mut self, input: &Input) {
+            self.inputs.push((Instant::now(), input.clone()));
+        }
+        fn output(&mut self, output: Output) {
+            self.outputs.push((Instant::now(), output));
+        }
+        fn note(&mut self, note: Note<'_>) {
+            self.notes.push(format!("{note:?}"));
+        }
+    }
+
+    impl Tape {
+        fn poses(&self) -> Vec<(Instant, i64)> {
+            self.outputs
+                .iter()
+                .filter_map(|(t, o)| match o {
+                    Output::CapPose(p) => Some((*t, p.header.stamp.to_nanos())),
+                    _ => None,
+                })
+                .collect()
+        }
+        fn statuses(&self) -> Vec<ClearanceStatus> {
+            self.outputs
+                .iter()
+                .filter_map(|(_, o)| match o {
+                    Output::ClearanceStatus(s) => Some(s.clone()),
+                    _ => None,
+                })
+                .collect()
+        }
+    }
+
+    fn run0464() -> BoosterState {
+        let c = crate::config::builtin_case("run0464_sled")
+            .unwrap()
+            .conditions;
+        BoosterState {
+            dynamic_pressure: c.dynamic_pressure_pa,
+            angle_of_attack: c.angle_of_attack_rad,
+            air_density: c.air_density_kg_m3,
+            gravity: c.gravity_mps2,
+            ..Default::default()
+        }
+    }
+
+    fn command(id: u32) -> SeparationCommand {
+        SeparationCommand {
+            id,
+            delta_v: 23.1648,
+            free_flight: true,
+            ..Default::default()
+        }
+    }
+
+    /// A driver with `params` on its own task, fed by the returned sender; the task gives
+    /// back the driver and what it handed out once the sender is dropped.
+    fn start(
+        params: NodeParams,
+    ) -> (
+        mpsc::UnboundedSender<Input>,
+        tokio::task::JoinHandle<(Driver, Tape)>,
+    ) {
+        let clock = RosClock::new(params.use_sim_time);
+        let log = Logger::new("test", Severity::Info, Console::Off, || 0);
+        let mut d = Driver::new(clock, Arc::new(Mutex::new(params)), log, Timer::Tokio);
+        d.keep_pacing_history();
+        let (tx, rx) = mpsc::unbounded_channel();
+        let task = tokio::spawn(async move {
+            let mut tape = Tape::default();
+            d.run(&mut Chan(rx), &mut tape, std::future::pending())
+                .await;
+            (d, tape)
+        });
+        (tx, task)
+    }
+
+    const STEP_NS: i64 = 3_906_250;
+
+    #[tokio::test(start_paused = true)]
+    async fn real_time_steps_fire_on_their_deadlines_and_stamp_them() {
+        for scale in [1.0, 2.0] {
+            let (tx, task) = start(NodeParams {
+                time_scale: scale,
+                ..NodeParams::default()
+            });
+            tx.send(Input::Booster(run0464())).unwrap();
+            tx.send(Input::Command(command(1))).unwrap();
+            tokio::time::sleep(Duration::from_secs(1)).await;
+            drop(tx);
+            let (d, tape) = task.await.unwrap();
+            let poses = tape.poses();
+            assert_eq!(poses.len(), 42, "steps 0..=41");
+            let (t0, s0) = poses[0];
+            for (k, (t, stamp)) in poses.iter().enumerate() {
+                let due = t0 + Duration::from_nanos((k as f64 * STEP_NS as f64 / scale) as u64);
+                // tokio's timer fires on whole milliseconds: at most 1 ms late, never early.
+                assert!(*t >= due && *t - due < Duration::from_millis(1), "step {k}");
+                // Stamps are the ROS time at the deadline: exactly k * step / scale apart.
+                assert_eq!(
+                    stamp - s0,
+                    (k as f64 * STEP_NS as f64 / scale).round() as i64
+                );
+            }
+            assert_eq!(d.pacing_history().len(), 41);
+            assert!(tape.notes.iter().any(|n| n.starts_with("PacedRun")));
+            let last = tape.statuses().pop().unwrap();
+            assert_eq!(last.phase, ClearanceStatus::CLEARED);
+        }
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn as_fast_as_possible_takes_no_time() {
+        let (tx, task) = start(NodeParams {
+            time_scale: 0.0,
+            ..NodeParams::default()
+        });
+        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        tokio::time::sleep(Duration::from_millis(1)).await;
+        drop(tx);
+        let (d, tape) = task.await.unwrap();
+        let poses = tape.poses();
+        assert_eq!(poses.len(), 42);
+        assert!(
+            poses.iter().all(|(t, _)| *t == poses[0].0),
+            "no time passes"
+        );
+        assert!(d.pacing_history().is_empty());
+        assert_eq!(
+            tape.statuses().pop().unwrap().phase,
+            ClearanceStatus::CLEARED
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_command_during_a_run_is_rejected_busy_and_the_run_goes_on() {
+        let (tx, task) = start(NodeParams::default());
+        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        tx.send(Input::Command(command(2))).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        // After the run, a new command runs.
+        tx.send(Input::Command(command(3))).unwrap();
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        drop(tx);
+        let (_, tape) = task.await.unwrap();
+        let st = tape.statuses();
+        let of = |id: u32| st.iter().filter(|s| s.command_id == id).collect::<Vec<_>>();
+        let two = of(2);
+        assert_eq!(two.len(), 1);
+        assert_eq!(two[0].phase, ClearanceStatus::REJECTED);
+        assert!(
+            two[0].detail.starts_with("busy: separation 1"),
+            "{}",
+            two[0].detail
+        );
+        // The repeated id 1 is ignored; run 1 has its 42 statuses and ends CLEARED.
+        let one = of(1);
+        assert_eq!(one.len(), 42);
+        assert_eq!(one[41].phase, ClearanceStatus::CLEARED);
+        assert_eq!(of(3).last().unwrap().phase, ClearanceStatus::CLEARED);
+        assert_eq!(
+            tape.notes[..3],
+            [
+                "Accepted",
+                "Rejected(\"busy: separation 1 is running; wait for its CLEARED or CONTACT status\")",
+                "Repeated"
+            ]
+        );
+        // The rejection came while the run was at about 50 ms: between its steps 12 and 13.
+        let at = tape
+            .outputs
+            .iter()
+            .position(|(_, o)| matches!(o, Output::ClearanceStatus(s) if s.command_id == 2))
+            .unwrap();
+        let poses_before = tape.outputs[..at]
+            .iter()
+            .filter(|(_, o)| matches!(o, Output::CapPose(_)))
+            .count();
+        assert_eq!(poses_before, 13, "steps 0..=12 (12 * 3.906 ms = 46.9 ms)");
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn sim_time_follows_clock_and_catches_up_in_whole_steps() {
+        let (tx, task) = start(NodeParams {
+            use_sim_time: true,
+            ..NodeParams::default()
+        });
+        let clock = |ns: i64| {
+            Input::Clock(Clock {
+                clock: Time::from_nanos(ns),
+            })
+        };
+        let t0 = 100_000_000_000;
+        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(clock(t0)).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        tokio::time::sleep(Duration::from_secs(5)).await;
+        tx.send(clock(t0 + 10 * STEP_NS + 1)).unwrap();
+        tokio::time::sleep(Duration::from_millis(1)).await;
+        tx.send(clock(t0 + 10 * STEP_NS + 2)).unwrap();
+        tx.send(clock(t0 + 100 * STEP_NS)).unwrap();
+        tokio::time::sleep(Duration::from_millis(1)).await;
+        drop(tx);
+        let (_, tape) = task.await.unwrap();
+        let poses = tape.poses();
+        // Wall time does not move a sim-time run: nothing for 5 s, then steps 1..=10 at once
+        // on the first clock past them, none on a clock inside step 11, the rest on the jump.
+        assert_eq!(poses.len(), 42);
+        let stamps: Vec<i64> = poses.iter().map(|p| p.1).collect();
+        let want: Vec<i64> = (0..42).map(|k| t0 + k * STEP_NS).collect();
+        assert_eq!(stamps, want);
+        assert!(poses[1..=10].iter().all(|p| p.0 == poses[1].0));
+        assert!(poses[1].0 - poses[0].0 >= Duration::from_secs(5));
+        assert!(poses[11].0 > poses[10].0);
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn publish_every_thins_the_streams_but_keeps_events_and_the_last_step() {
+        let mut p = NodeParams {
+            time_scale: 0.0,
+            ..NodeParams::default()
+        };
+        p.engine.publish_every = 10;
+        let (tx, task) = start(p);
+        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        tokio::time::sleep(Duration::from_millis(1)).await;
+        drop(tx);
+        let (_, tape) = task.await.unwrap();
+        let steps: Vec<u32> = tape
+            .outputs
+            .iter()
+            .filter_map(|(_, o)| match o {
+                Output::CapState(s) => Some(s.step),
+                _ => None,
+            })
+            .collect();
+        for k in [0, 10, 20, 30, 40, 41] {
+            assert!(steps.contains(&k), "{steps:?}");
+        }
+        assert!(!steps.contains(&1) && steps.len() < 42, "{steps:?}");
+        // The five per-step streams come together, in the one order.
+        let kinds: Vec<&str> = tape.outputs[..5]
+            .iter()
+            .map(|(_, o)| o.topic().name)
+            .collect();
+        assert_eq!(
+            kinds,
+            [
+                "cap_pose",
+                "cap_state",
+                "/tf",
+                "markers",
+                "clearance_status"
+            ]
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn every_input_reaches_the_recording_before_what_it_causes() {
+        let (tx, task) = start(NodeParams {
+            time_scale: 0.0,
+            ..NodeParams::default()
+        });
+        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        tokio::time::sleep(Duration::from_millis(1)).await;
+        drop(tx);
+        let (_, tape) = task.await.unwrap();
+        let kinds: Vec<&str> = tape
+            .inputs
+            .iter()
+            .map(|(_, i)| match i {
+                Input::Booster(_) => "booster",
+                Input::Command(_) => "command",
+                Input::Clock(_) => "clock",
+            })
+            .collect();
+        assert_eq!(kinds, ["booster", "command", "command"]);
+        // The first output (step 0) comes after the command was recorded.
+        assert!(tape.inputs[1].0 <= tape.outputs[0].0);
+    }
+}
