@@ -13,7 +13,7 @@ use crate::bag::qos::from_dds;
 use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
 use crate::bag::{BagError, BagReader, TopicSpec};
 use crate::engine::replay::{Input as EngineInput, RejectedCommand, Replay, SeparationReport};
-use crate::engine::topics::{self, Direction, Topic};
+use crate::engine::topics::{self, Topic};
 use crate::engine::Output;
 use crate::msgs;
 use crate::msgs::builtin_interfaces::Time;
@@ -332,16 +332,13 @@ pub fn replay(
         .is_some_and(|i| reader.topics()[i].message_count > 0);
 
     let mut out = BagWriter::create(output, options.writer.clone())?;
-    // The node's outputs, in the order of the topic table.
-    let mut ids: Vec<Option<TopicId>> = vec![None; topics::TOPICS.len()];
-    for (i, t) in topics::TOPICS.iter().enumerate() {
-        if t.direction != Direction::Out {
-            continue;
-        }
+    // The engine's outputs, in their order.
+    let mut ids: Vec<TopicId> = Vec::new();
+    for t in Output::TOPICS {
         let info = msgs::type_info(t.type_name)
             .ok_or_else(|| input_err(format!("unknown type {}", t.type_name)))?;
         let spec = TopicSpec::from_type_info(names.name(t), info, from_dds(&node_qos::dds(&t.qos)));
-        ids[i] = Some(out.add_topic(spec)?);
+        ids.push(out.add_topic(spec)?);
     }
     // Copies of the inputs keep the QoS they were recorded with.
     let mut copies = vec![None; kinds.len()];
@@ -375,11 +372,8 @@ pub fn replay(
     let file = out.file().to_path_buf();
     // Write each output the engine emits to its topic.
     let write = |out: &mut BagWriter, t_ns: u64, o: Output| -> Result<(), BagError> {
-        let at = topics::TOPICS
-            .iter()
-            .position(|t| t == o.topic())
-            .and_then(|i| ids[i]);
-        let Some(id) = at else {
+        let at = Output::TOPICS.iter().position(|t| *t == o.topic());
+        let Some(id) = at.map(|i| ids[i]) else {
             return Err(BagError::invalid(
                 &file,
                 format!("no topic {}", o.topic().name),

@@ -53,11 +53,14 @@ pub struct StepEmit {
     pub messages: StepMessages,
     /// The run's summary, on its last step.
     pub summary: Option<crate::model::RunSummary>,
+    /// `markers_static` for the run's vehicle, at step 0.
+    pub markers_static: Option<crate::msgs::visualization_msgs::MarkerArray>,
 }
 
 impl StepEmit {
     /// The messages to publish, in the one order: the per-step streams when due (`cap_pose`,
-    /// `cap_state`, `/tf`, `markers`, `clearance_status`), then the step's `contact_event`.
+    /// `cap_state`, `/tf`, `markers`, `clearance_status`), then the step's `contact_event`, then
+    /// (step 0) `markers_static`.
     pub fn outputs(&self) -> impl Iterator<Item = Output> + '_ {
         let m = &self.messages;
         let streams = self.publish.then(|| {
@@ -73,6 +76,7 @@ impl StepEmit {
             .into_iter()
             .flatten()
             .chain(m.contact_event.clone().map(Output::ContactEvent))
+            .chain(self.markers_static.clone().map(Output::MarkersStatic))
     }
 }
 
@@ -336,6 +340,8 @@ impl Engine {
             publish: true,
             messages,
             summary: None,
+            // The run's vehicle (the `vehicle` parameter may have changed since the start).
+            markers_static: Some(output::static_markers(p, stamp)),
         }))
     }
 
@@ -383,6 +389,7 @@ impl Engine {
             publish,
             messages,
             summary: out.finished.then(|| run.sep.summary()),
+            markers_static: None,
         };
         if publish {
             self.last_status = emit.messages.clearance_status.clone();
@@ -391,6 +398,22 @@ impl Engine {
             self.run = None;
         }
         Some(Ok(emit))
+    }
+
+    /// Stop the running separation (its `~/separate` goal was canceled): the `CANCELED`
+    /// status of the last step taken, stamped `stamp`, and the run's summary so far. `None`
+    /// when nothing runs.
+    pub fn cancel(&mut self, stamp: Time) -> Option<(ClearanceStatus, crate::model::RunSummary)> {
+        let run = self.run.take()?;
+        let mut s = run.builder.final_status(&run.sep, stamp);
+        s.phase = ClearanceStatus::CANCELED;
+        s.detail = format!(
+            "canceled after {} of {} steps",
+            run.sep.current().step,
+            run.sep.total_steps()
+        );
+        self.last_status = s.clone();
+        Some((s, run.sep.summary()))
     }
 
     /// The run in progress: its stepper (read-only).

@@ -1,7 +1,8 @@
 //! What the engine emits: one [`Output`] per message, each on its topic of [`super::topics`], in
 //! one order for the live node, replay and the recording: the start-up messages (`/tf_static`,
-//! then an IDLE status), and per step the per-step streams (`cap_pose`, `cap_state`, `/tf`,
-//! `markers`, `clearance_status`, when due) followed by the step's `contact_event`.
+//! `markers_static`, then an IDLE status), and per step the per-step streams (`cap_pose`,
+//! `cap_state`, `/tf`, `markers`, `clearance_status`, when due) followed by the step's
+//! `contact_event` (and, at step 0 of a run, `markers_static` for the run's vehicle).
 
 use super::topics::{self, Topic};
 use super::EngineConfig;
@@ -25,14 +26,18 @@ pub enum Output {
     CapState(CapState),
     Tf(TFMessage),
     Markers(MarkerArray),
+    /// The pack and the cap's mated outline: at start-up and with each accepted command (the
+    /// run's vehicle).
+    MarkersStatic(MarkerArray),
     ClearanceStatus(ClearanceStatus),
     ContactEvent(ContactEvent),
 }
 
 impl Output {
     /// The topics of the outputs, in their order.
-    pub const TOPICS: [&'static Topic; 7] = [
+    pub const TOPICS: [&'static Topic; 8] = [
         &topics::TF_STATIC,
+        &topics::MARKERS_STATIC,
         &topics::CAP_POSE,
         &topics::CAP_STATE,
         &topics::TF,
@@ -49,6 +54,7 @@ impl Output {
             Output::CapState(_) => &topics::CAP_STATE,
             Output::Tf(_) => &topics::TF,
             Output::Markers(_) => &topics::MARKERS,
+            Output::MarkersStatic(_) => &topics::MARKERS_STATIC,
             Output::ClearanceStatus(_) => &topics::CLEARANCE_STATUS,
             Output::ContactEvent(_) => &topics::CONTACT_EVENT,
         }
@@ -63,7 +69,7 @@ impl Output {
             Output::TfStatic(m) | Output::Tf(m) => e(m),
             Output::CapPose(m) => e(m),
             Output::CapState(m) => e(m),
-            Output::Markers(m) => e(m),
+            Output::Markers(m) | Output::MarkersStatic(m) => e(m),
             Output::ClearanceStatus(m) => e(m),
             Output::ContactEvent(m) => e(m),
         }
@@ -91,10 +97,17 @@ pub fn static_transforms(cfg: &EngineConfig, stamp: Time) -> TFMessage {
     }
 }
 
-/// What the node publishes when it comes up, stamped `stamp`: the fixed frames, then IDLE.
-pub fn startup(cfg: &EngineConfig, stamp: Time) -> [Output; 2] {
+/// `markers_static` for the vehicle of `cfg`.
+pub fn static_markers(cfg: &EngineConfig, stamp: Time) -> MarkerArray {
+    outputs::static_markers(&cfg.vehicle, stamp, &cfg.frames)
+}
+
+/// What the node publishes when it comes up, stamped `stamp`: the fixed frames, the static
+/// markers, then IDLE.
+pub fn startup(cfg: &EngineConfig, stamp: Time) -> [Output; 3] {
     [
         Output::TfStatic(static_transforms(cfg, stamp)),
+        Output::MarkersStatic(static_markers(cfg, stamp)),
         Output::ClearanceStatus(outputs::status(
             ClearanceStatus::IDLE,
             0,

@@ -25,14 +25,25 @@ use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand
 use crate::msgs::rosgraph_msgs::Clock;
 use std::future::Future;
 use std::sync::{Arc, Mutex};
+use tokio::sync::oneshot;
 use tokio::time::{Duration, Instant};
 
 /// One input of the node, as received.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug)]
 pub enum Input {
     Booster(BoosterState),
     Command(SeparationCommand),
     Clock(Clock),
+    /// A `~/separate` goal: its command, handled as one from the topic; answered Ok
+    /// (accepted) or with the refusal.
+    Goal {
+        command: SeparationCommand,
+        reply: oneshot::Sender<Result<(), String>>,
+    },
+    /// Cancel the goal's run: answered true when its run was stopped.
+    Cancel {
+        reply: oneshot::Sender<bool>,
+    },
 }
 
 /// Where the driver's inputs come from.
@@ -41,8 +52,8 @@ pub trait Inputs {
     fn next(&mut self) -> impl Future<Output = Option<Input>>;
 }
 
-/// What the driver tells the node besides its outputs (for `/diagnostics`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What the driver tells the node besides its outputs (for `/diagnostics` and `~/separate`).
+#[derive(Debug, Clone, Copy)]
 pub enum Note<'a> {
     Accepted,
     Rejected(&'a str),
@@ -52,6 +63,12 @@ pub enum Note<'a> {
         summary: (i64, i64, i64),
         steps: usize,
     },
+    /// A `~/separate` goal started the run of this command id.
+    GoalAccepted(u32),
+    /// A step's messages, before they are handed out.
+    Emitted(&'a StepEmit),
+    /// The goal's run was canceled: its CANCELED status and summary so far.
+    Canceled(&'a ClearanceStatus, &'a crate::model::RunSummary),
 }
 
 /// Where the driver's outputs go.
@@ -149,6 +166,8 @@ pub struct Driver {
     timer: Timer,
     waiting: Waiting,
     last_clock_ns: Option<i64>,
+    /// The command id of the run a `~/separate` goal started.
+    goal: Option<u32>,
     /// Every real-time step's pacing error since the start, ns (for a benchmark).
     history: Option<Vec<i64>>,
 }
@@ -170,6 +189,7 @@ impl Driver {
             timer,
             waiting: None,
             last_clock_ns: None,
+            goal: None,
             history: None,
         }
     }
@@ -242,12 +262,45 @@ impl Driver {
         sink.input(&input);
         match input {
             Input::Booster(b) => self.engine.booster_state(b),
-            Input::Command(c) => self.command(&c, sink),
+            Input::Command(c) => {
+                // A refusal is published as a REJECTED status; nobody else to tell.
+                let _ = self.command(&c, sink);
+            }
             Input::Clock(m) => self.clock_tick(m.clock.to_nanos(), sink),
+            Input::Goal { command, reply } => {
+                self.log
+                    .info(format!("~/separate goal: separation {}", command.id));
+                let answer = self.command(&command, sink);
+                if answer.is_ok() {
+                    self.goal = Some(command.id);
+                    sink.note(Note::GoalAccepted(command.id));
+                }
+                let _ = reply.send(answer);
+            }
+            Input::Cancel { reply } => {
+                let stamp = Time::from_nanos(self.clock.now_ns());
+                let stopped = match self.goal {
+                    Some(id) if self.engine.running_id() == Some(id) => self.engine.cancel(stamp),
+                    _ => None,
+                };
+                let was_stopped = stopped.is_some();
+                if let Some((s, summary)) = stopped {
+                    self.log.info(format!(
+                        "separation {} CANCELED after {:.6} s: min clearance {:.4} m",
+                        s.command_id, s.elapsed, s.min_clearance
+                    ));
+                    self.pace = None;
+                    self.goal = None;
+                    sink.note(Note::Canceled(&s, &summary));
+                    sink.output(Output::ClearanceStatus(s));
+                }
+                let _ = reply.send(was_stopped);
+            }
         }
     }
 
-    fn command(&mut self, c: &SeparationCommand, sink: &mut impl Sink) {
+    /// Handle a command; Ok when it started a run, else why not.
+    fn command(&mut self, c: &SeparationCommand, sink: &mut impl Sink) -> Result<(), String> {
         let p = self.params();
         let start_ns = self.clock.now_ns();
         match self
@@ -259,6 +312,7 @@ impl Driver {
                 self.log.info(format!(
                     "ignored separation_command id {id}: this id was already handled"
                 ));
+                Err(format!("id {id} was already handled"))
             }
             CommandOutcome::Rejected(s) => {
                 sink.note(Note::Rejected(&s.detail));
@@ -266,7 +320,9 @@ impl Driver {
                     "REJECTED separation_command id {}: {}",
                     s.command_id, s.detail
                 ));
+                let detail = s.detail.clone();
                 sink.output(Output::ClearanceStatus(s));
+                Err(detail)
             }
             CommandOutcome::Accepted(first) => {
                 sink.note(Note::Accepted);
@@ -305,6 +361,7 @@ impl Driver {
                     step_s,
                 ));
                 self.emit(*first, sink);
+                Ok(())
             }
         }
     }
@@ -396,6 +453,7 @@ impl Driver {
     }
 
     fn emit(&self, e: StepEmit, sink: &mut impl Sink) {
+        sink.note(Note::Emitted(&e));
         if let Some(c) = &e.messages.contact_event {
             self.log.warn(format!(
                 "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
@@ -433,20 +491,29 @@ mod tests {
     /// Everything the driver hands out, with the (paused) instant it came.
     #[derive(Default)]
     struct Tape {
-        inputs: Vec<(Instant, Input)>,
+        inputs: Vec<(Instant, &'static str)>,
         outputs: Vec<(Instant, Output)>,
         notes: Vec<String>,
     }
 
     impl Sink for Tape {
         fn input(&mut self, input: &Input) {
-            self.inputs.push((Instant::now(), input.clone()));
+            let kind = match input {
+                Input::Booster(_) => "booster",
+                Input::Command(_) => "command",
+                Input::Clock(_) => "clock",
+                Input::Goal { .. } => "goal",
+                Input::Cancel { .. } => "cancel",
+            };
+            self.inputs.push((Instant::now(), kind));
         }
         fn output(&mut self, output: Output) {
             self.outputs.push((Instant::now(), output));
         }
         fn note(&mut self, note: Note<'_>) {
-            self.notes.push(format!("{note:?}"));
+            if !matches!(note, Note::Emitted(_)) {
+                self.notes.push(format!("{note:?}"));
+            }
         }
     }
 
@@ -712,15 +779,7 @@ mod tests {
         tokio::time::sleep(Duration::from_millis(1)).await;
         drop(tx);
         let (_, tape) = task.await.unwrap();
-        let kinds: Vec<&str> = tape
-            .inputs
-            .iter()
-            .map(|(_, i)| match i {
-                Input::Booster(_) => "booster",
-                Input::Command(_) => "command",
-                Input::Clock(_) => "clock",
-            })
-            .collect();
+        let kinds: Vec<&str> = tape.inputs.iter().map(|(_, k)| *k).collect();
         assert_eq!(kinds, ["booster", "command", "command"]);
         // The first output (step 0) comes after the command was recorded.
         assert!(tape.inputs[1].0 <= tape.outputs[0].0);

@@ -209,10 +209,14 @@ struct Outputs {
     tf: Writer<TFMessage>,
     tf_static: Writer<TFMessage>,
     markers: Writer<MarkerArray>,
+    /// The pack and the cap's mated outline (transient local).
+    markers_static: Writer<MarkerArray>,
     tape: Option<Tape>,
     diagnostics: Writer<DiagnosticArray>,
     /// What `/diagnostics` reports.
     health: Mutex<Diagnostics>,
+    /// `~/separate`: feedback and result of the run a goal started.
+    action: Mutex<super::action::ActionNotify>,
 }
 
 /// `nosecap node --record DIR`: inputs as received and outputs as published, stamped with the
@@ -280,6 +284,10 @@ impl Outputs {
         self.health.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    fn action(&self) -> std::sync::MutexGuard<'_, super::action::ActionNotify> {
+        self.action.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     fn publish<T: RosMessage + Serialize>(&self, t: &Writer<T>, m: T, log: &Logger) {
         if let Some(tape) = &self.tape {
             tape.note(&t.name, &t.qos, &m, log);
@@ -304,6 +312,7 @@ impl Outputs {
             Output::CapState(m) => self.publish(&self.cap_state, m, log),
             Output::Tf(m) => self.publish(&self.tf, m, log),
             Output::Markers(m) => self.publish(&self.markers, m, log),
+            Output::MarkersStatic(m) => self.publish(&self.markers_static, m, log),
             Output::ClearanceStatus(m) => self.publish(&self.status, m, log),
             Output::ContactEvent(m) => self.publish(&self.contact, m, log),
         }
@@ -381,6 +390,8 @@ pub async fn run(
     });
     let type_description =
         super::introspection::serve_type_description(&mut node).map_err(NodeError::Dds)?;
+    let (action_requests, action_notify, action_task) =
+        super::action::start(&mut node).map_err(NodeError::Dds)?;
 
     let t = |def: &Topic| setup.topic(def.name);
     fn topic<T: RosMessage + Serialize>(
@@ -414,6 +425,7 @@ pub async fn run(
         tf: topic(&mut node, &topics::TF, &t)?,
         tf_static: topic(&mut node, &topics::TF_STATIC, &t)?,
         markers: topic(&mut node, &topics::MARKERS, &t)?,
+        markers_static: topic(&mut node, &topics::MARKERS_STATIC, &t)?,
         health: Mutex::new(Diagnostics {
             recorder: match &setup.record {
                 Some(dir) => RecorderState::Recording(dir.display().to_string()),
@@ -423,6 +435,7 @@ pub async fn run(
         }),
         tape,
         diagnostics: topic(&mut node, &topics::DIAGNOSTICS, &t)?,
+        action: Mutex::new(action_notify),
     };
     let booster_topic = t(&topics::BOOSTER_STATE)?;
     let command_topic = t(&topics::SEPARATION_COMMAND)?;
@@ -473,6 +486,7 @@ pub async fn run(
         booster_sub,
         command_sub,
         clock_sub: None,
+        action_requests,
         booster_topic: &booster_topic,
         command_topic: &command_topic,
         clock_topic: &clock_topic,
@@ -500,6 +514,7 @@ pub async fn run(
     }
     drop(inputs);
     log.info(format!("{} shutting down", setup.fqn()));
+    action_task.abort();
     type_description.abort();
     if let Some(tape) = &out.tape {
         tape.close(&log);
@@ -523,6 +538,8 @@ struct NodeInputs<'a> {
     booster_sub: Subscription<BoosterState>,
     command_sub: Subscription<SeparationCommand>,
     clock_sub: Option<Subscription<Clock>>,
+    /// Goals and cancel requests of `~/separate`.
+    action_requests: tokio::sync::mpsc::UnboundedReceiver<super::action::Request>,
     booster_topic: &'a str,
     command_topic: &'a str,
     clock_topic: &'a str,
@@ -536,6 +553,27 @@ struct NodeInputs<'a> {
 }
 
 impl NodeInputs<'_> {
+    /// A command (or goal) comes after the booster states that arrived before it but are not
+    /// handled yet (the latest is latched), with the `use_sim_time` parameter followed.
+    fn before_command(&mut self, command: Input) -> Option<Input> {
+        loop {
+            match self.booster_sub.take() {
+                Ok(Some((b, _))) => self.pending.push_back(Input::Booster(b)),
+                Ok(None) => break,
+                Err(e) => {
+                    self.errors[0].note(self.log, self.booster_topic, e);
+                    break;
+                }
+            }
+        }
+        if let Err(e) = self.sync_sim_time() {
+            self.failed = Some(e);
+            return None;
+        }
+        self.pending.push_back(command);
+        self.pending.pop_front()
+    }
+
     /// Follow the use_sim_time parameter (set on the command line or by `ros2 param set`).
     fn sync_sim_time(&mut self) -> Result<(), NodeError> {
         let on = matches!(
@@ -595,27 +633,17 @@ impl Inputs for NodeInputs<'_> {
             tokio::select! {
                 biased;
                 c = self.command_sub.async_take() => match c {
-                    Ok((c, _)) => {
-                        // Latch the latest booster state: the ones that arrived before this
-                        // command but are not handled yet come first.
-                        loop {
-                            match self.booster_sub.take() {
-                                Ok(Some((b, _))) => self.pending.push_back(Input::Booster(b)),
-                                Ok(None) => break,
-                                Err(e) => {
-                                    self.errors[0].note(self.log, self.booster_topic, e);
-                                    break;
-                                }
-                            }
-                        }
-                        if let Err(e) = self.sync_sim_time() {
-                            self.failed = Some(e);
-                            return None;
-                        }
-                        self.pending.push_back(Input::Command(c));
-                        return self.pending.pop_front();
-                    }
+                    Ok((c, _)) => return self.before_command(Input::Command(c)),
                     Err(e) => self.errors[1].note(self.log, self.command_topic, e),
+                },
+                r = self.action_requests.recv() => match r {
+                    Some(super::action::Request::Goal { command, reply }) => {
+                        return self.before_command(Input::Goal { command, reply });
+                    }
+                    Some(super::action::Request::Cancel { reply }) => {
+                        return Some(Input::Cancel { reply });
+                    }
+                    None => {}
                 },
                 b = self.booster_sub.async_take() => match b {
                     Ok((b, _)) => return Some(Input::Booster(b)),
@@ -655,6 +683,12 @@ impl Sink for NodeSink<'_> {
                 .out
                 .received(self.command.0, self.command.1, m, self.log),
             Input::Clock(m) => self.out.received(self.clock.0, self.clock.1, m, self.log),
+            // A goal's command is recorded as the command it becomes.
+            Input::Goal { command, .. } => {
+                self.out
+                    .received(self.command.0, self.command.1, command, self.log)
+            }
+            Input::Cancel { .. } => {}
         }
     }
 
@@ -663,12 +697,29 @@ impl Sink for NodeSink<'_> {
     }
 
     fn note(&mut self, note: Note<'_>) {
-        let mut h = self.out.health();
+        let summary = |s: &crate::model::RunSummary| super::action::Summary {
+            distin_m: s.crossing.map(|c| c.distance_up_pack_m),
+            contact: s.contact.is_some(),
+        };
         match note {
-            Note::Accepted => h.accepted += 1,
-            Note::Rejected(detail) => h.note_rejected(detail),
-            Note::Repeated => h.repeated += 1,
-            Note::PacedRun { summary, steps } => h.note_paced_run(summary, steps),
+            Note::Accepted => self.out.health().accepted += 1,
+            Note::Rejected(detail) => self.out.health().note_rejected(detail),
+            Note::Repeated => self.out.health().repeated += 1,
+            Note::PacedRun { summary, steps } => self.out.health().note_paced_run(summary, steps),
+            Note::GoalAccepted(id) => self.out.action().active = Some(id),
+            Note::Emitted(e) => {
+                if e.publish || e.finished {
+                    self.out.action().status(
+                        e.command_id,
+                        &e.messages.clearance_status,
+                        e.summary.as_ref().map(summary),
+                    );
+                }
+            }
+            Note::Canceled(s, sum) => self
+                .out
+                .action()
+                .status(s.command_id, s, Some(summary(sum))),
         }
     }
 }
