@@ -345,6 +345,8 @@ impl Driver {
                         PacingStats::default(),
                     )
                 });
+                // The first outputs go out before the log line (a /rosout write).
+                self.emit(*first, sink);
                 self.log.info(format!(
                     "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
                     c.id,
@@ -360,7 +362,6 @@ impl Driver {
                         .unwrap_or(0),
                     step_s,
                 ));
-                self.emit(*first, sink);
                 Ok(())
             }
         }
