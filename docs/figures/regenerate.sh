@@ -35,4 +35,11 @@ $n dispersion --proximity --step $step --runs 10000 --seed 1 --format text --del
   --plot $out/dispersion_proximity_min_dv.png
 # With the stated uncertainties, a DV that shows no contact in 10,000 runs.
 $n dispersion --proximity --step $step --runs 10000 --seed 1 --format text --delta-v 30
+# What config/nosecap.rviz shows of run 0464 with the afterbody (the node's markers and /tf, as
+# `nosecap replay` writes them from the committed input bag).
+tmp=$(mktemp -d)
+$n replay tests/data/bags/run0464_afterbody -o "$tmp/out" --quiet > /dev/null
+$n bag view "$tmp/out" -o $out/rviz_view.png --every 4 \
+  --title "config/nosecap.rviz view: run 0464, afterbody present, DV 76 ft/s (CONTACT)"
+rm -rf "$tmp"
 echo "wrote $out"

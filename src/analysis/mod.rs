@@ -15,6 +15,7 @@
 //! nothing in this module knows an equation of motion.
 
 pub mod dispersion;
+pub mod markers_view;
 pub mod params;
 pub mod plot;
 pub mod search;

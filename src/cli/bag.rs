@@ -49,6 +49,26 @@ pub enum Command {
         /// The bag directory.
         bag: PathBuf,
     },
+    /// Draw what config/nosecap.rviz shows of a bag the node wrote (PNG): its /markers placed
+    /// by /tf, seen from -y onto the pitch plane of the fixed frame.
+    View {
+        bag: PathBuf,
+        /// The picture (.png).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// Draw the cap at every N-th markers message (and the last).
+        #[arg(long, default_value_t = 8, value_name = "N")]
+        every: usize,
+        /// The markers topic.
+        #[arg(long, default_value = "/markers")]
+        topic: String,
+        /// The fixed frame (RViz's Fixed Frame).
+        #[arg(long, default_value = "booster")]
+        fixed_frame: String,
+        /// The picture's title.
+        #[arg(long, default_value = "config/nosecap.rviz: the pitch plane from -y")]
+        title: String,
+    },
     /// Write an input bag (booster_state, separation_command, /clock) from a scenario file.
     Make {
         /// Scenario file (.toml or .yaml; see config/scenarios/example.toml).
@@ -284,6 +304,71 @@ fn recover_cmd(input_path: PathBuf, output: PathBuf) -> anyhow::Result<u8> {
     Ok(0)
 }
 
+fn view(
+    bag: PathBuf,
+    output: PathBuf,
+    every: usize,
+    topic: String,
+    fixed: String,
+    title: String,
+) -> anyhow::Result<u8> {
+    use crate::analysis::markers_view::{rviz_view_figure, ViewStep};
+    use crate::msgs::tf2_msgs::TFMessage;
+    use crate::msgs::visualization_msgs::MarkerArray;
+    let mut r = BagReader::open(&bag).map_err(input)?;
+    let markers = r.require_topic(&topic).map_err(input)?;
+    let tf = r.topic("/tf");
+    let mut latest: std::collections::HashMap<String, crate::msgs::geometry_msgs::Transform> =
+        Default::default();
+    let mut steps = Vec::new();
+    for m in r.messages() {
+        let m = m.map_err(input)?;
+        if Some(m.topic) == tf {
+            if let Ok(t) = msgs::decode::<TFMessage>(&m.data) {
+                for t in t.transforms {
+                    if t.header.frame_id == fixed {
+                        latest.insert(t.child_frame_id, t.transform);
+                    }
+                }
+            }
+        } else if m.topic == markers {
+            let a: MarkerArray = msgs::decode(&m.data).map_err(|e| {
+                InputError(format!(
+                    "{}: {topic} at {} s: {e}",
+                    bag.display(),
+                    fmt_time(m.log_time_ns)
+                ))
+            })?;
+            let moving = a
+                .markers
+                .iter()
+                .map(|k| &k.header.frame_id)
+                .find(|f| **f != fixed && !f.is_empty());
+            let cap = moving.and_then(|f| latest.get(f).cloned());
+            steps.push(ViewStep { markers: a, cap });
+        }
+    }
+    // From the last run's start (its DELETEALL) on, as RViz shows it.
+    let start = steps
+        .iter()
+        .rposition(|s| {
+            s.markers
+                .markers
+                .iter()
+                .any(|k| k.action == crate::msgs::visualization_msgs::Marker::DELETEALL)
+        })
+        .unwrap_or(0);
+    rviz_view_figure(&steps[start..], &fixed, every, &title, &output)
+        .map_err(|e| InputError(e.to_string()))?;
+    println!(
+        "{}: {} markers messages of the last run drawn into {}",
+        bag.display(),
+        steps.len() - start,
+        output.display()
+    );
+    Ok(0)
+}
+
 fn reindex_cmd(bag: PathBuf) -> anyhow::Result<u8> {
     let rep = reindex::reindex(&bag).map_err(input)?;
     for w in &rep.warnings {
@@ -367,6 +452,14 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         Command::Echo { bag, topic, limit } => echo(bag, topic, limit),
         Command::Recover { input, output } => recover_cmd(input, output),
         Command::Reindex { bag } => reindex_cmd(bag),
+        Command::View {
+            bag,
+            output,
+            every,
+            topic,
+            fixed_frame,
+            title,
+        } => view(bag, output, every, topic, fixed_frame, title),
         Command::Make {
             scenario,
             output,

@@ -243,3 +243,46 @@ fn colcon_installs_config_with_the_launch_file_rviz_and_foxglove() {
     assert!(launch.contains("os.path.join(here, \"nosecap.params.yaml\")"));
     assert!(launch.contains("os.path.join(here, \"nosecap.rviz\")"));
 }
+
+/// `nosecap bag view` draws the RViz configuration's view from a bag the node wrote: the
+/// replay of the committed run 0464 input (afterbody: CONTACT). The picture must hold RViz's
+/// background, the pack in its marker colour (orange) and the contact point (red).
+#[test]
+fn the_rviz_view_is_drawn_from_the_markers_of_a_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_nosecap");
+    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bags/run0464_afterbody");
+    let out = tmp.path().join("out");
+    let o = std::process::Command::new(bin)
+        .arg("replay")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = tmp.path().join("view.png");
+    let o = std::process::Command::new(bin)
+        .args(["bag", "view"])
+        .arg(&out)
+        .arg("-o")
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let px: Vec<[u8; 3]> = buf[..info.buffer_size()]
+        .chunks(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    let count = |rgb: [u8; 3]| px.iter().filter(|p| **p == rgb).count();
+    assert!(count([48, 48, 48]) > px.len() / 2, "RViz's background");
+    // outputs.rs: the pack's colour (1.0, 0.55, 0.0), the contact's (1, 0, 0).
+    assert!(count([255, 140, 0]) > 200, "the pack");
+    assert!(count([255, 0, 0]) > 50, "the contact point");
+}
