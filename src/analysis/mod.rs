@@ -18,6 +18,8 @@ pub mod dispersion;
 pub mod markers_view;
 pub mod params;
 pub mod plot;
+pub mod reliability;
+pub mod rng;
 pub mod search;
 pub mod stats;
 pub mod sweep;

@@ -11,6 +11,7 @@ mod alloc_free;
 mod analysis_cli;
 mod analysis_dispersion;
 mod analysis_plot;
+mod analysis_reliability;
 mod analysis_search;
 mod bag_compression;
 mod bag_container;
