@@ -16,8 +16,6 @@ pub mod qos;
 pub mod reader;
 pub mod recover;
 pub mod reindex;
-pub mod replay;
-pub mod scenario;
 pub mod writer;
 pub(crate) mod yaml;
 

@@ -662,7 +662,7 @@ pub trait MessageType {
 /// use nosecap::msgs::nosecap_msgs::ClearanceStatus;
 ///
 /// let mut rec = Recorder::open(std::path::Path::new("run_bag"))?;
-/// let qos = from_dds(&nosecap::ros::qos::clearance_status());
+/// let qos = from_dds(&nosecap::ros::qos::of(&nosecap::engine::topics::CLEARANCE_STATUS));
 /// rec.record("/clearance_status", &qos, 1_700_000_000_000_000_000, &ClearanceStatus::default())?;
 /// rec.close()?;
 /// # Ok::<(), nosecap::bag::BagError>(())

@@ -4,12 +4,15 @@
 
 use super::InputError;
 use crate::bag::compression::CompressionMode;
-use crate::bag::scenario::{self, MakeStorage, Scenario};
-use crate::bag::writer::WriterOptions;
-use crate::bag::{recover, reindex, BagError, BagReader};
-use crate::msgs::{self, dynamic};
+use crate::bag::qos::from_dds;
+use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
+use crate::bag::{recover, reindex, BagError, BagReader, QosProfile, TopicSpec};
+use crate::config::scenario::{InputMessage, Scenario};
+use crate::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
+use crate::msgs::rosgraph_msgs::Clock;
+use crate::msgs::{self, dynamic, RosMessage};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `nosecap bag`.
 #[derive(Debug, clap::Args)]
@@ -48,6 +51,26 @@ pub enum Command {
     Reindex {
         /// The bag directory.
         bag: PathBuf,
+    },
+    /// Draw what config/nosecap.rviz shows of a bag the node wrote (PNG): its /markers placed
+    /// by /tf, seen from -y onto the pitch plane of the fixed frame.
+    View {
+        bag: PathBuf,
+        /// The picture (.png).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// Draw the cap at every N-th markers message (and the last).
+        #[arg(long, default_value_t = 8, value_name = "N")]
+        every: usize,
+        /// The markers topic.
+        #[arg(long, default_value = "/markers")]
+        topic: String,
+        /// The fixed frame (RViz's Fixed Frame).
+        #[arg(long, default_value = "booster")]
+        fixed_frame: String,
+        /// The picture's title.
+        #[arg(long, default_value = "config/nosecap.rviz: the pitch plane from -y")]
+        title: String,
     },
     /// Write an input bag (booster_state, separation_command, /clock) from a scenario file.
     Make {
@@ -284,6 +307,71 @@ fn recover_cmd(input_path: PathBuf, output: PathBuf) -> anyhow::Result<u8> {
     Ok(0)
 }
 
+fn view(
+    bag: PathBuf,
+    output: PathBuf,
+    every: usize,
+    topic: String,
+    fixed: String,
+    title: String,
+) -> anyhow::Result<u8> {
+    use crate::analysis::markers_view::{rviz_view_figure, ViewStep};
+    use crate::msgs::tf2_msgs::TFMessage;
+    use crate::msgs::visualization_msgs::MarkerArray;
+    let mut r = BagReader::open(&bag).map_err(input)?;
+    let markers = r.require_topic(&topic).map_err(input)?;
+    let tf = r.topic("/tf");
+    let mut latest: std::collections::HashMap<String, crate::msgs::geometry_msgs::Transform> =
+        Default::default();
+    let mut steps = Vec::new();
+    for m in r.messages() {
+        let m = m.map_err(input)?;
+        if Some(m.topic) == tf {
+            if let Ok(t) = msgs::decode::<TFMessage>(&m.data) {
+                for t in t.transforms {
+                    if t.header.frame_id == fixed {
+                        latest.insert(t.child_frame_id, t.transform);
+                    }
+                }
+            }
+        } else if m.topic == markers {
+            let a: MarkerArray = msgs::decode(&m.data).map_err(|e| {
+                InputError(format!(
+                    "{}: {topic} at {} s: {e}",
+                    bag.display(),
+                    fmt_time(m.log_time_ns)
+                ))
+            })?;
+            let moving = a
+                .markers
+                .iter()
+                .map(|k| &k.header.frame_id)
+                .find(|f| **f != fixed && !f.is_empty());
+            let cap = moving.and_then(|f| latest.get(f).cloned());
+            steps.push(ViewStep { markers: a, cap });
+        }
+    }
+    // From the last run's start (its DELETEALL) on, as RViz shows it.
+    let start = steps
+        .iter()
+        .rposition(|s| {
+            s.markers
+                .markers
+                .iter()
+                .any(|k| k.action == crate::msgs::visualization_msgs::Marker::DELETEALL)
+        })
+        .unwrap_or(0);
+    rviz_view_figure(&steps[start..], &fixed, every, &title, &output)
+        .map_err(|e| InputError(e.to_string()))?;
+    println!(
+        "{}: {} markers messages of the last run drawn into {}",
+        bag.display(),
+        steps.len() - start,
+        output.display()
+    );
+    Ok(0)
+}
+
 fn reindex_cmd(bag: PathBuf) -> anyhow::Result<u8> {
     let rep = reindex::reindex(&bag).map_err(input)?;
     for w in &rep.warnings {
@@ -309,15 +397,15 @@ fn reindex_cmd(bag: PathBuf) -> anyhow::Result<u8> {
     Ok(0)
 }
 
-fn make(
+fn make_cmd(
     path: PathBuf,
     output: Option<PathBuf>,
     storage: String,
     write: super::bag_args::BagWriteArgs,
     expect: Option<PathBuf>,
 ) -> anyhow::Result<u8> {
-    let s = Scenario::load(&path).map_err(input)?;
-    let out = output.unwrap_or_else(|| scenario::default_output(&s));
+    let s = Scenario::load(&path).map_err(|e| InputError(e.to_string()))?;
+    let out = output.unwrap_or_else(|| default_output(&s));
     let storage = if storage == "sqlite3" {
         MakeStorage::HumbleSqlite3
     } else {
@@ -330,7 +418,7 @@ fn make(
         )
         .into());
     }
-    let summary = scenario::make(&s, &out, storage, options).map_err(input)?;
+    let summary = make(&s, &out, storage, options).map_err(input)?;
     println!(
         "{}: {} messages ({}) into {}",
         s.name,
@@ -345,7 +433,7 @@ fn make(
     );
     if let Some(e) = expect {
         let params = crate::ros::params::NodeParams::default();
-        let exp = s.expectations(&params).map_err(input)?;
+        let exp = s.expectations(&params.engine);
         let v = serde_json::json!({
             "scenario": s.name,
             "origin": format!(
@@ -360,6 +448,94 @@ fn make(
     Ok(0)
 }
 
+/// Storage of a made bag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MakeStorage {
+    /// Jazzy: metadata.yaml v9 and MCAP.
+    Mcap,
+    /// Humble: metadata.yaml v5 and a sqlite3 `.db3` with Humble's schema.
+    HumbleSqlite3,
+}
+
+/// The topics of a scenario's bag, with the QoS an upstream node would offer them with (the
+/// node's own reader QoS; `/clock` as `ros2 bag play --clock` offers it).
+fn topic_specs(s: &Scenario) -> [TopicSpec; 3] {
+    use crate::engine::topics as t;
+    [
+        TopicSpec::of::<BoosterState>(
+            &s.topics.booster_state,
+            from_dds(&crate::ros::qos::of(&t::BOOSTER_STATE)),
+        ),
+        TopicSpec::of::<SeparationCommand>(
+            &s.topics.separation_command,
+            from_dds(&crate::ros::qos::of(&t::SEPARATION_COMMAND)),
+        ),
+        TopicSpec::of::<Clock>(&s.topics.clock, QosProfile::clock()),
+    ]
+}
+
+fn encode<M: RosMessage>(m: &M, out: &Path) -> Result<Vec<u8>, BagError> {
+    msgs::try_encode(m)
+        .map_err(|e| BagError::invalid(out, format!("encoding {}: {e}", M::TYPE_NAME)))
+}
+
+/// Write the input bag of `scenario` into new bag directory `out`.
+pub fn make(
+    scenario: &Scenario,
+    out: &Path,
+    storage: MakeStorage,
+    options: WriterOptions,
+) -> Result<BagSummary, BagError> {
+    let specs = topic_specs(scenario);
+    match storage {
+        MakeStorage::Mcap => {
+            let mut w = BagWriter::create(out, options)?;
+            let mut ids: Vec<TopicId> = Vec::new();
+            for (i, s) in specs.into_iter().enumerate() {
+                if i == 2 && scenario.clock_hz == 0.0 {
+                    continue;
+                }
+                ids.push(w.add_topic(s)?);
+            }
+            scenario.for_each_message(|t, m| match m {
+                InputMessage::Booster(b) => {
+                    let d = encode(&b, out)?;
+                    w.write(ids[0], t, t, &d)
+                }
+                InputMessage::Command(c) => {
+                    let d = encode(&c, out)?;
+                    w.write(ids[1], t, t, &d)
+                }
+                InputMessage::Clock(c) => {
+                    let d = encode(&c, out)?;
+                    w.write(ids[2], t, t, &d)
+                }
+            })?;
+            w.finish()
+        }
+        MakeStorage::HumbleSqlite3 => {
+            let topics: Vec<TopicSpec> = specs
+                .into_iter()
+                .enumerate()
+                .filter(|(i, _)| *i != 2 || scenario.clock_hz > 0.0)
+                .map(|(_, s)| s)
+                .collect();
+            let mut w = crate::bag::humble::HumbleWriter::create(out, &topics)?;
+            scenario.for_each_message(|t, m| match m {
+                InputMessage::Booster(b) => w.write(0, t, &encode(&b, out)?),
+                InputMessage::Command(c) => w.write(1, t, &encode(&c, out)?),
+                InputMessage::Clock(c) => w.write(2, t, &encode(&c, out)?),
+            })?;
+            w.finish()
+        }
+    }
+}
+
+/// The path of a scenario's default output bag: its name in the current directory.
+pub fn default_output(s: &Scenario) -> PathBuf {
+    PathBuf::from(s.name.replace(['/', ' '], "_"))
+}
+
 /// Run `nosecap bag`.
 pub fn run(args: Args) -> anyhow::Result<u8> {
     match args.command {
@@ -367,13 +543,21 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         Command::Echo { bag, topic, limit } => echo(bag, topic, limit),
         Command::Recover { input, output } => recover_cmd(input, output),
         Command::Reindex { bag } => reindex_cmd(bag),
+        Command::View {
+            bag,
+            output,
+            every,
+            topic,
+            fixed_frame,
+            title,
+        } => view(bag, output, every, topic, fixed_frame, title),
         Command::Make {
             scenario,
             output,
             storage,
             write,
             expect,
-        } => make(scenario, output, storage, write, expect),
+        } => make_cmd(scenario, output, storage, write, expect),
     }
 }
 

@@ -103,13 +103,13 @@ pub fn result(s: &ClearanceStatus, sum: Summary) -> SeparateResult {
 /// rcl_action's default QoS: services reliable, volatile, keep last 10; feedback the same;
 /// status reliable, transient local, keep last 1.
 fn qos() -> ActionServerQosPolicies {
-    let service = super::qos::separation_command();
+    let service = super::qos::services();
     ActionServerQosPolicies {
         goal_service: service.clone(),
         result_service: service.clone(),
-        cancel_service: service.clone(),
-        feedback_publisher: super::qos::stream(),
-        status_publisher: super::qos::clearance_status(),
+        cancel_service: service,
+        feedback_publisher: super::qos::services(),
+        status_publisher: super::qos::of(&crate::engine::topics::CLEARANCE_STATUS),
     }
 }
 

@@ -4,53 +4,37 @@
 
 use super::args::{RemapRule, RosArgs};
 use super::diagnostics::{Diagnostics, RecorderState};
-use super::engine::{CommandOutcome, Engine, StepEmit};
+use super::driver::{Driver, Input, Inputs, Note, Sink, Timer};
 use super::log::{logger_name, Console, Logger, Severity};
 use super::names::{node_fqn, remap_node_name, remap_node_namespace, resolve_topic_name};
 use super::params::{NodeParams, ParamError, Typing};
 use super::qos;
-use super::time::{wait_until, Pacer, PacingStats, RosClock, SimSchedule};
+use super::time::RosClock;
 use crate::bag::qos as bag_qos;
 use crate::bag::Recorder;
+use crate::engine::topics::{self, Topic};
+use crate::engine::{startup, Output};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
-use crate::msgs::geometry_msgs::{PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
+use crate::msgs::geometry_msgs::PoseStamped;
 use crate::msgs::nosecap_msgs::{
     BoosterState, CapState, ClearanceStatus, ContactEvent, SeparationCommand,
 };
 use crate::msgs::rosgraph_msgs::Clock;
-use crate::msgs::std_msgs::Header;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::visualization_msgs::MarkerArray;
-use crate::msgs::{outputs, RosMessage};
-use futures::StreamExt;
+use crate::msgs::RosMessage;
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
     QosProfile, Subscription,
 };
 use serde::Serialize;
+use std::collections::VecDeque;
 use std::future::Future;
 use std::sync::{Arc, Mutex};
-use tokio::time::Instant;
 
 /// The node's name before remapping.
 pub const DEFAULT_NODE_NAME: &str = "nosecap";
-
-/// Relative topic names (so that a namespace and remapping apply).
-pub mod topics {
-    pub const BOOSTER_STATE: &str = "booster_state";
-    pub const SEPARATION_COMMAND: &str = "separation_command";
-    pub const CAP_POSE: &str = "cap_pose";
-    pub const CAP_STATE: &str = "cap_state";
-    pub const CLEARANCE_STATUS: &str = "clearance_status";
-    pub const CONTACT_EVENT: &str = "contact_event";
-    pub const MARKERS: &str = "markers";
-    pub const MARKERS_STATIC: &str = "markers_static";
-    pub const TF: &str = "/tf";
-    pub const TF_STATIC: &str = "/tf_static";
-    pub const CLOCK: &str = "/clock";
-    pub const DIAGNOSTICS: &str = "/diagnostics";
-}
 
 /// Everything [`run`] needs besides the context.
 #[derive(Debug, Clone)]
@@ -210,7 +194,7 @@ pub fn subscription<T: RosMessage>(
 }
 
 /// A publisher with its topic name and QoS (what a recording stores).
-struct Topic<T: Serialize> {
+struct Writer<T: Serialize> {
     publisher: Publisher<T>,
     name: String,
     qos: QosProfile,
@@ -218,17 +202,17 @@ struct Topic<T: Serialize> {
 
 /// The node's publishers, and the recording of everything it sends and receives.
 struct Outputs {
-    cap_pose: Topic<PoseStamped>,
-    cap_state: Topic<CapState>,
-    status: Topic<ClearanceStatus>,
-    contact: Topic<ContactEvent>,
-    tf: Topic<TFMessage>,
-    tf_static: Topic<TFMessage>,
-    markers: Topic<MarkerArray>,
+    cap_pose: Writer<PoseStamped>,
+    cap_state: Writer<CapState>,
+    status: Writer<ClearanceStatus>,
+    contact: Writer<ContactEvent>,
+    tf: Writer<TFMessage>,
+    tf_static: Writer<TFMessage>,
+    markers: Writer<MarkerArray>,
     /// The pack and the cap's mated outline (transient local).
-    markers_static: Topic<MarkerArray>,
+    markers_static: Writer<MarkerArray>,
     tape: Option<Tape>,
-    diagnostics: Topic<DiagnosticArray>,
+    diagnostics: Writer<DiagnosticArray>,
     /// What `/diagnostics` reports.
     health: Mutex<Diagnostics>,
     /// `~/separate`: feedback and result of the run a goal started.
@@ -300,7 +284,11 @@ impl Outputs {
         self.health.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    fn publish<T: RosMessage + Serialize>(&self, t: &Topic<T>, m: T, log: &Logger) {
+    fn action(&self) -> std::sync::MutexGuard<'_, super::action::ActionNotify> {
+        self.action.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn publish<T: RosMessage + Serialize>(&self, t: &Writer<T>, m: T, log: &Logger) {
         if let Some(tape) = &self.tape {
             tape.note(&t.name, &t.qos, &m, log);
         }
@@ -316,73 +304,19 @@ impl Outputs {
         }
     }
 
-    fn action(&self) -> std::sync::MutexGuard<'_, super::action::ActionNotify> {
-        self.action.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    fn emit(&self, e: StepEmit, log: &Logger) {
-        if e.publish || e.finished {
-            let summary = e.summary.as_ref().map(|s| super::action::Summary {
-                distin_m: s.crossing.map(|c| c.distance_up_pack_m),
-                contact: s.contact.is_some(),
-            });
-            self.action()
-                .status(e.command_id, &e.messages.clearance_status, summary);
+    /// Publish (and record) one output on its topic.
+    fn output(&self, o: Output, log: &Logger) {
+        match o {
+            Output::TfStatic(m) => self.publish(&self.tf_static, m, log),
+            Output::CapPose(m) => self.publish(&self.cap_pose, m, log),
+            Output::CapState(m) => self.publish(&self.cap_state, m, log),
+            Output::Tf(m) => self.publish(&self.tf, m, log),
+            Output::Markers(m) => self.publish(&self.markers, m, log),
+            Output::MarkersStatic(m) => self.publish(&self.markers_static, m, log),
+            Output::ClearanceStatus(m) => self.publish(&self.status, m, log),
+            Output::ContactEvent(m) => self.publish(&self.contact, m, log),
         }
-        let m = e.messages;
-        if let Some(c) = m.contact_event {
-            log.warn(format!(
-                "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
-                e.command_id, c.point_name, c.elapsed, c.distance_up_pack, c.relative_speed
-            ));
-            self.publish(&self.contact, c, log);
-        }
-        if !e.publish {
-            return;
-        }
-        self.publish(&self.cap_pose, m.cap_pose, log);
-        self.publish(&self.cap_state, m.cap_state, log);
-        self.publish(&self.tf, m.tf, log);
-        self.publish(&self.markers, m.markers, log);
-        self.publish(&self.status, m.clearance_status, log);
     }
-}
-
-/// `markers_static` for the vehicle of parameters `p`.
-pub fn static_markers(p: &NodeParams, stamp: Time) -> MarkerArray {
-    let frames = outputs::FrameIds {
-        booster: p.frame_id.clone(),
-        nose_cap: p.child_frame_id.clone(),
-    };
-    outputs::static_markers(&p.vehicle, stamp, &frames)
-}
-
-/// Fixed frames, merged in one `/tf_static` message as tf2's static broadcaster does:
-/// `<child>_mated` (the cap at separation) and `drogue_pack` (the pack's base plane on the
-/// axis), both children of the booster frame.
-pub fn static_transforms(p: &NodeParams, stamp: Time) -> TFMessage {
-    let e = &p.vehicle.data.envelope;
-    let frame = |child: String, x: f64| TransformStamped {
-        header: Header::new(stamp, &p.frame_id),
-        child_frame_id: child,
-        transform: Transform {
-            translation: Vector3::new(x, 0.0, 0.0),
-            rotation: Quaternion::IDENTITY,
-        },
-    };
-    TFMessage {
-        transforms: vec![
-            frame(format!("{}_mated", p.child_frame_id), 0.0),
-            frame("drogue_pack".into(), e.base_corner_x1_m),
-        ],
-    }
-}
-
-/// How the running separation is paced.
-enum Pace {
-    Fast,
-    Real(Pacer, PacingStats),
-    Sim(SimSchedule),
 }
 
 /// Counts subscription read errors so a flood of garbage is logged, not echoed line by line.
@@ -456,16 +390,18 @@ pub async fn run(
     });
     let type_description =
         super::introspection::serve_type_description(&mut node).map_err(NodeError::Dds)?;
-    let (mut action_requests, action_notify, action_task) =
+    let (action_requests, action_notify, action_task) =
         super::action::start(&mut node).map_err(NodeError::Dds)?;
 
-    let t = |rel: &str| setup.topic(rel);
+    let t = |def: &Topic| setup.topic(def.name);
     fn topic<T: RosMessage + Serialize>(
         node: &mut Node,
-        name: String,
-        qos: QosProfile,
-    ) -> Result<Topic<T>, NodeError> {
-        Ok(Topic {
+        def: &Topic,
+        resolve: &impl Fn(&Topic) -> Result<String, NodeError>,
+    ) -> Result<Writer<T>, NodeError> {
+        let name = resolve(def)?;
+        let qos = qos::of(def);
+        Ok(Writer {
             publisher: publisher(node, &name, qos.clone())?,
             name,
             qos,
@@ -482,18 +418,14 @@ pub async fn run(
         None => None,
     };
     let out = Outputs {
-        cap_pose: topic(&mut node, t(topics::CAP_POSE)?, qos::stream())?,
-        cap_state: topic(&mut node, t(topics::CAP_STATE)?, qos::stream())?,
-        status: topic(
-            &mut node,
-            t(topics::CLEARANCE_STATUS)?,
-            qos::clearance_status(),
-        )?,
-        contact: topic(&mut node, t(topics::CONTACT_EVENT)?, qos::contact_event())?,
-        tf: topic(&mut node, t(topics::TF)?, qos::tf())?,
-        tf_static: topic(&mut node, t(topics::TF_STATIC)?, qos::tf_static())?,
-        markers: topic(&mut node, t(topics::MARKERS)?, qos::stream())?,
-        markers_static: topic(&mut node, t(topics::MARKERS_STATIC)?, qos::markers_static())?,
+        cap_pose: topic(&mut node, &topics::CAP_POSE, &t)?,
+        cap_state: topic(&mut node, &topics::CAP_STATE, &t)?,
+        status: topic(&mut node, &topics::CLEARANCE_STATUS, &t)?,
+        contact: topic(&mut node, &topics::CONTACT_EVENT, &t)?,
+        tf: topic(&mut node, &topics::TF, &t)?,
+        tf_static: topic(&mut node, &topics::TF_STATIC, &t)?,
+        markers: topic(&mut node, &topics::MARKERS, &t)?,
+        markers_static: topic(&mut node, &topics::MARKERS_STATIC, &t)?,
         health: Mutex::new(Diagnostics {
             recorder: match &setup.record {
                 Some(dir) => RecorderState::Recording(dir.display().to_string()),
@@ -502,17 +434,19 @@ pub async fn run(
             ..Diagnostics::default()
         }),
         tape,
-        diagnostics: topic(&mut node, t(topics::DIAGNOSTICS)?, qos::diagnostics())?,
+        diagnostics: topic(&mut node, &topics::DIAGNOSTICS, &t)?,
         action: Mutex::new(action_notify),
     };
-    let booster_topic = t(topics::BOOSTER_STATE)?;
-    let command_topic = t(topics::SEPARATION_COMMAND)?;
-    let clock_topic = t(topics::CLOCK)?;
+    let booster_topic = t(&topics::BOOSTER_STATE)?;
+    let command_topic = t(&topics::SEPARATION_COMMAND)?;
+    let clock_topic = t(&topics::CLOCK)?;
+    let booster_qos = qos::of(&topics::BOOSTER_STATE);
+    let command_qos = qos::of(&topics::SEPARATION_COMMAND);
+    let clock_qos = qos::of(&topics::CLOCK);
     let booster_sub: Subscription<BoosterState> =
-        subscription(&mut node, &booster_topic, qos::booster_state())?;
+        subscription(&mut node, &booster_topic, booster_qos.clone())?;
     let command_sub: Subscription<SeparationCommand> =
-        subscription(&mut node, &command_topic, qos::separation_command())?;
-    let mut clock_sub: Option<Subscription<Clock>> = None;
+        subscription(&mut node, &command_topic, command_qos.clone())?;
 
     for note in &setup.ignored_overrides {
         log.debug(format!(
@@ -522,22 +456,18 @@ pub async fn run(
     let now = |c: &RosClock| Time::from_nanos(c.now_ns());
     {
         let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-        out.publish(&out.tf_static, static_transforms(&p, now(&clock)), &log);
-        out.publish(&out.markers_static, static_markers(&p, now(&clock)), &log);
-        out.publish(
-            &out.status,
-            outputs::status(ClearanceStatus::IDLE, 0, "", now(&clock), &p.frame_id),
-            &log,
-        );
+        for o in startup(&p.engine, now(&clock)) {
+            out.output(o, &log);
+        }
         log.info(format!(
             "{} ready: subscribing {booster_topic}, {command_topic}; publishing {}; \
              time_scale {}, step {} s, duration {} s, integrator {}, vehicle {}, domain {}",
             setup.fqn(),
-            t(topics::CLEARANCE_STATUS)?,
+            t(&topics::CLEARANCE_STATUS)?,
             p.time_scale,
-            p.step_s,
-            p.duration_s,
-            p.integrator.name(),
+            p.engine.step_s,
+            p.engine.duration_s,
+            p.engine.integrator.name(),
             if p.vehicle_path.is_empty() {
                 "built-in SRB nose cap"
             } else {
@@ -547,258 +477,42 @@ pub async fn run(
         ));
     }
 
-    let mut engine = Engine::new();
-    let mut pace: Option<Pace> = None;
-    let mut booster_errors = ErrorCount::default();
-    let mut command_errors = ErrorCount::default();
-    let mut clock_errors = ErrorCount::default();
-    let mut last_clock_ns: Option<i64> = None;
-    let booster_stream = booster_sub.async_stream();
-    let command_stream = command_sub.async_stream();
-    futures::pin_mut!(booster_stream, command_stream, shutdown);
-    let mut housekeeping = tokio::time::interval(std::time::Duration::from_secs(1));
-    housekeeping.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-
-    // Follow the use_sim_time parameter (set on the command line or by `ros2 param set`).
-    let sync_sim_time = |node: &mut Node,
-                         clock_sub: &mut Option<Subscription<Clock>>,
-                         log: &Logger|
-     -> Result<(), NodeError> {
-        let on = matches!(
-            node.get_parameter("use_sim_time"),
-            Some(ParameterValue::Boolean(true))
-        );
-        if on != clock.use_sim_time() {
-            clock.set_use_sim_time(on);
-            log.info(format!("use_sim_time is now {on}"));
-        }
-        if on && clock_sub.is_none() {
-            *clock_sub = Some(subscription(node, &clock_topic, qos::clock())?);
-        } else if !on && clock_sub.is_some() {
-            *clock_sub = None;
-        }
-        Ok(())
+    let mut inputs = NodeInputs {
+        node: &mut node,
+        out: &out,
+        log: &log,
+        clock: &clock,
+        fqn: setup.fqn(),
+        booster_sub,
+        command_sub,
+        clock_sub: None,
+        action_requests,
+        booster_topic: &booster_topic,
+        command_topic: &command_topic,
+        clock_topic: &clock_topic,
+        clock_qos: &clock_qos,
+        pending: VecDeque::new(),
+        housekeeping: tokio::time::interval(std::time::Duration::from_secs(1)),
+        errors: Default::default(),
+        failed: None,
     };
-    sync_sim_time(&mut node, &mut clock_sub, &log)?;
-
-    loop {
-        let running = engine.is_running();
-        let next = engine.next_step();
-        let timer = async {
-            match (&pace, next) {
-                (Some(Pace::Real(p, _)), Some((k, _))) => wait_until(p.due(k), true).await,
-                _ => std::future::pending().await,
-            }
-        };
-        let fast = async {
-            match pace {
-                Some(Pace::Fast) if running => tokio::task::yield_now().await,
-                _ => std::future::pending().await,
-            }
-        };
-        let clock_msg = async {
-            match &clock_sub {
-                Some(s) => s.async_take().await,
-                None => std::future::pending().await,
-            }
-        };
-        // A command from the topic or from a ~/separate goal (with its answer).
-        let mut incoming: Option<(SeparationCommand, Option<GoalReply>)> = None;
-        tokio::select! {
-            biased;
-            _ = &mut shutdown => break,
-            cmd = command_stream.next() => match cmd {
-                Some(Ok((c, _))) => {
-                    out.received(&command_topic, &qos::separation_command(), &c, &log);
-                    incoming = Some((c, None));
-                }
-                Some(Err(e)) => command_errors.note(&log, &command_topic, e),
-                None => break,
-            },
-            r = action_requests.recv() => match r {
-                Some(super::action::Request::Goal { command, reply }) => {
-                    log.info(format!("~/{} goal: separation {}", super::action::SEPARATE, command.id));
-                    incoming = Some((command, Some(reply)));
-                }
-                Some(super::action::Request::Cancel { reply }) => {
-                    let active = out.action().active;
-                    let stopped = match active {
-                        Some(id) if engine.running_id() == Some(id) => engine.cancel(now(&clock)),
-                        _ => None,
-                    };
-                    let was_stopped = stopped.is_some();
-                    if let Some((s, summary)) = stopped {
-                        log.info(format!(
-                            "separation {} CANCELED after {:.6} s: min clearance {:.4} m",
-                            s.command_id, s.elapsed, s.min_clearance
-                        ));
-                        pace = None;
-                        out.action().status(
-                            s.command_id,
-                            &s,
-                            Some(super::action::Summary {
-                                distin_m: summary.crossing.map(|c| c.distance_up_pack_m),
-                                contact: summary.contact.is_some(),
-                            }),
-                        );
-                        out.publish(&out.status, s, &log);
-                    }
-                    let _ = reply.send(was_stopped);
-                }
-                None => {}
-            },
-            _ = timer => {
-                if let (Some(Pace::Real(p, stats)), Some((k, _))) = (&mut pace, next) {
-                    stats.push((Instant::now() - p.due(k)).as_nanos() as i64);
-                    let stamp = Time::from_nanos(p.stamp_ns(k));
-                    step_once(&mut engine, stamp, &out, &log, &mut pace);
-                }
-            },
-            b = booster_stream.next() => match b {
-                Some(Ok((b, _))) => {
-                    out.received(&booster_topic, &qos::booster_state(), &b, &log);
-                    engine.booster_state(b)
-                }
-                Some(Err(e)) => booster_errors.note(&log, &booster_topic, e),
-                None => break,
-            },
-            m = clock_msg => match m {
-                Ok((m, _)) => {
-                    out.received(&clock_topic, &qos::clock(), &m, &log);
-                    let ns = m.clock.to_nanos();
-                    if last_clock_ns.is_some_and(|last| ns < last) {
-                        log.warn(format!(
-                            "/clock jumped back from {:.9} s to {:.9} s",
-                            last_clock_ns.unwrap_or(0) as f64 * 1e-9,
-                            ns as f64 * 1e-9
-                        ));
-                    }
-                    last_clock_ns = Some(ns);
-                    clock.set_sim_ns(ns);
-                    // Catch up in whole steps to the new clock.
-                    while let (Some(Pace::Sim(s)), Some((k, _))) = (&mut pace, engine.next_step()) {
-                        if s.t0_ns.is_none() {
-                            s.t0_ns = Some(ns);
-                        }
-                        if !s.is_due(k, ns) {
-                            break;
-                        }
-                        let stamp = Time::from_nanos(s.stamp_ns(k).unwrap_or(ns));
-                        step_once(&mut engine, stamp, &out, &log, &mut pace);
-                    }
-                }
-                Err(e) => clock_errors.note(&log, &clock_topic, e),
-            },
-            _ = fast => {
-                let stamp = now(&clock);
-                step_once(&mut engine, stamp, &out, &log, &mut pace);
-            },
-            _ = housekeeping.tick() => {
-                if let Some(tape) = &out.tape {
-                    tape.flush(&log);
-                }
-                {
-                    let mut h = out.health();
-                    h.set_undecodable(&booster_topic, booster_errors.0);
-                    h.set_undecodable(&command_topic, command_errors.0);
-                    h.set_undecodable(&clock_topic, clock_errors.0);
-                    if let Some(e) = out.tape.as_ref().and_then(Tape::failure) {
-                        h.recorder = RecorderState::Failed(e);
-                    }
-                }
-                let report = out.health().report(&setup.fqn(), now(&clock));
-                out.publish(&out.diagnostics, report, &log);
-                sync_sim_time(&mut node, &mut clock_sub, &log)?
-            }
-        }
-        if let Some((c, reply)) = incoming {
-            let from_goal = reply.is_some();
-            let answer = {
-                // Latch the latest booster state: take any that arrived before this command
-                // but are not yet handled.
-                loop {
-                    match booster_sub.take() {
-                        Ok(Some((b, _))) => {
-                            out.received(&booster_topic, &qos::booster_state(), &b, &log);
-                            engine.booster_state(b)
-                        }
-                        Ok(None) => break,
-                        Err(e) => {
-                            booster_errors.note(&log, &booster_topic, e);
-                            break;
-                        }
-                    }
-                }
-                sync_sim_time(&mut node, &mut clock_sub, &log)?;
-                let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-                let start_ns = clock.now_ns();
-                match engine.command(&p, &c, Time::from_nanos(start_ns)) {
-                    CommandOutcome::Repeated(id) => {
-                        out.health().repeated += 1;
-                        log.info(format!(
-                            "ignored separation_command id {id}: this id was already handled"
-                        ));
-                        Err(format!("id {id} was already handled"))
-                    }
-                    CommandOutcome::Rejected(s) => {
-                        out.health().note_rejected(&s.detail);
-                        log.warn(format!(
-                            "REJECTED separation_command id {}: {}",
-                            s.command_id, s.detail
-                        ));
-                        let detail = s.detail.clone();
-                        out.publish(&out.status, s, &log);
-                        Err(detail)
-                    }
-                    CommandOutcome::Accepted(first) => {
-                        if from_goal {
-                            out.action().active = Some(c.id);
-                        }
-                        out.health().accepted += 1;
-                        let (_, step_s) = engine.next_step().unwrap_or((1, p.step_s));
-                        pace = Some(if clock.use_sim_time() {
-                            Pace::Sim(SimSchedule {
-                                t0_ns: clock.sim_ns(),
-                                step_s,
-                            })
-                        } else if p.time_scale == 0.0 {
-                            Pace::Fast
-                        } else {
-                            Pace::Real(
-                                Pacer {
-                                    t0: Instant::now(),
-                                    ros_t0_ns: start_ns,
-                                    step_s,
-                                    scale: p.time_scale,
-                                },
-                                PacingStats::default(),
-                            )
-                        });
-                        // The first outputs go out before the log line (a /rosout write).
-                        out.emit(*first, &log);
-                        log.info(format!(
-                            "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
-                            c.id,
-                            c.delta_v,
-                            if c.free_flight {
-                                "free flight"
-                            } else {
-                                "afterbody present"
-                            },
-                            engine.separation().map(|s| s.total_steps()).unwrap_or(0),
-                            step_s,
-                        ));
-                        // The run's vehicle (the `vehicle` parameter may have changed).
-                        out.publish(&out.markers_static, static_markers(&p, now(&clock)), &log);
-                        Ok(())
-                    }
-                }
-            };
-            if let Some(reply) = reply {
-                let _ = reply.send(answer);
-            }
-        }
+    inputs
+        .housekeeping
+        .set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    inputs.sync_sim_time()?;
+    let mut sink = NodeSink {
+        out: &out,
+        log: &log,
+        booster: (&booster_topic, &booster_qos),
+        command: (&command_topic, &command_qos),
+        clock: (&clock_topic, &clock_qos),
+    };
+    let mut driver = Driver::new(clock.clone(), shared.clone(), log.clone(), Timer::Precise);
+    driver.run(&mut inputs, &mut sink, shutdown).await;
+    if let Some(e) = inputs.failed.take() {
+        return Err(e);
     }
+    drop(inputs);
     log.info(format!("{} shutting down", setup.fqn()));
     action_task.abort();
     type_description.abort();
@@ -811,50 +525,201 @@ pub async fn run(
     Ok(())
 }
 
-/// The answer to a `~/separate` goal: accepted, or the REJECTED detail.
-type GoalReply = tokio::sync::oneshot::Sender<Result<(), String>>;
+/// The node's inputs from DDS, in the order they are taken: a command comes after every
+/// booster state that arrived before it (latched first); `/clock` only with `use_sim_time`.
+/// Between inputs, once a second: the recording is flushed, `/diagnostics` published and the
+/// `use_sim_time` parameter followed.
+struct NodeInputs<'a> {
+    node: &'a mut Node,
+    out: &'a Outputs,
+    log: &'a Logger,
+    clock: &'a RosClock,
+    fqn: String,
+    booster_sub: Subscription<BoosterState>,
+    command_sub: Subscription<SeparationCommand>,
+    clock_sub: Option<Subscription<Clock>>,
+    /// Goals and cancel requests of `~/separate`.
+    action_requests: tokio::sync::mpsc::UnboundedReceiver<super::action::Request>,
+    booster_topic: &'a str,
+    command_topic: &'a str,
+    clock_topic: &'a str,
+    clock_qos: &'a QosProfile,
+    pending: VecDeque<Input>,
+    housekeeping: tokio::time::Interval,
+    /// Undecodable messages on booster_state, separation_command, /clock.
+    errors: [ErrorCount; 3],
+    /// A DDS failure that ended the inputs.
+    failed: Option<NodeError>,
+}
 
-/// Take one step and publish it; log the end of the run.
-fn step_once(
-    engine: &mut Engine,
-    stamp: Time,
-    out: &Outputs,
-    log: &Logger,
-    pace: &mut Option<Pace>,
-) {
-    match engine.step(stamp) {
-        None => *pace = None,
-        Some(Err(s)) => {
-            log.error(format!("separation {}: {}", s.command_id, s.detail));
-            out.publish(&out.status, s, log);
-            *pace = None;
+impl NodeInputs<'_> {
+    /// A command (or goal) comes after the booster states that arrived before it but are not
+    /// handled yet (the latest is latched), with the `use_sim_time` parameter followed.
+    fn before_command(&mut self, command: Input) -> Option<Input> {
+        loop {
+            match self.booster_sub.take() {
+                Ok(Some((b, _))) => self.pending.push_back(Input::Booster(b)),
+                Ok(None) => break,
+                Err(e) => {
+                    self.errors[0].note(self.log, self.booster_topic, e);
+                    break;
+                }
+            }
         }
-        Some(Ok(e)) => {
-            if e.finished {
-                let s = &e.messages.clearance_status;
-                let mut line = format!(
-                    "separation {} {} after {:.6} s: min clearance {:.4} m",
-                    e.command_id,
-                    ClearanceStatus::phase_name(s.phase),
-                    s.elapsed,
-                    s.min_clearance
-                );
-                if let Some(Pace::Real(_, stats)) = pace {
-                    if let Some((p50, p99, max)) = stats.summary() {
-                        out.health().note_paced_run((p50, p99, max), stats.len());
-                        line.push_str(&format!(
-                            "; pacing error p50 {:.1} us, p99 {:.1} us, max {:.1} us over {} steps",
-                            p50 as f64 / 1e3,
-                            p99 as f64 / 1e3,
-                            max as f64 / 1e3,
-                            stats.len()
-                        ));
+        if let Err(e) = self.sync_sim_time() {
+            self.failed = Some(e);
+            return None;
+        }
+        self.pending.push_back(command);
+        self.pending.pop_front()
+    }
+
+    /// Follow the use_sim_time parameter (set on the command line or by `ros2 param set`).
+    fn sync_sim_time(&mut self) -> Result<(), NodeError> {
+        let on = matches!(
+            self.node.get_parameter("use_sim_time"),
+            Some(ParameterValue::Boolean(true))
+        );
+        if on != self.clock.use_sim_time() {
+            self.clock.set_use_sim_time(on);
+            self.log.info(format!("use_sim_time is now {on}"));
+        }
+        if on && self.clock_sub.is_none() {
+            self.clock_sub = Some(subscription(
+                self.node,
+                self.clock_topic,
+                self.clock_qos.clone(),
+            )?);
+        } else if !on && self.clock_sub.is_some() {
+            self.clock_sub = None;
+        }
+        Ok(())
+    }
+
+    fn housekeep(&mut self) -> Result<(), NodeError> {
+        if let Some(tape) = &self.out.tape {
+            tape.flush(self.log);
+        }
+        {
+            let mut h = self.out.health();
+            h.set_undecodable(self.booster_topic, self.errors[0].0);
+            h.set_undecodable(self.command_topic, self.errors[1].0);
+            h.set_undecodable(self.clock_topic, self.errors[2].0);
+            if let Some(e) = self.out.tape.as_ref().and_then(Tape::failure) {
+                h.recorder = RecorderState::Failed(e);
+            }
+        }
+        let report = self
+            .out
+            .health()
+            .report(&self.fqn, Time::from_nanos(self.clock.now_ns()));
+        self.out.publish(&self.out.diagnostics, report, self.log);
+        self.sync_sim_time()
+    }
+}
+
+impl Inputs for NodeInputs<'_> {
+    async fn next(&mut self) -> Option<Input> {
+        if let Some(i) = self.pending.pop_front() {
+            return Some(i);
+        }
+        loop {
+            let clock_msg = async {
+                match &self.clock_sub {
+                    Some(s) => s.async_take().await,
+                    None => std::future::pending().await,
+                }
+            };
+            tokio::select! {
+                biased;
+                c = self.command_sub.async_take() => match c {
+                    Ok((c, _)) => return self.before_command(Input::Command(c)),
+                    Err(e) => self.errors[1].note(self.log, self.command_topic, e),
+                },
+                r = self.action_requests.recv() => match r {
+                    Some(super::action::Request::Goal { command, reply }) => {
+                        return self.before_command(Input::Goal { command, reply });
+                    }
+                    Some(super::action::Request::Cancel { reply }) => {
+                        return Some(Input::Cancel { reply });
+                    }
+                    None => {}
+                },
+                b = self.booster_sub.async_take() => match b {
+                    Ok((b, _)) => return Some(Input::Booster(b)),
+                    Err(e) => self.errors[0].note(self.log, self.booster_topic, e),
+                },
+                m = clock_msg => match m {
+                    Ok((m, _)) => return Some(Input::Clock(m)),
+                    Err(e) => self.errors[2].note(self.log, self.clock_topic, e),
+                },
+                _ = self.housekeeping.tick() => {
+                    if let Err(e) = self.housekeep() {
+                        self.failed = Some(e);
+                        return None;
                     }
                 }
-                log.info(line);
-                *pace = None;
             }
-            out.emit(e, log);
+        }
+    }
+}
+
+/// Where the driver's outputs go: published, and recorded with the inputs.
+struct NodeSink<'a> {
+    out: &'a Outputs,
+    log: &'a Logger,
+    booster: (&'a str, &'a QosProfile),
+    command: (&'a str, &'a QosProfile),
+    clock: (&'a str, &'a QosProfile),
+}
+
+impl Sink for NodeSink<'_> {
+    fn input(&mut self, input: &Input) {
+        match input {
+            Input::Booster(m) => self
+                .out
+                .received(self.booster.0, self.booster.1, m, self.log),
+            Input::Command(m) => self
+                .out
+                .received(self.command.0, self.command.1, m, self.log),
+            Input::Clock(m) => self.out.received(self.clock.0, self.clock.1, m, self.log),
+            // A goal's command is recorded as the command it becomes.
+            Input::Goal { command, .. } => {
+                self.out
+                    .received(self.command.0, self.command.1, command, self.log)
+            }
+            Input::Cancel { .. } => {}
+        }
+    }
+
+    fn output(&mut self, output: Output) {
+        self.out.output(output, self.log);
+    }
+
+    fn note(&mut self, note: Note<'_>) {
+        let summary = |s: &crate::model::RunSummary| super::action::Summary {
+            distin_m: s.crossing.map(|c| c.distance_up_pack_m),
+            contact: s.contact.is_some(),
+        };
+        match note {
+            Note::Accepted => self.out.health().accepted += 1,
+            Note::Rejected(detail) => self.out.health().note_rejected(detail),
+            Note::Repeated => self.out.health().repeated += 1,
+            Note::PacedRun { summary, steps } => self.out.health().note_paced_run(summary, steps),
+            Note::GoalAccepted(id) => self.out.action().active = Some(id),
+            Note::Emitted(e) => {
+                if e.publish || e.finished {
+                    self.out.action().status(
+                        e.command_id,
+                        &e.messages.clearance_status,
+                        e.summary.as_ref().map(summary),
+                    );
+                }
+            }
+            Note::Canceled(s, sum) => self
+                .out
+                .action()
+                .status(s.command_id, s, Some(summary(sum))),
         }
     }
 }
