@@ -37,5 +37,6 @@ mod node_dds;
 mod node_demo;
 mod node_graph;
 mod node_markers;
+mod replay_live;
 mod seed_fortran;
 mod soak_node;
