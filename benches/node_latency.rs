@@ -182,12 +182,9 @@ async fn relay() {
     tokio::spawn(async move {
         let _ = spinner.spin().await;
     });
-    let input = peer.subscription::<SeparationCommand>(
-        "/relay_in",
-        nosecap::ros::qos::separation_command(),
-    );
-    let output =
-        peer.publisher::<SeparationCommand>("/relay_out", nosecap::ros::qos::stream());
+    let input = peer
+        .subscription::<SeparationCommand>("/relay_in", nosecap::ros::qos::separation_command());
+    let output = peer.publisher::<SeparationCommand>("/relay_out", nosecap::ros::qos::stream());
     let stream = input.async_stream();
     futures::pin_mut!(stream);
     while let Some(m) = stream.next().await {
@@ -371,16 +368,22 @@ async fn main() {
         .create_subscription::<Log>(&rosout_t, Some(rosout_qos))
         .unwrap();
 
-    let relay_in = peer
-        .publisher::<SeparationCommand>("/relay_in", reliable(10, Durability::Volatile));
-    let relay_out = peer
-        .subscription::<SeparationCommand>("/relay_out", reliable(100, Durability::Volatile));
+    let relay_in =
+        peer.publisher::<SeparationCommand>("/relay_in", reliable(10, Durability::Volatile));
+    let relay_out =
+        peer.subscription::<SeparationCommand>("/relay_out", reliable(100, Durability::Volatile));
 
     // ---- time_scale 0: latency and full-run time over DDS ----
     let mut relay_child = spawn_relay();
     let mut child = spawn_node("0.0");
-    wait("relay_in", || relay_in.get_subscription_count(&peer.node) > 0).await;
-    wait("relay_out", || relay_out.get_publisher_count(&peer.node) > 0).await;
+    wait("relay_in", || {
+        relay_in.get_subscription_count(&peer.node) > 0
+    })
+    .await;
+    wait("relay_out", || {
+        relay_out.get_publisher_count(&peer.node) > 0
+    })
+    .await;
     wait("separation_command", || {
         cmd_pub.get_subscription_count(&peer.node) > 0
     })
