@@ -10,7 +10,8 @@
 //! - `analysis/dispersion_draw_and_build`: what a campaign adds to each trajectory (the draws,
 //!   the dispersed case, the applied values read back).
 //! - `analysis/reliability_grid/threads=N`: the grid phase of `nosecap reliability` on the sled
-//!   (0.999 at 90 %: 2,302 runs at each of DV 2, 22 and 42 m/s), on every core: per run against
+//!   (0.999 at 90 %: 2,302 runs at each of DV 22.16, 23.16 and 24.16 m/s, around the case's
+//!   23.16 m/s where the dispersion runs), on every core: per run against
 //!   `dispersion_20000/threads=N`.
 //! - `analysis/min_delta_v/*`: one checked bisection (scan + bisection, about 37 runs).
 //!
@@ -82,8 +83,8 @@ fn analysis(c: &mut Criterion) {
     // The grid phase of a reliability campaign, on every core.
     let req =
         Requirement::new(0.999, 0.9, reliability::Criterion::ZeroFailure).expect("requirement");
-    let def =
-        Definition::new(Spec::builtin(), 1, None, req, (2.0, 42.0), 3, 0.05).expect("definition");
+    let def = Definition::new(Spec::builtin(), 1, None, req, (22.16, 24.16), 3, 0.05)
+        .expect("definition");
     let study = Study::new(&builtin_case("run0464_sled").expect("case"), &[], def).expect("study");
     let p = pool(cores);
     g.sample_size(10);
