@@ -1,8 +1,10 @@
-//! The vehicle: mass properties, geometry, tracked points, the drogue-pack envelope and the
-//! aerodynamic tables, in SI, as read from a vehicle data file (`config/vehicles/*.toml`).
+//! The vehicle: mass properties, geometry, tracked points, the cap and pack outlines, the
+//! drogue-pack envelope and the aerodynamic tables, in SI, as read from a vehicle data file (`config/vehicles/*.toml`).
 
 use super::aero::{AeroData, AeroTables};
 use super::envelope::Envelope;
+pub use super::envelope::EnvelopeData;
+use super::geometry::{Outline, OutlinePoint};
 use super::{require_finite, require_positive, require_range, ModelError};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -50,24 +52,6 @@ pub struct TrackedPoint {
     pub x1_m: f64,
     /// Body z1 from the CG, m (ZZ1).
     pub z1_m: f64,
-}
-
-/// The drogue-pack envelope, in the cap's initial (mated) body frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EnvelopeData {
-    /// Base corner of the pack side, body x1, m (XX2).
-    pub base_corner_x1_m: f64,
-    /// Base corner of the pack side, body z1, m (ZZ2).
-    pub base_corner_z1_m: f64,
-    /// Angle of the pack side to the cap axis, rad (PP), converging toward the axis forward.
-    pub side_angle_rad: f64,
-    /// Length of the pack side, m (FLEN).
-    pub side_length_m: f64,
-    /// Width of the pack's flat top across the axis, m (TLEN).
-    pub top_width_m: f64,
-    /// Clearance checks start after this elapsed time, s (DIST's first call).
-    pub check_after_s: f64,
 }
 
 /// Factors on the aerodynamic coefficients (a dispersion's `cn_scale`, `ca_scale`, `cm_scale`),
@@ -118,7 +102,15 @@ pub struct VehicleData {
     pub mass_properties: MassProperties,
     pub geometry: Geometry,
     pub tracked_points: Vec<TrackedPoint>,
+    /// The cap's outline in the pitch plane, body frame from the CG, checked for contact against
+    /// the pack outline (every vertex of each against the other). Absent: the tracked points
+    /// (points only, as the report's DIST).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cap_outline: Vec<OutlinePoint>,
     pub envelope: EnvelopeData,
+    /// The pack's outline, mated body frame. Absent: the trapezoid `envelope` describes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pack_outline: Vec<OutlinePoint>,
     /// The tables as written (shared: a dispersed copy of the vehicle does not copy them).
     pub aero: Arc<AeroData>,
     /// Factors on the coefficients (default 1: the tables as written).
@@ -129,13 +121,16 @@ pub struct VehicleData {
 impl VehicleData {
     /// Move the CG to `fraction` of the body length aft of the nose, keeping every body point
     /// and the pack where they physically are: their coordinates from the CG (the base plane,
-    /// the tracked points, the pack's base corner) shift by the same amount.
+    /// the tracked points, the outlines, the pack's base corner) shift by the same amount.
     pub fn move_cg(&mut self, fraction: f64) {
         // Moving the CG aft by s moves every body point forward by s relative to it.
         let shift = (fraction - self.geometry.cg_fraction_from_nose) * self.geometry.length_m;
         self.geometry.cg_fraction_from_nose = fraction;
         self.geometry.base_offset_m -= shift;
         for p in &mut self.tracked_points {
+            p.x1_m += shift;
+        }
+        for p in self.cap_outline.iter_mut().chain(&mut self.pack_outline) {
             p.x1_m += shift;
         }
         self.envelope.base_corner_x1_m += shift;
@@ -148,8 +143,10 @@ pub struct Vehicle {
     pub data: VehicleData,
     /// The tables built from `data.aero` (shared between a vehicle and its dispersed copies).
     pub aero: Arc<AeroTables>,
-    /// The drogue-pack envelope, precomputed from `data.envelope`.
+    /// The drogue-pack envelope (DIST's line and the pack outline), precomputed.
     pub envelope: Envelope,
+    /// The cap outline, body frame from the CG (m), precomputed.
+    pub cap: Outline,
 }
 
 impl Vehicle {
@@ -226,11 +223,30 @@ impl Vehicle {
         if !Arc::ptr_eq(&data.aero, aero.shared_data()) {
             data.aero = aero.shared_data().clone();
         }
-        let envelope = Envelope::new(&data.envelope);
+        let envelope = Envelope::new(
+            &data.envelope,
+            (!data.pack_outline.is_empty()).then_some(&data.pack_outline[..]),
+        )?;
+        let cap = if data.cap_outline.is_empty() {
+            let points: Vec<OutlinePoint> = data
+                .tracked_points
+                .iter()
+                .map(|p| OutlinePoint {
+                    name: p.name.clone(),
+                    x1_m: p.x1_m,
+                    z1_m: p.z1_m,
+                    edge: None,
+                })
+                .collect();
+            Outline::new("tracked_points (as the cap outline)", &points)?
+        } else {
+            Outline::new("cap_outline", &data.cap_outline)?
+        };
         Ok(Self {
             data,
             aero,
             envelope,
+            cap,
         })
     }
 
@@ -240,6 +256,16 @@ impl Vehicle {
         let data: VehicleData =
             toml::from_str(BUILTIN_SRB_NOSE_CAP).expect("built-in vehicle file parses");
         Self::new(data).expect("built-in vehicle file is valid")
+    }
+
+    /// The pack outline in the booster frame (REP-103 x, z = x1, -z1 of the mated frame), m.
+    pub fn pack_outline_booster(&self) -> Vec<nalgebra::Vector2<f64>> {
+        flip_z(self.envelope.outline().vertices())
+    }
+
+    /// The cap outline in the cap's own frame (REP-103 x, z = x1, -z1 from the CG), m.
+    pub fn cap_outline_cap_frame(&self) -> Vec<nalgebra::Vector2<f64>> {
+        flip_z(self.cap.vertices())
     }
 
     /// Mass, kg.
@@ -257,6 +283,13 @@ impl Vehicle {
         let g = &self.data.geometry;
         -g.length_m * (g.cg_fraction_from_nose - g.cp_fraction_from_nose)
     }
+}
+
+/// The seed's (x1, z1) as REP-103 (x, z): z up is -z1.
+fn flip_z(v: &[nalgebra::Vector2<f64>]) -> Vec<nalgebra::Vector2<f64>> {
+    v.iter()
+        .map(|p| nalgebra::Vector2::new(p.x, -p.y))
+        .collect()
 }
 
 #[cfg(test)]
@@ -278,5 +311,10 @@ mod tests {
         let e = &v.data.envelope;
         let top = 2.0 * (e.base_corner_z1_m - e.side_length_m * e.side_angle_rad.sin());
         assert!((top - e.top_width_m).abs() < 0.0127, "{top}");
+        // The cap outline: one region of five convex pieces (each post, each wall, the nose);
+        // the pack: one.
+        assert_eq!(v.cap.vertices().len(), 12);
+        assert_eq!(v.cap.parts().len(), 5, "{:?}", v.cap.parts());
+        assert_eq!(v.envelope.outline().parts().len(), 1);
     }
 }

@@ -210,14 +210,7 @@ pub fn contact_event(
     stamp: Time,
     frames: &FrameIds,
 ) -> ContactEvent {
-    let point_name = sep
-        .case()
-        .vehicle
-        .data
-        .tracked_points
-        .get(contact.point_index)
-        .map(|p| p.name.clone())
-        .unwrap_or_else(|| format!("point_{}", contact.point_index));
+    let vehicle = &sep.case().vehicle;
     ContactEvent {
         header: Header::new(stamp, &frames.booster),
         command_id,
@@ -225,8 +218,14 @@ pub fn contact_event(
         distance_up_pack: contact.distance_up_pack_m,
         point: Point::new(contact.point_booster.x, 0.0, contact.point_booster.y),
         relative_speed: contact.relative_speed_mps,
-        point_name,
+        point_name: contact.point_name(vehicle).to_string(),
         located: contact.located,
+        pack_feature: contact.pack_feature_name(vehicle).to_string(),
+        normal: Vector3::new(contact.normal_booster.x, 0.0, contact.normal_booster.y),
+        normal_velocity: contact.normal_velocity_mps,
+        tangential_velocity: contact.tangential_velocity_mps,
+        effective_mass: contact.effective_mass_kg,
+        impact_energy: contact.impact_energy_j,
     }
 }
 
@@ -316,15 +315,18 @@ const TRACKED_COLOR: ColorRGBA = ColorRGBA::new(1.0, 1.0, 0.0, 1.0);
 const TRAIL_COLOR: ColorRGBA = ColorRGBA::new(0.0, 0.8, 1.0, 1.0);
 const CONTACT_COLOR: ColorRGBA = ColorRGBA::new(1.0, 0.0, 0.0, 1.0);
 
-/// The pack outline (booster frame), closed, from the vehicle's envelope.
+/// A closed line through (x, z) points (y = 0).
+fn closed(v: Vec<nalgebra::Vector2<f64>>) -> Vec<Point> {
+    let mut out: Vec<Point> = v.iter().map(|p| Point::new(p.x, 0.0, p.y)).collect();
+    if out.len() > 2 {
+        out.push(out[0]);
+    }
+    out
+}
+
+/// The pack outline (booster frame), closed, from the model.
 fn pack_marker(vehicle: &model::Vehicle, stamp: Time, frames: &FrameIds) -> Marker {
-    let mut pack: Vec<Point> = vehicle
-        .envelope
-        .outline()
-        .iter()
-        .map(|v| from_mated(*v))
-        .collect();
-    pack.push(pack[0]);
+    let pack = closed(vehicle.pack_outline_booster());
     line_marker(
         MARKER_NS_PACK,
         &frames.booster,
@@ -336,17 +338,10 @@ fn pack_marker(vehicle: &model::Vehicle, stamp: Time, frames: &FrameIds) -> Mark
     )
 }
 
-/// The cap outline in the cap's own frame (`frame`), closed, from the vehicle's geometry.
+/// The cap outline in the cap's own frame (`frame`), closed, from the model (the vehicle file's
+/// cap outline).
 fn cap_marker(vehicle: &model::Vehicle, ns: &str, frame: &str, stamp: Time) -> Marker {
-    let g = &vehicle.data.geometry;
-    let nose_x = g.cg_fraction_from_nose * g.length_m;
-    // P (report's -Z1, so +z here), the nose, Q, back to P.
-    let cap = vec![
-        Point::new(-g.base_offset_m, 0.0, g.base_half_width_m),
-        Point::new(nose_x, 0.0, 0.0),
-        Point::new(-g.base_offset_m, 0.0, -g.base_half_width_m),
-        Point::new(-g.base_offset_m, 0.0, g.base_half_width_m),
-    ];
+    let cap = closed(vehicle.cap_outline_cap_frame());
     line_marker(ns, frame, stamp, Marker::LINE_STRIP, cap, 0.02, CAP_COLOR)
 }
 

@@ -26,6 +26,7 @@ mod hardening_physics;
 #[cfg(feature = "security")]
 mod hardening_security;
 mod model_analytic;
+mod model_contact;
 mod model_properties;
 mod msgs_cdr;
 mod msgs_drift;
@@ -37,5 +38,6 @@ mod node_dds;
 mod node_demo;
 mod node_graph;
 mod node_markers;
+mod replay_live;
 mod seed_fortran;
 mod soak_node;

@@ -123,9 +123,10 @@ async fn each_run_starts_with_deleteall_and_a_late_subscriber_gets_the_pack() {
         .find(|m| m.ns == outputs::MARKER_NS_CAP_MATED)
         .expect("the cap at its mated position");
     assert_eq!(cap.header.frame_id, "booster");
-    let xs: Vec<f64> = cap.points.iter().map(|p| p.x).collect();
-    let span =
-        xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
-    assert!((span - v.data.geometry.length_m).abs() < 1e-9, "{span}");
+    // The vehicle's cap outline, closed: its nose one body length ahead of the base plane.
+    assert_eq!(cap.points.len(), v.cap.vertices().len() + 1);
+    let nose = cap.points.iter().map(|p| p.x).fold(f64::MIN, f64::max);
+    let g = &v.data.geometry;
+    assert!((nose + g.base_offset_m - g.length_m).abs() < 1e-9, "{nose}");
     rig.stop().await;
 }
