@@ -297,8 +297,6 @@ fn bad_input_names_the_value_with_status_2() {
 /// direct dispersion campaigns (not through the reliability module): at `min_delta_v` no
 /// contact in the zero-failure count of runs, at the evaluated DV just below at least one.
 #[test]
-#[ignore = "golden made before the continuous whole-outline contact check (issue 10): regenerate \
-            with tests/data/analysis/regenerate.sh"]
 fn run0464_reported_delta_v_meets_the_requirement_and_the_next_lower_does_not() {
     for (case, file) in [
         (
