@@ -1,4 +1,4 @@
-//! Throughput of the analysis layer on the seed's run 0464 (issues 5, 11 and 14):
+//! Throughput of the analysis layer on the report's run 0464 (issues 5, 11 and 14):
 //!
 //! - `analysis/trajectory/*`: one plain `Case::run` (the unit every sweep and dispersion run
 //!   costs), single-threaded: trajectories per second per core.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The crate against the seed's algorithm, side by side, single core.
+# The crate against NOSECAP's algorithm, side by side, single core.
 #
-# The seed's algorithm is tests/fortran/nosecap.f90 (NOSECAP reconstructed from the memorandum's
+# NOSECAP's algorithm is in tests/fortran/nosecap.f90 (NOSECAP reconstructed from the memorandum's
 # listing; the same program the test suite checks the `legacy` integrator against), compiled with
 # gfortran -O2 and timed by its own `time N` mode: run 0464, one 0.16 s trajectory at 2^-8 s,
 # N times, without printing. The crate is timed by the criterion benchmark benches/trajectory.rs

@@ -1,6 +1,6 @@
 //! One trajectory of run 0464 (0.16 s at 2^-8 s: 41 steps, with DIST, the located crossing and
 //! contact, the minimum clearance and the final sample), per integrator and aerodynamic mode,
-//! single-threaded; and the contact check's cost, one corner against the whole outline. The seed's
+//! single-threaded; and the contact check's cost, one corner against the whole outline. The report's
 //! algorithm
 //! compiled from Fortran is timed the same way by `benches/fortran_baseline.sh`, which runs this
 //! benchmark too and prints both side by side.

@@ -7,8 +7,8 @@
 //! - [`model`]: the physics, pure and deterministic (no I/O, no async, no ROS types): vehicle
 //!   data, aerodynamic tables, atmosphere, equations of motion, integrators, the drogue-pack
 //!   envelope, and the one [`model::Separation`] stepper that every front end drives.
-//! - [`config`]: reading and validating vehicle, case, DCAP and scenario files; the legacy
-//!   report.
+//! - [`config`]: reading and validating vehicle, case, DCAP and scenario files; NOSECAP's
+//!   printout.
 //! - [`msgs`]: the `nosecap_msgs` and standard ROS 2 message types, CDR, type hashes, and the
 //!   mapping of the stepper's samples to the node's messages.
 //! - [`engine`]: booster state and commands in, the node's messages out, in one order, with the
@@ -17,7 +17,7 @@
 //! - [`ros`]: the ROS 2 node, a thin shell around the engine: DDS wiring, `--ros-args`,
 //!   parameters, clocks, pacing, recording.
 //! - [`bag`]: the rosbag2 container (MCAP, sqlite3, metadata, recovery); it knows no node.
-//! - [`analysis`]: sweeps, dispersions and plots.
+//! - [`analysis`]: sweeps, dispersions, reliability campaigns and plots.
 //! - [`cli`]: one file per subcommand.
 //!
 //! Data flows one way: inputs -> validated config -> stepper -> engine -> DDS/bag/plot; no

@@ -1,7 +1,7 @@
 #!/bin/sh
-# Regenerates the figures of the README's design answer (run 0464, the seed's design-limit
+# Regenerates the figures of the README's design answer (run 0464, the report's design-limit
 # condition: 80 deg angle of attack, 200 lb/ft^2), and prints the numbers they show.
-# At the default step (the seed's 2^-8 s): the contact is checked continuously between step
+# At the default step (the report's 2^-8 s): the contact is checked continuously between step
 # ends, so the answers agree with 2^-14 s within 5 mm/s (tests/it/model_contact.rs). Set
 # NOSECAP to use a binary already built.
 set -eu
@@ -23,7 +23,7 @@ $n sweep --vary free_flight=0:1:2 --step $step --delta-v-range 0:60 --margin 0.0
 $n sweep --vary angle_of_attack_deg=60:90:7 --vary free_flight=0:1:2 --step $step \
   --delta-v-range 0:60 --margin 0.05 --plot $out/min_dv_vs_alpha.svg > /dev/null
 
-# Figure 3 at the seed's DV (76 ft/s = 23.1648 m/s) and at the 0.05 m-margin answers.
+# Figure 3 at the report's DV (76 ft/s = 23.1648 m/s) and at the 0.05 m-margin answers.
 $n simulate --proximity --step $step --format json --plot $out/run0464_proximity_76fps.svg > /dev/null
 $n simulate --free-flight --step $step --format json --plot $out/run0464_sled_76fps.svg > /dev/null
 dv_p=$($n sweep --proximity --step $step --delta-v-range 0:60 --margin 0.05 | tail -1 | cut -d, -f1)
@@ -33,7 +33,7 @@ $n simulate --proximity --step $step --delta-v "$dv_p" --format json \
 $n simulate --free-flight --step $step --delta-v "$dv_s" --format json \
   --plot $out/run0464_sled_min_dv.svg > /dev/null
 
-# Dispersion (built-in spec) with the afterbody present at the seed's DV and at the answer.
+# Dispersion (built-in spec) with the afterbody present at the report's DV and at the answer.
 $n dispersion --proximity --step $step --runs 10000 --seed 1 --format text \
   --plot $out/dispersion_proximity_76fps.png
 $n dispersion --proximity --step $step --runs 10000 --seed 1 --format text --delta-v "$dv_p" \

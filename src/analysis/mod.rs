@@ -1,4 +1,4 @@
-//! Many runs of the one model, and pictures of them: the answer to the seed's design question,
+//! Many runs of the one model, and pictures of them: the answer to the report's design question,
 //! "what velocity increment had to be imparted to the nose cap so that it would separate
 //! without contacting the chute packs".
 //!
@@ -7,9 +7,13 @@
 //! - [`sweep`]: a grid over case inputs, one minimum DV per grid point, in parallel.
 //! - [`dispersion`]: Monte Carlo over stated input uncertainties, with seeded per-parameter
 //!   streams, shards that merge, and the failed runs written out as case files.
+//! - [`rng`]: the counter-based generator (Philox4x32-10) every draw comes from.
+//! - [`reliability`]: p_contact against DV per condition and the smallest DV that meets a
+//!   required reliability at a confidence.
 //! - [`stats`]: the Clopper-Pearson interval and the order-statistics success statement.
-//! - [`plot`]: the seed's Figure 3, clearance versus time, the minimum-DV map and the
-//!   dispersion scatter, as SVG or PNG.
+//! - [`plot`]: the report's Figure 3, clearance versus time, the minimum-DV map, the
+//!   dispersion scatter and the reliability curves, as SVG or PNG.
+//! - [`markers_view`]: the node's markers as `config/nosecap.rviz` shows them, drawn from a bag.
 //!
 //! Every run here is [`crate::model::Case::run`] or the [`crate::model::Separation`] stepper:
 //! nothing in this module knows an equation of motion.

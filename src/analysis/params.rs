@@ -18,7 +18,7 @@ use std::sync::Arc;
 /// A case input that can be varied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Quantity {
-    /// Angle of attack of the mated booster and cap (the seed's ALPH).
+    /// Angle of attack of the mated booster and cap (the report's ALPH).
     AngleOfAttack,
     /// Dynamic pressure (DYNPR).
     DynamicPressure,

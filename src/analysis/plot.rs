@@ -1,6 +1,6 @@
 //! Figures, as SVG or PNG (chosen by the file extension), drawn with `plotters`:
 //!
-//! - [`trajectory_figure`]: the seed's Figure 3 — the cap base line P-Q and the cap outline at
+//! - [`trajectory_figure`]: the report's Figure 3 — the cap base line P-Q and the cap outline at
 //!   successive times relative to the drogue-pack outline, in the booster frame — beside the
 //!   clearance versus time.
 //! - [`sweep_figure`]: the minimum DV over a sweep grid (a curve for one varied input, a map
@@ -20,7 +20,7 @@
 //!
 //! Frames: the booster frame of the model (REP-103: x along the booster axis toward the nose,
 //! z perpendicular in the pitch plane, from the cap CG's mated position). Figure 3 draws z
-//! across (along the cap base before separation, as the seed's abscissa) and x up.
+//! across (along the cap base before separation, as the report's abscissa) and x up.
 
 use super::reliability::Reliability;
 use super::sweep::Sweep;
@@ -682,7 +682,7 @@ fn clip_above(points: &[(f64, f64)], top: f64) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
-/// Draw the seed's Figure 3 (cap base P-Q and outline at successive times relative to the pack,
+/// Draw the report's Figure 3 (cap base P-Q and outline at successive times relative to the pack,
 /// booster frame) beside the clearance versus time, to `path` (.svg or .png).
 ///
 /// `samples`: the initial sample (`Separation::current()` before the first step) and then every

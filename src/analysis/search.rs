@@ -37,7 +37,7 @@ pub struct SearchOptions {
     pub scan_points: usize,
 }
 
-/// The default bracket, m/s (0 to 200 ft/s, well past the seed's 76 ft/s).
+/// The default bracket, m/s (0 to 200 ft/s, well past the report's 76 ft/s).
 pub const DEFAULT_DELTA_V_RANGE_MPS: (f64, f64) = (0.0, 60.96);
 /// The default bisection tolerance, m/s.
 pub const DEFAULT_TOLERANCE_MPS: f64 = 1e-3;

@@ -12,7 +12,7 @@ pub struct CaseArgs {
     /// Case file (TOML, SI; see config/cases/run0464_proximity.toml).
     #[arg(long, value_name = "FILE", conflicts_with = "dcap")]
     pub case: Option<PathBuf>,
-    /// The seed's DCAP deck (Table 1 format, British units); runs with the afterbody present.
+    /// NOSECAP's DCAP deck (Table 1 format, British units); runs with the afterbody present.
     #[arg(long, value_name = "FILE")]
     pub dcap: Option<PathBuf>,
     /// No afterbody (the sled test): the dX/D = 1 aerodynamic curves only.

@@ -59,7 +59,7 @@ fn yaml<T: Serialize>(topic: &str, m: &T) -> String {
     format!("# {topic}\n{body}---")
 }
 
-/// Run 0464's booster state, in SI (the seed's British figures in the comments).
+/// Run 0464's booster state, in SI (the report's British figures in the comments).
 fn booster_0464(stamp_ns: i64) -> BoosterState {
     let c = builtin_case("run0464_sled").map(|c| c.conditions);
     let (q, alpha, rho, g) = match c {

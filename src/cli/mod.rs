@@ -27,7 +27,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run one separation case and print the seed's report, a CSV time history or JSON.
+    /// Run one separation case and print NOSECAP's printout, a CSV time history or JSON.
     Simulate(simulate::Args),
     /// Run the ROS 2 node.
     Node(node::Args),

@@ -1,4 +1,4 @@
-//! `nosecap simulate`: one case, printed as the seed's report, a CSV time history or JSON.
+//! `nosecap simulate`: one case, printed as NOSECAP's printout, a CSV time history or JSON.
 
 use super::case_args::CaseArgs;
 use super::InputError;
@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Output format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
-    /// The seed's printout (Table 3 mnemonics, British units).
+    /// NOSECAP's printout (Table 3 mnemonics, British units).
     Report,
     /// The time history, SI, one row per step.
     Csv,
@@ -28,7 +28,7 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value = "report")]
     pub format: Format,
-    /// Also draw the trajectory relative to the pack (the seed's Figure 3): .svg or .png.
+    /// Also draw the trajectory relative to the pack (the report's Figure 3): .svg or .png.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
 }

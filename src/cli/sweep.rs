@@ -36,7 +36,7 @@ fail and the high end clear, or the row says which end is wrong); when the outco
 more than once the row is marked non_monotonic and lists every change; then bisection to \
 --tolerance gives min_delta_v (a DV that clears) and fails_below (a DV that fails).
 
-Example (the seed's design-limit condition, afterbody present, 5 cm margin):
+Example (the report's design-limit condition, afterbody present, 5 cm margin):
   nosecap sweep --margin 0.05 --format json")]
 pub struct Args {
     #[command(flatten)]

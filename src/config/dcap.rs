@@ -1,6 +1,6 @@
-//! The seed's DCAP deck (Table 1): nine lines of free-format values in British units, read by
+//! NOSECAP's DCAP deck (Table 1): nine lines of free-format values in British units, read by
 //! NOSECAP's seven READ statements (each starting on a new line and continuing onto the next
-//! until it has its values). A deck alone runs with the afterbody present, the seed's default.
+//! until it has its values). A deck alone runs with the afterbody present, the report's default.
 
 use super::{builtin_vehicle, read_text, ConfigError};
 use crate::model::tables::Table1;
@@ -21,7 +21,7 @@ const GROUPS: [&[&str]; 7] = [
     &["XCONE", "ZCONE"],
 ];
 
-/// The deck's values, in the seed's units.
+/// The deck's values, in the report's units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Deck {
     /// Separation distances, in.
@@ -139,8 +139,8 @@ pub fn parse_deck(path: &str, text: &str) -> Result<Deck, ConfigError> {
 
 impl Deck {
     /// The case this deck describes, in SI: the built-in vehicle's envelope, tracked point and
-    /// aerodynamic tables (program constants in the seed) with the deck's mass properties and
-    /// geometry; the afterbody present; the seed's step and stop time.
+    /// aerodynamic tables (program constants in NOSECAP) with the deck's mass properties and
+    /// geometry; the afterbody present; the report's step and stop time.
     pub fn to_case(&self, path: &str) -> Result<Case, ConfigError> {
         let err = |field: &str, value: f64, rule: &str| {
             ConfigError::invalid(path, format!("{field} = {value}: {rule}"))

@@ -1,9 +1,11 @@
-//! Reading and validating vehicle files, case files and the seed's DCAP decks, and the legacy
-//! report. Every error names the file, the line or field, the value and the rule broken.
+//! Reading and validating vehicle files, case files, NOSECAP's DCAP decks and scenario files,
+//! and NOSECAP's printout. Every error names the file, the line or field, the value and the rule
+//! broken.
 //!
 //! - [`case`]: the project's case files (TOML, SI) and the built-in run 0464 cases.
-//! - [`dcap`]: the seed's DCAP deck (Table 1 format, British units).
-//! - [`report`]: the seed's printout (Table 3 mnemonics, British units).
+//! - [`dcap`]: NOSECAP's DCAP deck (Table 1 format, British units).
+//! - [`report`]: NOSECAP's printout (Table 3 mnemonics, British units).
+//! - [`scenario`]: booster-state histories and commands that `nosecap bag make` turns into bags.
 
 pub mod case;
 pub mod dcap;

@@ -1,4 +1,4 @@
-//! The seed's printout: the input block, then per step the Table 3 mnemonics in British units,
+//! NOSECAP's printout: the input block, then per step the Table 3 mnemonics in British units,
 //! E15.6 as the Fortran FORMAT statements print them, and DISTIN between the steps where the
 //! envelope is crossed. A reader of the memorandum should recognise it.
 
@@ -36,7 +36,7 @@ pub fn e15_6(v: f64) -> String {
 /// Builds the printout of one run.
 pub struct LegacyReport {
     out: String,
-    /// The seed's C1P, ft (a vehicle constant).
+    /// The report's C1P, ft (a vehicle constant).
     c1p_ft: f64,
 }
 
@@ -252,7 +252,7 @@ pub fn summary_json(case: &Case, s: &crate::model::RunSummary) -> serde_json::Va
     })
 }
 
-/// One line: outcome, DISTIN and minimum clearance, in the seed's units and SI.
+/// One line: outcome, DISTIN and minimum clearance, in the report's units and SI.
 pub fn summary_line(case: &Case, s: &crate::model::RunSummary) -> String {
     let distin = match s.crossing {
         Some(c) => format!(

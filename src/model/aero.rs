@@ -1,4 +1,4 @@
-//! Proximity aerodynamics of the nose cap (seed section II.C, Reference 3).
+//! Proximity aerodynamics of the nose cap (the report's section II.C, Reference 3).
 //!
 //! CN, CA and CM are tabulated against angle of attack (0..180 deg) with the separation ratio
 //! dX/D as parameter. Interpolation is linear in alpha (subroutine TBL) and linear between the
@@ -15,7 +15,7 @@ use std::sync::Arc;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum AeroMode {
-    /// Near the booster: coefficients depend on alpha and dX/D (the seed's default).
+    /// Near the booster: coefficients depend on alpha and dX/D (the report's default).
     #[default]
     Proximity,
     /// No afterbody (rocket-sled test): the dX/D = 1 curves only (listing line 146, XCHK = 1).
@@ -164,7 +164,7 @@ pub struct Coefficients {
     pub cn: f64,
     /// Axial force coefficient CA.
     pub ca: f64,
-    /// Pitching moment coefficient CM (the seed's XCM).
+    /// Pitching moment coefficient CM (the report's XCM).
     pub cm: f64,
     /// |alpha| fell outside the alpha breakpoints.
     pub alpha_clamped: bool,
@@ -273,13 +273,13 @@ impl AeroTables {
     pub fn magnitudes(&self, alpha_abs_rad: f64, ratio: f64, mode: AeroMode) -> Magnitudes {
         let (ia, fa, alpha_clamp) = self.alpha_rad.locate(alpha_abs_rad);
         let values = match mode {
-            // Free flight: the largest-ratio curves (the seed's XCHK = 1).
+            // Free flight: the largest-ratio curves (NOSECAP's XCHK = 1).
             AeroMode::FreeFlight => self.last_row_at(ia, fa),
             AeroMode::Proximity if self.cells.is_empty() => self.last_row_at(ia, fa),
             AeroMode::Proximity => {
                 let (ir, fr, _) = self.ratios.locate(ratio);
                 if fr == 1.0 {
-                    // At or beyond the largest ratio: that curve exactly (the seed's XCHK >= 1).
+                    // At or beyond the largest ratio: that curve exactly (NOSECAP's XCHK >= 1).
                     self.last_row_at(ia, fa)
                 } else {
                     let cell = &self.cells[ir * (self.alpha_len - 1) + ia];

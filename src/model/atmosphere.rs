@@ -1,6 +1,6 @@
 //! US Standard Atmosphere 1976 (0 to 86 km geometric) and inverse-square gravity.
 //!
-//! The seed takes density and gravity as inputs "calculated or determined from tabular data
+//! The report takes density and gravity as inputs "calculated or determined from tabular data
 //! beforehand" (section II.D); this computes them from the separation altitude instead.
 
 use super::ModelError;

@@ -31,14 +31,14 @@ use super::roots::newton_root;
 use super::vehicle::Vehicle;
 use nalgebra::{Rotation2, Vector2};
 
-/// The motion of the cap at one instant, booster-relative, in the seed's frames.
+/// The motion of the cap at one instant, booster-relative, in the report's frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Kinematics {
-    /// CG position relative to the mated CG, seed frame (X, Z), m.
+    /// CG position relative to the mated CG, the report's frame (X, Z), m.
     pub cg: Vector2<f64>,
-    /// Body -> seed frame.
+    /// Body -> the report's frame.
     pub rotation: Rotation2<f64>,
-    /// CG velocity relative to the booster, seed frame, m/s.
+    /// CG velocity relative to the booster, the report's frame, m/s.
     pub velocity: Vector2<f64>,
     /// Pitch rate theta', rad/s.
     pub rate: f64,
@@ -49,23 +49,23 @@ pub struct Kinematics {
 }
 
 impl Kinematics {
-    /// `omega x r` in the seed's sign convention (theta nose-up, Z down).
+    /// `omega x r` in the report's sign convention (theta nose-up, Z down).
     #[inline(always)]
     fn spin(&self, r: Vector2<f64>) -> Vector2<f64> {
         Vector2::new(r.y, -r.x) * self.rate
     }
 
-    /// A body point's velocity relative to the booster, seed frame, m/s.
+    /// A body point's velocity relative to the booster, the report's frame, m/s.
     #[inline(always)]
     pub fn point_velocity(&self, body: Vector2<f64>) -> Vector2<f64> {
         self.velocity + self.spin(self.rotation * body)
     }
 }
 
-/// The frames the check works in: the seed frame to the mated frame.
+/// The frames the check works in: the report's frame to the mated frame.
 #[derive(Debug, Clone, Copy)]
 pub struct Frames {
-    /// Seed (inertial, booster-relative) -> mated body frame.
+    /// The report's frame (inertial, booster-relative) -> mated body frame.
     pub to_mated: Rotation2<f64>,
 }
 

@@ -1,6 +1,6 @@
-//! State, initial conditions and the equations of motion of seed section II.B.
+//! State, initial conditions and the equations of motion of the report's section II.B.
 //!
-//! Frames (the seed's): the inertial X1I axis is horizontal (forward), Z1I vertical, positive
+//! Frames (the report's): the inertial X1I axis is horizontal (forward), Z1I vertical, positive
 //! down. Body axes: X1 along the cap axis toward the nose, Z1 perpendicular. Attitude `theta`
 //! is nose-up positive from X1I. Positions X, Z are the cap CG relative to its mated position,
 //! in axes that move with the (non-rotating, constant-velocity) booster, parallel to X1I, Z1I.
@@ -35,7 +35,7 @@ pub struct State {
     pub y: StateVector,
 }
 
-/// Conditions at the instant of separation (the seed's DCAP inputs, in SI).
+/// Conditions at the instant of separation (NOSECAP's DCAP inputs, in SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Conditions {
     /// Angle of attack of the mated booster and cap, rad (ALPH).
@@ -134,7 +134,7 @@ impl Conditions {
     }
 }
 
-/// Forces, moments and coefficients at one state (the seed's Table 3 quantities, SI).
+/// Forces, moments and coefficients at one state (the report's Table 3 quantities, SI).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Forces {
     /// Angle of attack, rad: atan2(W1, U1).
@@ -150,7 +150,7 @@ pub struct Forces {
     pub pressure_n: f64,
     /// Aerodynamic moment, N m (XM1 = AA CM REFD).
     pub aero_moment_nm: f64,
-    /// Total pitching moment about the CG, N m (the seed's MOMENT = theta_ddot XI).
+    /// Total pitching moment about the CG, N m (the report's MOMENT = theta_ddot XI).
     pub moment_nm: f64,
     /// Axial separation from the mated position along the booster axis, m.
     pub axial_separation_m: f64,
@@ -192,7 +192,7 @@ pub struct Dynamics {
     inv_mass: f64,
     /// 1 / pitch inertia, 1/(kg m^2).
     inv_inertia: f64,
-    /// The normal force's moment arm about the CG (the seed's C1P), m.
+    /// The normal force's moment arm about the CG (the report's C1P), m.
     c1p_m: f64,
     /// RHO AREA / 2: dynamic pressure times reference area per speed squared, kg/m.
     half_density_area: f64,
@@ -239,7 +239,7 @@ impl Dynamics {
         (dynamics, state)
     }
 
-    /// Initial state exactly as the seed transforms the inputs (section II.B; listing 57-90):
+    /// Initial state exactly as the report transforms the inputs (section II.B; listing 57-90):
     /// theta0 = ALPH + GAMMA, V = sqrt(2 DYNPR/RHO), U1I = V cos GAMMA, W1I = -V sin GAMMA,
     /// U1 = U1I cos theta0 - W1I sin theta0 + DV, W1 = U1I sin theta0 + W1I cos theta0.
     pub fn initial_state(c: &Conditions) -> (State, Vector2<f64>, f64) {
@@ -462,7 +462,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rotations_match_the_seed_formulas() {
+    fn rotations_match_the_report_formulas() {
         let (u1, w1, th) = (3.0, -2.0, 0.7f64);
         let v = body_to_inertial(th) * Vector2::new(u1, w1);
         assert_eq!(

@@ -1,7 +1,7 @@
 //! The drogue-pack envelope: subroutine DIST's line, the pack outline, signed clearance.
 //!
 //! Everything here is in the cap's mated body frame (x1 forward along the booster axis, z1
-//! perpendicular, the seed's sign), fixed to the booster. DIST's line runs from the pack's base
+//! perpendicular, the report's sign), fixed to the booster. DIST's line runs from the pack's base
 //! corner at `side_angle` to the axis, converging forward; a point's `across` coordinate (DIST's
 //! ZZ7) is positive outside the line and its `along` coordinate (XX7) is the distance up the side.
 //! The pack outline is the trapezoid (base, both sides, flat top) unless the vehicle file gives
@@ -114,7 +114,7 @@ impl Envelope {
     }
 
     /// Locate a point given in the mated body frame. `side` is the point's side of the axis
-    /// (+1 for z1 >= 0 as the seed's corner, -1 mirrors DIST's line to the other side).
+    /// (+1 for z1 >= 0 as the report's corner, -1 mirrors DIST's line to the other side).
     #[inline]
     pub fn fix(&self, mated: Vector2<f64>, side: f64) -> PointFix {
         let (along_m, across_m) = self.along_across(mated, side);

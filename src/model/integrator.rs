@@ -11,7 +11,7 @@ pub enum Integrator {
     /// Classical RK4 on the full state, positions included (the default).
     #[default]
     Rk4,
-    /// The original program's step (subroutine RUNGE as NOSECAP calls it): dX/D and FP held from
+    /// NOSECAP's step (subroutine RUNGE as NOSECAP calls it): dX/D and FP held from
     /// the start of the step, RK4 on theta, theta_dot, W1, U1, then X, Z advanced by Euler with
     /// the end-of-step velocity.
     Legacy,
@@ -103,7 +103,7 @@ pub fn rk4_state(dynamics: &Dynamics, y: &StateVector, h: f64, forces: &Forces) 
     )
 }
 
-/// The original program's step (reference page, section 5).
+/// NOSECAP's step (reference page, section 5).
 #[inline(always)]
 fn legacy_step(
     dynamics: &Dynamics,

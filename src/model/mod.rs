@@ -4,14 +4,15 @@
 //! - [`tables`] and [`aero`]: linear tables, the proximity aerodynamics (CN, CA, CM versus alpha
 //!   and dX/D) and the internal-pressure table.
 //! - [`atmosphere`]: US Standard Atmosphere 1976 density and inverse-square gravity.
-//! - [`dynamics`]: the state, the seed's equations of motion (section II.B) and initial conditions.
-//! - [`integrator`]: `rk4` (full-state classical RK4) and `legacy` (the original program's step).
+//! - [`dynamics`]: the state, the report's equations of motion (section II.B) and initial conditions.
+//! - [`integrator`]: `rk4` (full-state classical RK4) and `legacy` (NOSECAP's step).
 //! - [`angles`]: the attitude's sine and cosine and the angle of attack inside a step, from their
 //!   increments over the step's start.
 //! - [`geometry`]: outlines (vertex-in-polygon, signed distance, convex parts and their bound).
 //! - [`envelope`]: subroutine DIST's line and the pack outline.
 //! - [`contact`]: the continuous contact check of the cap outline against the pack outline.
 //! - [`roots`]: the root finders events are located with.
+//! - [`units`]: British units to SI.
 //! - [`separation`]: the [`Separation`] stepper every front end drives, and its batch runner.
 
 pub mod aero;

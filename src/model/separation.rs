@@ -1,9 +1,9 @@
 //! The [`Separation`] stepper: one separation, advanced step by step by every front end (the CLI,
 //! the ROS node, bag replay, sweeps), and its batch runner [`Case::run`].
 //!
-//! Each step yields a [`Sample`] (the seed's Table 3 quantities, SI) and, once per run, the
-//! envelope crossing (the seed's DISTIN) and the contact with the pack outline, each located
-//! inside its step: by root finding on the integrated trajectory for `rk4`, by the seed's linear
+//! Each step yields a [`Sample`] (the report's Table 3 quantities, SI) and, once per run, the
+//! envelope crossing (the report's DISTIN) and the contact with the pack outline, each located
+//! inside its step: by root finding on the integrated trajectory for `rk4`, by the report's linear
 //! interpolation between the step ends for `legacy`.
 
 use super::angles::Reference;
@@ -21,9 +21,9 @@ use super::{require_positive, AeroMode, ModelError};
 use nalgebra::{Rotation2, Vector2};
 use std::sync::Arc;
 
-/// The seed's integration step, s (2^-8).
+/// The report's integration step, s (2^-8).
 pub const DEFAULT_STEP_S: f64 = 0.003_906_25;
-/// The seed's stop time TSTOP, s.
+/// The report's stop time TSTOP, s.
 pub const DEFAULT_DURATION_S: f64 = 0.16;
 /// Most steps one run may take.
 pub const MAX_STEPS: u64 = 10_000_000;
@@ -58,7 +58,7 @@ impl RunOptions {
     pub fn total_steps(&self) -> Result<u64, ModelError> {
         super::require_range("step", self.step_s, 1e-9, 1.0, "must lie within 1e-9..1 s")?;
         require_positive("duration", self.duration_s)?;
-        // The first step boundary at or after the stop time (the seed's IF(TIME-TSTOP)24,251,251),
+        // The first step boundary at or after the stop time (NOSECAP's IF(TIME-TSTOP)24,251,251),
         // with a relative tolerance so that 0.16 / 2^-8 style ratios are not pushed one step on.
         let ratio = self.duration_s / self.step_s;
         let steps = (ratio - ratio * 1e-12).ceil().max(1.0);
@@ -100,7 +100,7 @@ impl Case {
 }
 
 /// The booster-frame view of the cap (REP-103): x along the booster axis toward the nose, z
-/// perpendicular in the pitch plane (minus the seed's body Z1), from the mated CG position.
+/// perpendicular in the pitch plane (minus the report's body Z1), from the mated CG position.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BoosterFrame {
     /// CG position along the booster axis, m.
@@ -115,14 +115,14 @@ pub struct BoosterFrame {
     pub theta_rad: f64,
 }
 
-/// One instant of a separation: the seed's printout quantities, SI.
+/// One instant of a separation: NOSECAP's printout quantities, SI.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
     /// Steps taken.
     pub step: u64,
     /// Elapsed time since separation, s.
     pub elapsed_s: f64,
-    /// `[X, Z, theta, theta_dot, U1, W1]` in the seed's frames.
+    /// `[X, Z, theta, theta_dot, U1, W1]` in the report's frames.
     pub y: StateVector,
     pub forces: Forces,
     /// Cap CG velocity in the inertial axes (U1I, W1I), m/s.
@@ -131,9 +131,9 @@ pub struct Sample {
     pub relative_velocity: Vector2<f64>,
     /// Flight-path angle of the cap, rad (FPA, climbing positive).
     pub flight_path_angle_rad: f64,
-    /// Point P (base edge at -Z1) relative to the mated CG, seed frame (XP, ZP), m.
+    /// Point P (base edge at -Z1) relative to the mated CG, the report's frame (XP, ZP), m.
     pub point_p: Vector2<f64>,
-    /// Point Q (base edge at +Z1), seed frame (XQ, ZQ), m.
+    /// Point Q (base edge at +Z1), the report's frame (XQ, ZQ), m.
     pub point_q: Vector2<f64>,
     pub booster: BoosterFrame,
     /// The first tracked point (the thruster-post corner) against the envelope.
@@ -148,7 +148,7 @@ pub struct Sample {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CrossingEvent {
     pub elapsed_s: f64,
-    /// Distance up the pack side from its base corner, m (the seed's DISTIN).
+    /// Distance up the pack side from its base corner, m (the report's DISTIN).
     pub distance_up_pack_m: f64,
     pub point_index: usize,
     /// False when the point was already across at the first check (nothing to interpolate).
@@ -223,7 +223,7 @@ impl Separation {
         &self.case.vehicle.envelope
     }
 
-    /// Attitude at separation, rad (the seed's TH11).
+    /// Attitude at separation, rad (the report's TH11).
     pub fn theta0_rad(&self) -> f64 {
         self.run.dynamics.theta0_rad
     }
@@ -541,8 +541,9 @@ impl Run {
         to_inertial: &Rotation2<f64>,
     ) -> Vector2<f64> {
         let p = &case.vehicle.data.tracked_points[i];
-        let seed = Vector2::new(y[idx::X], y[idx::Z]) + to_inertial * Vector2::new(p.x1_m, p.z1_m);
-        self.to_mated * seed
+        let booster_rel =
+            Vector2::new(y[idx::X], y[idx::Z]) + to_inertial * Vector2::new(p.x1_m, p.z1_m);
+        self.to_mated * booster_rel
     }
 
     #[inline(always)]
@@ -649,7 +650,7 @@ impl Run {
         let g1 = end.1;
         match case.options.integrator {
             Integrator::Legacy => {
-                // The seed's DIST: linear interpolation between the two step ends.
+                // NOSECAP's DIST: linear interpolation between the two step ends.
                 let frac = g0 / (g0 - g1);
                 let a0 = self
                     .along_across_with(case, i, ends.y0, &ends.rotation(ends.y0))
@@ -696,7 +697,7 @@ impl Run {
         }
     }
 
-    /// Velocity of tracked point `i` relative to the booster, seed frame, m/s, at state `y`
+    /// Velocity of tracked point `i` relative to the booster, the report's frame, m/s, at state `y`
     /// (`to_inertial` is `body_to_inertial(y[THETA])`).
     fn point_relative_velocity(
         &self,
@@ -731,8 +732,8 @@ fn kinematics_at(dynamics: &Dynamics, y: &StateVector, rotation: &Rotation2<f64>
 /// a separation whose attitude at separation is `theta0_rad`.
 pub fn booster_point(theta0_rad: f64, sample: &Sample, body: Vector2<f64>) -> Vector2<f64> {
     let cg = Vector2::new(sample.y[idx::X], sample.y[idx::Z]);
-    let seed = cg + body_to_inertial_from(sample.forces.attitude_sin_cos) * body;
-    let mated = inertial_to_body(theta0_rad) * seed;
+    let booster_rel = cg + body_to_inertial_from(sample.forces.attitude_sin_cos) * body;
+    let mated = inertial_to_body(theta0_rad) * booster_rel;
     Vector2::new(mated.x, -mated.y)
 }
 
@@ -775,7 +776,7 @@ mod tests {
     #[test]
     fn step_count_is_the_first_boundary_at_or_after_the_stop_time() {
         let o = RunOptions::default();
-        // 0.16 / 2^-8 = 40.96: the seed's loop stops after step 41 (t = 0.16015625 s).
+        // 0.16 / 2^-8 = 40.96: NOSECAP's loop stops after step 41 (t = 0.16015625 s).
         assert_eq!(o.total_steps().unwrap(), 41);
         let o = RunOptions {
             duration_s: 0.15625,

@@ -1,4 +1,4 @@
-//! One-dimensional tables with linear interpolation (the seed's subroutine TBL), clamped at the
+//! One-dimensional tables with linear interpolation (NOSECAP's subroutine TBL), clamped at the
 //! ends instead of leaving the output unset, with the clamp reported to the caller.
 
 use super::ModelError;

@@ -1,4 +1,4 @@
-//! Conversions between the seed's British units and SI (exact definitions).
+//! Conversions between the report's British units and SI (exact definitions).
 
 /// Metres per foot.
 pub const M_PER_FT: f64 = 0.3048;

@@ -9,14 +9,14 @@ use super::{require_finite, require_positive, require_range, ModelError};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// The built-in vehicle: the SRB nose cap of the seed's run 0464.
+/// The built-in vehicle: the SRB nose cap of the report's run 0464.
 pub const BUILTIN_SRB_NOSE_CAP: &str = include_str!("../../config/vehicles/srb_nose_cap.toml");
 
 /// Mass and pitch inertia.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MassProperties {
-    /// Cap mass, kg (the seed's WT/G).
+    /// Cap mass, kg (the report's WT/G).
     pub mass_kg: f64,
     /// Pitch moment of inertia about the CG, kg m^2 (XI).
     pub pitch_inertia_kg_m2: f64,
@@ -278,14 +278,14 @@ impl Vehicle {
         self.data.mass_properties.pitch_inertia_kg_m2
     }
 
-    /// The seed's C1P = -L (CGP - CPP), m: the normal force's moment arm about the CG.
+    /// The report's C1P = -L (CGP - CPP), m: the normal force's moment arm about the CG.
     pub fn c1p_m(&self) -> f64 {
         let g = &self.data.geometry;
         -g.length_m * (g.cg_fraction_from_nose - g.cp_fraction_from_nose)
     }
 }
 
-/// The seed's (x1, z1) as REP-103 (x, z): z up is -z1.
+/// The report's (x1, z1) as REP-103 (x, z): z up is -z1.
 fn flip_z(v: &[nalgebra::Vector2<f64>]) -> Vec<nalgebra::Vector2<f64>> {
     v.iter()
         .map(|p| nalgebra::Vector2::new(p.x, -p.y))
@@ -300,7 +300,7 @@ mod tests {
     fn builtin_vehicle_is_consistent_with_the_deck() {
         let v = Vehicle::srb_nose_cap();
         let g = &v.data.geometry;
-        // AREA = pi REFD^2 / 4 (the seed's own consistency, within its 4 digits).
+        // AREA = pi REFD^2 / 4 (the report's own consistency, within its 4 digits).
         let area = std::f64::consts::PI * g.reference_diameter_m.powi(2) / 4.0;
         assert!((area / g.reference_area_m2 - 1.0).abs() < 1e-3);
         // XCONE = (1 - CGP) XLENG.

@@ -1,9 +1,16 @@
 //! The ROS 2 node `nosecap node`: a thin shell around the [`crate::engine`], built on
-//! ros2-client (RustDDS) and tokio. Owns what makes the engine a ROS 2 node: the DDS wiring and
-//! recording ([`node`]), the command line, parameters, names, QoS in DDS form, logging, and time
-//! (the ROS clock and real-time pacing, [`time`]).
+//! ros2-client (RustDDS) and tokio. Owns what makes the engine a ROS 2 node and nothing of the
+//! separation itself (the command rules, the topic table, the output order and the step schedule
+//! are the engine's): the DDS wiring and recording, the node's loop and its pacing, the command
+//! line, parameters, names, QoS in DDS form, logging, time, the action server, introspection
+//! and diagnostics.
 //!
-//! - [`node`]: the node's endpoints from the engine's topic table, and its event loop.
+//! - [`node`]: the node's DDS endpoints from the engine's topic table, its services, and
+//!   recording; it feeds the [`driver`] and publishes what it emits.
+//! - [`driver`]: the node's loop without DDS: the engine over a stream of inputs, a sink and a
+//!   clock, with the three pacing strategies.
+//! - [`time`]: the ROS clock (system time or `/clock`) and the wall-clock step schedule.
+//! - [`action`]: the `~/separate` action server, driving the same engine as the topics.
 //! - [`args`]: the `--ros-args` command line as rcl reads it; [`params_file`]: params YAML and
 //!   `-p` overrides as rcl gathers them; [`names`]: name expansion and remapping.
 //! - [`params`]: the node's parameters and their rules.

@@ -1,6 +1,8 @@
-//! The node on the ROS 2 graph: topics, parameters, time and the event loop around the
-//! [`Engine`]. [`run`] runs one node on a ros2-client [`Context`] until `shutdown` resolves, so
-//! a test or the demo can run it in-process.
+//! The node on the ROS 2 graph: its DDS endpoints (from the engine's topic table), parameter
+//! services, `~/separate`, introspection, diagnostics and recording, wired to the
+//! [`crate::ros::driver`] that runs the [`crate::engine::Engine`]. [`run`] runs one node on a
+//! ros2-client [`Context`] until `shutdown` resolves, so a test or the demo can run it
+//! in-process.
 
 use super::args::{RemapRule, RosArgs};
 use super::diagnostics::{Diagnostics, RecorderState};

@@ -434,7 +434,7 @@ mod tests {
     use ParameterValue as V;
 
     #[test]
-    fn defaults_are_the_seed_run() {
+    fn defaults_are_the_report_run() {
         let p = NodeParams::default();
         assert_eq!(p.engine.step_s, 0.00390625);
         assert_eq!(p.engine.duration_s, 0.16);

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Regenerates tests/data/regress_run0464.json: run 0464 (the seed's Table 1 deck) in both
+# Regenerates tests/data/regress_run0464.json: run 0464 (NOSECAP's Table 1 deck) in both
 # integrators and both aerodynamic modes, as `nosecap simulate --format json` prints them.
 # The legacy rows are cross-checked step by step against an independent Fortran reconstruction
-# of the seed's program (tests/it/seed_fortran.rs); the rk4 rows against the analytic and
+# of NOSECAP (tests/it/seed_fortran.rs); the rk4 rows against the analytic and
 # convergence tests (tests/it/model_analytic.rs). Regenerate only for a deliberate model change.
 set -euo pipefail
 cd "$(dirname "$0")/../.."

@@ -202,7 +202,7 @@ fn applied_values_are_the_drawn_values() {
 
 #[test]
 fn failed_runs_rerun_alone_from_their_case_files() {
-    // With the afterbody and the seed's 76 ft/s, most dispersed runs touch the pack.
+    // With the afterbody and the report's 76 ft/s, most dispersed runs touch the pack.
     let c = Campaign::new(
         &builtin_case("run0464_proximity").unwrap(),
         Spec::builtin(),

@@ -67,7 +67,7 @@ fn regress_run0464_both_integrators_both_modes() {
 
 #[test]
 fn seed_run0464_case_file_and_deck_agree() {
-    // The project's case file and the seed's deck describe the same run.
+    // The project's case file and NOSECAP's deck describe the same run.
     for (case, mode) in [
         ("config/cases/run0464_proximity.toml", "--proximity"),
         ("config/cases/run0464_sled.toml", "--free-flight"),

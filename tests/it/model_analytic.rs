@@ -67,7 +67,7 @@ fn analytic_no_aerodynamics_is_the_ballistic_parabola() {
         let dv = case.conditions.delta_v_mps;
         for s in &run_samples(&case)[1..] {
             let t = s.elapsed_s;
-            // Seed frame (X forward, Z down): DV along the mated axis plus g t^2 / 2 downward.
+            // The report's frame (X forward, Z down): DV along the mated axis plus g t^2 / 2 downward.
             let x = dv * theta0.cos() * t;
             let z = -dv * theta0.sin() * t + 0.5 * g * t * t;
             assert!(

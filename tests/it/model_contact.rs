@@ -149,7 +149,7 @@ fn a_pass_that_dips_into_a_pack_corner_between_step_ends_is_found_at_its_instant
     assert!((s.min_clearance_elapsed_s - (xv - x1) / dv).abs() < 1e-6);
 }
 
-/// Hand-worked geometry of the built-in vehicle's outlines: the pack trapezoid of the seed's
+/// Hand-worked geometry of the built-in vehicle's outlines: the pack trapezoid of the report's
 /// constants and the cap outline of the vehicle file, both sides of the axis, every feature.
 #[test]
 fn outlines_signed_distances_and_features_by_hand() {

@@ -92,7 +92,7 @@ async fn clearing_and_contact_runs_match_the_batch_runner() {
     rig.stop().await;
 }
 
-/// The node at its defaults (the seed's step, 2^-8 s) answers CONTACT where a fine-step run of
+/// The node at its defaults (the report's step, 2^-8 s) answers CONTACT where a fine-step run of
 /// the same inputs contacts: DV = 23.9 m/s with the afterbody, whose pass dips into the pack
 /// between two step ends (a step-end check at 2^-8 s cleared it).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

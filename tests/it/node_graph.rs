@@ -453,7 +453,7 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
     assert!(r.results[0].successful, "{}", r.results[0].reason);
 
     // The new publish_every applies to the next run: steps 0, 10, 20, 30, 40, the last (41)
-    // and the step holding the envelope crossing (the seed's DISTIN event).
+    // and the step holding the envelope crossing (the report's DISTIN event).
     let sled = nosecap::config::builtin_case("run0464_sled")
         .unwrap()
         .run()

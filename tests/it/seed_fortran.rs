@@ -1,7 +1,7 @@
-//! The `legacy` integrator against an independent reconstruction of the seed's program.
+//! The `legacy` integrator against an independent reconstruction of NOSECAP.
 //!
 //! `tests/fortran/nosecap.f90` is NOSECAP rebuilt in Fortran from the memorandum's listing
-//! (Table 2) and the reference page's readings, in the seed's British units, with the original
+//! (Table 2) and the reference page's readings, in the report's British units, with the original
 //! program's structure (subroutines TBL, RUNGE driven one stage per call, DIST, the XCHK cascade
 //! between dX/D curves). It is compiled here with gfortran and run on DCAP decks; the crate reads
 //! the same decks with `config::load_dcap`, converts to SI and steps `Separation` with
@@ -230,7 +230,7 @@ fn compare(name: &str, deck: &Path, mode: AeroMode) -> Option<Comparison> {
     assert_eq!(
         ours.len(),
         reference.steps.len(),
-        "{name}: step counts (the seed's loop ends at the first step at or after TSTOP)"
+        "{name}: step counts (NOSECAP's loop ends at the first step at or after TSTOP)"
     );
     let mut scale = [0.0f64; 6];
     for (_, _, y) in &reference.steps {
