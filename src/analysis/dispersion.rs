@@ -30,6 +30,11 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Most runs a rayon task takes at once: small, so that no core idles long at the end of a
+/// campaign (or of a reliability campaign's point) while the other finishes a large share.
+const RUNS_PER_TASK: usize = 8;
 
 /// The built-in spec (`config/dispersions/default.toml`).
 pub const DEFAULT_SPEC: &str = include_str!("../../config/dispersions/default.toml");
@@ -321,7 +326,8 @@ pub struct Campaign {
     pub runs: u64,
     nominals: Vec<f64>,
     streams: Vec<u32>,
-    case_digest: String,
+    /// SHA-256 of the base case, computed when a tally first needs it.
+    case_digest: OnceLock<String>,
 }
 
 impl Campaign {
@@ -340,7 +346,6 @@ impl Campaign {
                 })
             })
             .collect::<Result<_, _>>()?;
-        let case_digest = hex(&Sha256::digest(format!("{base:?}")));
         let streams = spec
             .parameters
             .iter()
@@ -353,8 +358,14 @@ impl Campaign {
             runs,
             nominals,
             streams,
-            case_digest,
+            case_digest: OnceLock::new(),
         })
+    }
+
+    /// SHA-256 of the base case (vehicle, tables, conditions, options).
+    pub fn case_digest(&self) -> &str {
+        self.case_digest
+            .get_or_init(|| hex(&Sha256::digest(format!("{:?}", self.base))))
     }
 
     /// The drawn values of run `run`, in spec order.
@@ -428,8 +439,7 @@ impl Campaign {
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Vec<RunRecord>, AnalysisError> {
         self.check_range(&range)?;
-        range
-            .into_par_iter()
+        runs_of(range)
             .map(|r| {
                 let rec = self.run_one(r);
                 on_run();
@@ -486,23 +496,14 @@ impl Campaign {
         self.tally_of(&outcomes, shard)
     }
 
-    /// Run and tally runs `range` on the current rayon pool without keeping their records
-    /// (what a reliability study needs of each campaign point); `on_run` after each.
+    /// Run and tally runs `range` on the current rayon pool without keeping their records; `on_run`
+    /// after each.
     pub fn tally_outcomes(
         &self,
         range: Range<u64>,
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Tally, AnalysisError> {
-        self.check_range(&range)?;
-        let outcomes: Vec<RunOutcome> = range
-            .clone()
-            .into_par_iter()
-            .map(|r| {
-                let rec = self.run_one(r)?;
-                on_run();
-                Ok(RunOutcome::of(&rec))
-            })
-            .collect::<Result<_, AnalysisError>>()?;
+        let outcomes = self.outcomes(range.clone(), on_run)?;
         let shard = (range != (0..self.runs)).then_some(Shard {
             index: 0,
             count: 0,
@@ -512,12 +513,53 @@ impl Campaign {
         Ok(self.tally_of(&outcomes, shard))
     }
 
+    /// What a reliability campaign needs of each point: runs `range` run on the current rayon
+    /// pool, their contacts counted and the smallest minimum clearance (the lowest run on a
+    /// tie), as [`Self::tally_outcomes`] tallies them; `on_run` after each.
+    pub fn contacts(
+        &self,
+        range: Range<u64>,
+        on_run: &(dyn Fn() + Sync),
+    ) -> Result<Contacts, AnalysisError> {
+        let outcomes = self.outcomes(range, on_run)?;
+        let mut c = Contacts {
+            runs: outcomes.len() as u64,
+            contacts: 0,
+            min_clearance: None,
+        };
+        for r in &outcomes {
+            c.contacts += u64::from(r.contact);
+            if c.min_clearance.is_none_or(|m| r.min_clearance_m < m.value) {
+                c.min_clearance = Some(Extreme {
+                    value: r.min_clearance_m,
+                    run: r.run,
+                });
+            }
+        }
+        Ok(c)
+    }
+
+    fn outcomes(
+        &self,
+        range: Range<u64>,
+        on_run: &(dyn Fn() + Sync),
+    ) -> Result<Vec<RunOutcome>, AnalysisError> {
+        self.check_range(&range)?;
+        runs_of(range)
+            .map(|r| {
+                let rec = self.run_one(r)?;
+                on_run();
+                Ok(RunOutcome::of(&rec))
+            })
+            .collect()
+    }
+
     fn tally_of(&self, outcomes: &[RunOutcome], shard: Option<Shard>) -> Tally {
         let mut t = Tally {
             case: self.base.name.clone(),
             aero_mode: self.base.options.aero_mode,
             integrator: self.base.options.integrator,
-            case_digest: self.case_digest.clone(),
+            case_digest: self.case_digest().to_string(),
             seed: self.seed,
             spec: self.spec.to_json(),
             campaign_runs: self.runs,
@@ -552,6 +594,25 @@ impl Campaign {
         }
         t
     }
+}
+
+/// The runs of `range` as an indexed parallel iterator, split into tasks of at most
+/// [`RUNS_PER_TASK`] runs.
+fn runs_of(range: Range<u64>) -> impl IndexedParallelIterator<Item = u64> {
+    let first = range.start;
+    (0..(range.end - first) as usize)
+        .into_par_iter()
+        .with_max_len(RUNS_PER_TASK)
+        .map(move |i| first + i as u64)
+}
+
+/// The contacts in runs of a campaign (a reliability campaign's point).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contacts {
+    pub runs: u64,
+    pub contacts: u64,
+    /// The smallest minimum clearance of any run, m (the lowest run on a tie).
+    pub min_clearance: Option<Extreme>,
 }
 
 /// What a tally keeps of one run.

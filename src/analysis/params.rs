@@ -5,8 +5,8 @@
 //! radians where it says `_rad`). An angle without a unit in its name is refused, so that no one
 //! has to guess. Vehicle parameters are applied to a copy of the case's vehicle data that shares
 //! its aerodynamic tables (built and validated once; the coefficient factors are applied where
-//! the model forms the forces), its scalars checked again by [`Vehicle::with_tables`]; nothing
-//! here knows an equation of motion or the geometry.
+//! the model forms the forces) and moves its cap outline with the CG, its scalars checked again
+//! by [`Vehicle::dispersed`]; nothing here knows an equation of motion or the geometry.
 
 use super::AnalysisError;
 use crate::config::case::resolve_atmosphere;
@@ -288,6 +288,10 @@ impl Param {
 pub fn apply<P: Borrow<Param>>(base: &Case, values: &[(P, f64)]) -> Result<Case, AnalysisError> {
     let mut case = base.clone();
     let mut data = None;
+    // How far the body points moved along x1, and by how many CG moves (after one, the cap
+    // outline is moved; after more it is built again).
+    let mut shift_x1_m = None;
+    let mut cg_moves = 0;
     // The altitude first, so that a density or gravity given beside it wins (as in case files).
     let altitude = |p: &P| p.borrow().quantity == Quantity::Altitude;
     let ordered = values
@@ -338,7 +342,10 @@ pub fn apply<P: Borrow<Param>>(base: &Case, values: &[(P, f64)]) -> Result<Case,
                     .mass_properties
                     .pitch_inertia_kg_m2 = v
             }
-            Quantity::CgFraction => data.get_or_insert_with(vehicle).move_cg(v),
+            Quantity::CgFraction => {
+                shift_x1_m = Some(data.get_or_insert_with(vehicle).move_cg(v));
+                cg_moves += 1;
+            }
             Quantity::CpFraction => {
                 data.get_or_insert_with(vehicle)
                     .geometry
@@ -352,8 +359,14 @@ pub fn apply<P: Borrow<Param>>(base: &Case, values: &[(P, f64)]) -> Result<Case,
     let vehicle_error =
         |e: ModelError| AnalysisError::input(format!("{}: vehicle data: {e}", describe(values)));
     if let Some(d) = data {
-        // The tables are the base vehicle's, shared: only the changed scalars are new.
-        let vehicle = Vehicle::with_tables(d, base.vehicle.aero.clone()).map_err(vehicle_error)?;
+        // The tables are the base vehicle's, shared: only the changed scalars are new, and the
+        // outlines moved with the CG.
+        let vehicle = if cg_moves <= 1 {
+            base.vehicle.dispersed(d, shift_x1_m)
+        } else {
+            Vehicle::with_tables(d, base.vehicle.aero.clone())
+        }
+        .map_err(vehicle_error)?;
         case.vehicle = Arc::new(vehicle);
     }
     case.conditions

@@ -380,7 +380,7 @@ impl Study {
         let mut c = case.clone();
         c.conditions.delta_v_mps = dv;
         let campaign = Campaign::new(&c, self.def.spec.clone(), self.def.seed, self.def.runs)?;
-        let t = campaign.tally_outcomes(range, on_run)?;
+        let t = campaign.contacts(range, on_run)?;
         Ok(Point {
             delta_v_mps: dv,
             refined,

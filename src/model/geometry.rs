@@ -11,6 +11,7 @@
 
 use super::ModelError;
 use nalgebra::Vector2;
+use std::sync::Arc;
 
 /// One vertex of an outline as the vehicle file gives it.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -63,12 +64,16 @@ impl Line {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outline {
     vertices: Vec<Vector2<f64>>,
-    vertex_names: Vec<String>,
-    edge_names: Vec<String>,
+    /// The names (shared by the outline's translated copies).
+    vertex_names: Arc<[String]>,
+    edge_names: Arc<[String]>,
     /// Edge `i`: vector from vertex `i` to the next and 1 / its squared length.
     edges: Vec<(Vector2<f64>, f64)>,
     /// Convex parts covering the region, each as its supporting lines (empty for points only).
     parts: Vec<Vec<Line>>,
+    /// The convex parts as indices into `vertices`, counter-clockwise (shared by the outline's
+    /// translated copies).
+    part_vertices: Arc<[Vec<usize>]>,
 }
 
 impl Outline {
@@ -102,16 +107,7 @@ impl Outline {
             .collect();
         let n = vertices.len();
         let closed = n >= 3;
-        let edges: Vec<(Vector2<f64>, f64)> = if closed {
-            (0..n)
-                .map(|i| {
-                    let ab = vertices[(i + 1) % n] - vertices[i];
-                    (ab, 1.0 / ab.norm_squared())
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let edges = edges_of(&vertices);
         if closed {
             for (i, (ab, _)) in edges.iter().enumerate() {
                 if ab.norm() < 1e-6 {
@@ -141,10 +137,15 @@ impl Outline {
                 }
             }
         }
-        let parts = if closed {
+        // The parts are made of the polygon's own vertices: kept as their indices.
+        let part_vertices: Vec<Vec<usize>> = if closed {
             convex_parts(&vertices)
                 .iter()
-                .map(|part| supporting_lines(part))
+                .map(|part| {
+                    part.iter()
+                        .map(|p| vertices.iter().position(|v| v == p).unwrap_or(0))
+                        .collect()
+                })
                 .collect()
         } else {
             Vec::new()
@@ -155,10 +156,36 @@ impl Outline {
                 .iter()
                 .map(|p| p.edge.clone().unwrap_or_else(|| format!("{}_edge", p.name)))
                 .collect(),
+            parts: parts_of(&vertices, &part_vertices),
+            part_vertices: part_vertices.into(),
             vertices,
             edges,
-            parts,
         })
+    }
+
+    /// This outline moved by `dx_m` along x1: the outline [`Self::new`] builds from the same
+    /// points with `dx_m` added to each `x1_m` (as a dispersed CG moves every body point),
+    /// without validating it again or splitting it again into convex parts. The parts are this
+    /// outline's (the split does not depend on where the polygon lies); their lines and the
+    /// edges are computed from the moved vertices as [`Self::new`] computes them.
+    pub fn shifted_x1(&self, dx_m: f64) -> Self {
+        let vertices: Vec<Vector2<f64>> = self
+            .vertices
+            .iter()
+            .map(|v| Vector2::new(v.x + dx_m, v.y))
+            .collect();
+        Self {
+            edges: if self.is_region() {
+                edges_of(&vertices)
+            } else {
+                Vec::new()
+            },
+            parts: parts_of(&vertices, &self.part_vertices),
+            vertex_names: self.vertex_names.clone(),
+            edge_names: self.edge_names.clone(),
+            part_vertices: self.part_vertices.clone(),
+            vertices,
+        }
     }
 
     /// The vertices, in order.
@@ -304,6 +331,34 @@ impl Outline {
             .map(|v| (v - origin).norm())
             .fold(0.0, f64::max)
     }
+}
+
+/// Edge `i` of a closed polygon (three or more vertices; none otherwise): the vector from vertex
+/// `i` to the next and 1 / its squared length.
+fn edges_of(vertices: &[Vector2<f64>]) -> Vec<(Vector2<f64>, f64)> {
+    let n = vertices.len();
+    if n < 3 {
+        return Vec::new();
+    }
+    (0..n)
+        .map(|i| {
+            let ab = vertices[(i + 1) % n] - vertices[i];
+            (ab, 1.0 / ab.norm_squared())
+        })
+        .collect()
+}
+
+/// The supporting lines of each convex part, given by vertex indices.
+fn parts_of(vertices: &[Vector2<f64>], parts: &[Vec<usize>]) -> Vec<Vec<Line>> {
+    let mut corners = Vec::new();
+    parts
+        .iter()
+        .map(|part| {
+            corners.clear();
+            corners.extend(part.iter().map(|&i| vertices[i]));
+            supporting_lines(&corners)
+        })
+        .collect()
 }
 
 /// Twice the signed area of triangle (a, b, c): positive when counter-clockwise.

@@ -122,7 +122,8 @@ impl VehicleData {
     /// Move the CG to `fraction` of the body length aft of the nose, keeping every body point
     /// and the pack where they physically are: their coordinates from the CG (the base plane,
     /// the tracked points, the outlines, the pack's base corner) shift by the same amount.
-    pub fn move_cg(&mut self, fraction: f64) {
+    /// Returns that amount (added to each body point's `x1_m`), m.
+    pub fn move_cg(&mut self, fraction: f64) -> f64 {
         // Moving the CG aft by s moves every body point forward by s relative to it.
         let shift = (fraction - self.geometry.cg_fraction_from_nose) * self.geometry.length_m;
         self.geometry.cg_fraction_from_nose = fraction;
@@ -134,6 +135,7 @@ impl VehicleData {
             p.x1_m += shift;
         }
         self.envelope.base_corner_x1_m += shift;
+        shift
     }
 }
 
@@ -160,66 +162,7 @@ impl Vehicle {
     /// copy of a vehicle shares its tables): everything but the tables is validated as by
     /// [`Self::new`], and the tables' data replaces `data.aero`.
     pub fn with_tables(mut data: VehicleData, aero: Arc<AeroTables>) -> Result<Self, ModelError> {
-        let m = &data.mass_properties;
-        require_positive("mass_properties.mass_kg", m.mass_kg)?;
-        require_positive("mass_properties.pitch_inertia_kg_m2", m.pitch_inertia_kg_m2)?;
-        let g = &data.geometry;
-        require_positive("geometry.length_m", g.length_m)?;
-        require_positive("geometry.reference_diameter_m", g.reference_diameter_m)?;
-        require_positive("geometry.reference_area_m2", g.reference_area_m2)?;
-        let frac = "must lie within 0..1 (a fraction of the body length aft of the nose)";
-        require_range(
-            "geometry.cg_fraction_from_nose",
-            g.cg_fraction_from_nose,
-            0.0,
-            1.0,
-            frac,
-        )?;
-        require_range(
-            "geometry.cp_fraction_from_nose",
-            g.cp_fraction_from_nose,
-            0.0,
-            1.0,
-            frac,
-        )?;
-        require_positive("geometry.base_offset_m", g.base_offset_m)?;
-        require_positive("geometry.base_half_width_m", g.base_half_width_m)?;
-        if data.tracked_points.is_empty() {
-            return Err(ModelError::InvalidTable {
-                table: "tracked_points".into(),
-                rule: "needs at least one point (the thruster-post corner)".into(),
-            });
-        }
-        for (i, p) in data.tracked_points.iter().enumerate() {
-            for (axis, value) in [("x1_m", p.x1_m), ("z1_m", p.z1_m)] {
-                if !value.is_finite() {
-                    require_finite(&format!("tracked_points[{i}].{axis}"), value)?;
-                }
-            }
-        }
-        let e = &data.envelope;
-        require_finite("envelope.base_corner_x1_m", e.base_corner_x1_m)?;
-        require_positive("envelope.base_corner_z1_m", e.base_corner_z1_m)?;
-        require_range(
-            "envelope.side_angle_rad",
-            e.side_angle_rad,
-            0.0,
-            std::f64::consts::FRAC_PI_2 - 1e-6,
-            "must lie within 0..pi/2 rad",
-        )?;
-        require_positive("envelope.side_length_m", e.side_length_m)?;
-        require_positive("envelope.top_width_m", e.top_width_m)?;
-        require_range(
-            "envelope.check_after_s",
-            e.check_after_s,
-            0.0,
-            f64::MAX,
-            "must be a finite number, zero or more",
-        )?;
-        let s = &data.aero_scale;
-        require_finite("aero_scale.cn", s.cn)?;
-        require_finite("aero_scale.ca", s.ca)?;
-        require_finite("aero_scale.cm", s.cm)?;
+        validate_scalars(&data)?;
         if !Arc::ptr_eq(&data.aero, aero.shared_data()) {
             data.aero = aero.shared_data().clone();
         }
@@ -245,6 +188,37 @@ impl Vehicle {
         Ok(Self {
             data,
             aero,
+            envelope,
+            cap,
+        })
+    }
+
+    /// A dispersed copy of this vehicle: `data` is this vehicle's data with changed scalars
+    /// (mass properties, CP, coefficient factors) and, when `shift_x1_m` is given, its body
+    /// points moved by it along x1 by one [`VehicleData::move_cg`]. Validated as
+    /// [`Self::with_tables`], sharing this vehicle's tables; the cap outline is this one's
+    /// moved ([`Outline::shifted_x1`]: the same outline, without splitting it into convex
+    /// parts again); the pack is built again from `data`.
+    pub fn dispersed(
+        &self,
+        mut data: VehicleData,
+        shift_x1_m: Option<f64>,
+    ) -> Result<Self, ModelError> {
+        validate_scalars(&data)?;
+        if !Arc::ptr_eq(&data.aero, self.aero.shared_data()) {
+            data.aero = self.aero.shared_data().clone();
+        }
+        let envelope = Envelope::new(
+            &data.envelope,
+            (!data.pack_outline.is_empty()).then_some(&data.pack_outline[..]),
+        )?;
+        let cap = match shift_x1_m {
+            Some(dx) => self.cap.shifted_x1(dx),
+            None => self.cap.clone(),
+        };
+        Ok(Self {
+            data,
+            aero: self.aero.clone(),
             envelope,
             cap,
         })
@@ -285,6 +259,71 @@ impl Vehicle {
     }
 }
 
+/// Every check of [`Vehicle::with_tables`] but the outlines' and the tables'.
+fn validate_scalars(data: &VehicleData) -> Result<(), ModelError> {
+    let m = &data.mass_properties;
+    require_positive("mass_properties.mass_kg", m.mass_kg)?;
+    require_positive("mass_properties.pitch_inertia_kg_m2", m.pitch_inertia_kg_m2)?;
+    let g = &data.geometry;
+    require_positive("geometry.length_m", g.length_m)?;
+    require_positive("geometry.reference_diameter_m", g.reference_diameter_m)?;
+    require_positive("geometry.reference_area_m2", g.reference_area_m2)?;
+    let frac = "must lie within 0..1 (a fraction of the body length aft of the nose)";
+    require_range(
+        "geometry.cg_fraction_from_nose",
+        g.cg_fraction_from_nose,
+        0.0,
+        1.0,
+        frac,
+    )?;
+    require_range(
+        "geometry.cp_fraction_from_nose",
+        g.cp_fraction_from_nose,
+        0.0,
+        1.0,
+        frac,
+    )?;
+    require_positive("geometry.base_offset_m", g.base_offset_m)?;
+    require_positive("geometry.base_half_width_m", g.base_half_width_m)?;
+    if data.tracked_points.is_empty() {
+        return Err(ModelError::InvalidTable {
+            table: "tracked_points".into(),
+            rule: "needs at least one point (the thruster-post corner)".into(),
+        });
+    }
+    for (i, p) in data.tracked_points.iter().enumerate() {
+        for (axis, value) in [("x1_m", p.x1_m), ("z1_m", p.z1_m)] {
+            if !value.is_finite() {
+                require_finite(&format!("tracked_points[{i}].{axis}"), value)?;
+            }
+        }
+    }
+    let e = &data.envelope;
+    require_finite("envelope.base_corner_x1_m", e.base_corner_x1_m)?;
+    require_positive("envelope.base_corner_z1_m", e.base_corner_z1_m)?;
+    require_range(
+        "envelope.side_angle_rad",
+        e.side_angle_rad,
+        0.0,
+        std::f64::consts::FRAC_PI_2 - 1e-6,
+        "must lie within 0..pi/2 rad",
+    )?;
+    require_positive("envelope.side_length_m", e.side_length_m)?;
+    require_positive("envelope.top_width_m", e.top_width_m)?;
+    require_range(
+        "envelope.check_after_s",
+        e.check_after_s,
+        0.0,
+        f64::MAX,
+        "must be a finite number, zero or more",
+    )?;
+    let s = &data.aero_scale;
+    require_finite("aero_scale.cn", s.cn)?;
+    require_finite("aero_scale.ca", s.ca)?;
+    require_finite("aero_scale.cm", s.cm)?;
+    Ok(())
+}
+
 /// The report's (x1, z1) as REP-103 (x, z): z up is -z1.
 fn flip_z(v: &[nalgebra::Vector2<f64>]) -> Vec<nalgebra::Vector2<f64>> {
     v.iter()
@@ -316,5 +355,42 @@ mod tests {
         assert_eq!(v.cap.vertices().len(), 12);
         assert_eq!(v.cap.parts().len(), 5, "{:?}", v.cap.parts());
         assert_eq!(v.envelope.outline().parts().len(), 1);
+    }
+
+    /// A dispersed copy (the cap outline moved, not split again) is the vehicle built again
+    /// from the same data, for both built-in outlines and CG moves either way.
+    #[test]
+    fn a_dispersed_copy_is_the_vehicle_built_again() {
+        let dist = include_str!("../../config/vehicles/srb_nose_cap_dist.toml");
+        for text in [BUILTIN_SRB_NOSE_CAP, dist] {
+            let base = Vehicle::new(toml::from_str(text).unwrap()).unwrap();
+            let cg = base.data.geometry.cg_fraction_from_nose;
+            for k in 0..=400 {
+                let mut d = base.data.clone();
+                d.mass_properties.mass_kg *= 1.0 + 1e-4 * k as f64;
+                let shift = (k % 3 != 0).then(|| d.move_cg(cg + (k as f64 - 200.0) * 1.37e-4));
+                let fast = base.dispersed(d.clone(), shift).unwrap();
+                let full = Vehicle::with_tables(d, base.aero.clone()).unwrap();
+                assert_eq!(fast, full, "step {k}");
+                let bits = |o: &Outline| -> Vec<u64> {
+                    o.vertices()
+                        .iter()
+                        .flat_map(|v| [v.x.to_bits(), v.y.to_bits()])
+                        .chain(o.parts().iter().flatten().flat_map(|l| {
+                            [
+                                l.normal.x.to_bits(),
+                                l.normal.y.to_bits(),
+                                l.offset.to_bits(),
+                            ]
+                        }))
+                        .collect()
+                };
+                assert_eq!(bits(&fast.cap), bits(&full.cap), "step {k}");
+            }
+            let mut d = base.data.clone();
+            d.mass_properties.mass_kg = -1.0;
+            let e = base.dispersed(d, None).unwrap_err().to_string();
+            assert!(e.contains("mass_properties.mass_kg"), "{e}");
+        }
     }
 }

@@ -200,6 +200,30 @@ fn applied_values_are_the_drawn_values() {
     assert!(t.max_applied_difference <= dispersion::APPLIED_TOLERANCE);
 }
 
+/// A run's vehicle moves the base's cap outline with the drawn CG instead of splitting it into
+/// convex parts again: it must be the vehicle built again from the run's vehicle data, bit for
+/// bit, for both built-in vehicles.
+#[test]
+fn a_runs_vehicle_is_its_data_built_again() {
+    for name in ["run0464_sled", "run0464_proximity"] {
+        let c = Campaign::new(&builtin_case(name).unwrap(), Spec::builtin(), 11, 2000).unwrap();
+        for run in 0..2000 {
+            let (case, _, _) = c.case_for(run).unwrap();
+            let again = nosecap::model::Vehicle::with_tables(
+                case.vehicle.data.clone(),
+                c.base.vehicle.aero.clone(),
+            )
+            .unwrap();
+            assert_eq!(*case.vehicle, again, "{name} run {run}");
+            assert_eq!(
+                format!("{:?}", case.vehicle.cap),
+                format!("{:?}", again.cap),
+                "{name} run {run}"
+            );
+        }
+    }
+}
+
 #[test]
 fn failed_runs_rerun_alone_from_their_case_files() {
     // With the afterbody and the report's 76 ft/s, most dispersed runs touch the pack.
