@@ -10,14 +10,14 @@
     # 0.0 = as fast as possible. Range 0..1e6. Ignored when use_sim_time is true.
     time_scale: 1.0
 
-    # Integration step, s. The seed's DELTA is 2^-8 s. Range 1e-9..1.
+    # Integration step, s. The report's DELTA is 2^-8 s. Range 1e-9..1.
     step: 0.00390625
 
     # Run length, s, for a SeparationCommand whose `duration` is 0. The run ends at the first
-    # step boundary at or after it (0.16 s -> 41 steps, 0.16015625 s). The seed's TSTOP.
+    # step boundary at or after it (0.16 s -> 41 steps, 0.16015625 s). The report's TSTOP.
     duration: 0.16
 
-    # "rk4" (classical RK4 on the full state) or "legacy" (the original program's step).
+    # "rk4" (classical RK4 on the full state) or "legacy" (NOSECAP's step).
     integrator: rk4
 
     # Vehicle data file (TOML, see config/vehicles/). Empty = the built-in SRB nose cap.

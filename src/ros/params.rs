@@ -1,17 +1,9 @@
-//! The node's parameters: names, types, defaults, descriptions and validation rules, and their
-//! conversion from ROS parameter values (command line, params files, `ros2 param set`).
-//!
-//! | name | type | default | rule |
-//! |---|---|---|---|
-//! | `time_scale` | double | 1.0 | 0 = as fast as possible, 1 = real time, N = N times faster; 0..1e6 |
-//! | `step` | double | 0.00390625 (2^-8 s) | integration step, s; 1e-9..1 |
-//! | `duration` | double | 0.16 | default run length, s (a command may give its own); > 0 |
-//! | `integrator` | string | `rk4` | `rk4` or `legacy` |
-//! | `vehicle` | string | `""` | vehicle file path; empty (or `builtin`) = the built-in SRB nose cap |
-//! | `frame_id` | string | `booster` | frame of `cap_pose`, parent of `/tf` |
-//! | `child_frame_id` | string | `nose_cap` | the cap's tf frame |
-//! | `publish_every` | integer | 1 | publish every Nth step (the last step and events always); >= 1 |
-//! | `use_sim_time` | bool | false | follow `/clock` (rosgraph_msgs/msg/Clock) |
+//! The node's parameters: one table, [`SPECS`], holds each parameter's name, type,
+//! description, range, other rules and how it is read from and written to [`NodeParams`]. The
+//! node declares and describes its parameters from it (`ros2 param list/describe`,
+//! rqt_reconfigure), `ros2 param get/set`, `-p` and params files go through it, and tests check
+//! `config/nosecap.params.yaml` and the README's parameter table against it. Defaults are
+//! [`NodeParams::default`]'s (the engine's, [`EngineConfig::with_vehicle`]).
 //!
 //! Changes made while a separation runs apply from the next separation.
 
@@ -46,6 +38,27 @@ impl Default for NodeParams {
     }
 }
 
+/// A parameter's ROS type (`rcl_interfaces/msg/ParameterType`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamKind {
+    Bool,
+    Integer,
+    Double,
+    String,
+}
+
+impl ParamKind {
+    /// The type's name as `ros2 param describe` prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ParamKind::Bool => "bool",
+            ParamKind::Integer => "integer",
+            ParamKind::Double => "double",
+            ParamKind::String => "string",
+        }
+    }
+}
+
 /// A numeric parameter's range, as `rcl_interfaces/msg/ParameterDescriptor` states it
 /// (`step` 0 = any value in the range).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,24 +68,31 @@ pub enum ParamRange {
     Integer { from: i64, to: i64, step: i64 },
 }
 
-/// One parameter's declaration: the one table the node declares, validates and describes its
-/// parameters from (`ros2 param describe`, rqt_reconfigure).
+/// One parameter: the one table the node declares, describes, reads and validates its
+/// parameters from.
 pub struct ParamSpec {
     pub name: &'static str,
+    pub kind: ParamKind,
     pub description: &'static str,
     pub range: ParamRange,
     /// Rules a range cannot express (plain English, `additional_constraints`).
     pub constraints: &'static str,
     pub read_only: bool,
+    /// The parameter's value in a [`NodeParams`].
+    pub get: fn(&NodeParams) -> ParameterValue,
+    /// Apply a value already of type `kind` and within `range`, checking the rules the range
+    /// cannot express (those tying it to other parameters too); the error is the rule broken.
+    apply: fn(&mut NodeParams, &ParameterValue) -> Result<(), String>,
 }
 
 /// The `publish_every` range.
 pub const PUBLISH_EVERY_MAX: i64 = 1_000_000;
 
-/// Every declared parameter.
+/// Every declared parameter, in declaration order.
 pub const SPECS: [ParamSpec; 9] = [
     ParamSpec {
         name: "time_scale",
+        kind: ParamKind::Double,
         description: "pacing: 0 = as fast as possible, 1 = real time, N = N times real time",
         range: ParamRange::Float {
             from: 0.0,
@@ -81,9 +101,15 @@ pub const SPECS: [ParamSpec; 9] = [
         },
         constraints: "",
         read_only: false,
+        get: |p| ParameterValue::Double(p.time_scale),
+        apply: |p, v| {
+            p.time_scale = double(v);
+            Ok(())
+        },
     },
     ParamSpec {
         name: "step",
+        kind: ParamKind::Double,
         description: "integration step, s (default 2^-8)",
         range: ParamRange::Float {
             from: 1.0e-9,
@@ -92,46 +118,87 @@ pub const SPECS: [ParamSpec; 9] = [
         },
         constraints: "at most 10,000,000 steps per run (duration / step)",
         read_only: false,
+        get: |p| ParameterValue::Double(p.engine.step_s),
+        apply: |p, v| set_run_length(p, Some(double(v)), None),
     },
     ParamSpec {
         name: "duration",
+        kind: ParamKind::Double,
         description: "run length, s, when a command gives 0",
         range: ParamRange::None,
         constraints: "greater than 0; at most 10,000,000 steps per run (duration / step)",
         read_only: false,
+        get: |p| ParameterValue::Double(p.engine.duration_s),
+        apply: |p, v| set_run_length(p, None, Some(double(v))),
     },
     ParamSpec {
         name: "integrator",
+        kind: ParamKind::String,
         description: "rk4 or legacy",
         range: ParamRange::None,
         constraints: "one of: rk4, legacy",
         read_only: false,
+        get: |p| ParameterValue::String(p.engine.integrator.name().into()),
+        apply: |p, v| {
+            p.engine.integrator = string(v).parse::<Integrator>()?;
+            Ok(())
+        },
     },
     ParamSpec {
         name: "vehicle",
+        kind: ParamKind::String,
         description: "vehicle file; empty = the built-in SRB nose cap",
         range: ParamRange::None,
         constraints: "empty, builtin, or a readable vehicle file that validates",
         read_only: false,
+        get: |p| ParameterValue::String(p.vehicle_path.clone()),
+        apply: |p, v| {
+            let s = string(v);
+            p.engine.vehicle = crate::config::load_vehicle(std::path::Path::new(s))
+                .map_err(|e| format!("cannot load the vehicle: {e}"))?;
+            p.vehicle_path = s.to_string();
+            Ok(())
+        },
     },
     ParamSpec {
         name: "frame_id",
+        kind: ParamKind::String,
         description: "booster frame (cap_pose frame, /tf parent)",
         range: ParamRange::None,
         constraints: "a tf2 frame id: not empty, no leading '/', no whitespace; differs from \
                       child_frame_id",
         read_only: false,
+        get: |p| ParameterValue::String(p.engine.frames.booster.clone()),
+        apply: |p, v| {
+            let s = frame_rule(string(v))?;
+            if s == p.engine.frames.nose_cap {
+                return Err("must differ from child_frame_id".into());
+            }
+            p.engine.frames.booster = s;
+            Ok(())
+        },
     },
     ParamSpec {
         name: "child_frame_id",
+        kind: ParamKind::String,
         description: "nose-cap frame (/tf child)",
         range: ParamRange::None,
         constraints: "a tf2 frame id: not empty, no leading '/', no whitespace; differs from \
                       frame_id",
         read_only: false,
+        get: |p| ParameterValue::String(p.engine.frames.nose_cap.clone()),
+        apply: |p, v| {
+            let s = frame_rule(string(v))?;
+            if s == p.engine.frames.booster {
+                return Err("must differ from frame_id".into());
+            }
+            p.engine.frames.nose_cap = s;
+            Ok(())
+        },
     },
     ParamSpec {
         name: "publish_every",
+        kind: ParamKind::Integer,
         description: "publish every Nth step (events and the last step always)",
         range: ParamRange::Integer {
             from: 1,
@@ -140,13 +207,27 @@ pub const SPECS: [ParamSpec; 9] = [
         },
         constraints: "",
         read_only: false,
+        get: |p| ParameterValue::Integer(p.engine.publish_every as i64),
+        apply: |p, v| {
+            if let ParameterValue::Integer(i) = v {
+                // Within 1..PUBLISH_EVERY_MAX (the range), so it fits.
+                p.engine.publish_every = *i as u32;
+            }
+            Ok(())
+        },
     },
     ParamSpec {
         name: "use_sim_time",
+        kind: ParamKind::Bool,
         description: "follow /clock",
         range: ParamRange::None,
         constraints: "",
         read_only: false,
+        get: |p| ParameterValue::Boolean(p.use_sim_time),
+        apply: |p, v| {
+            p.use_sim_time = matches!(v, ParameterValue::Boolean(true));
+            Ok(())
+        },
     },
 ];
 
@@ -222,35 +303,96 @@ pub enum Typing {
     Strict,
 }
 
-fn as_f64(name: &str, v: &ParameterValue, typing: Typing) -> Result<f64, ParamError> {
-    match (v, typing) {
-        (ParameterValue::Double(d), _) => Ok(*d),
-        (ParameterValue::Integer(i), Typing::Lenient) => Ok(*i as f64),
-        _ => Err(perr(name, v, "must be a double (e.g. 1.0)")),
-    }
-}
-
-fn as_str<'a>(name: &str, v: &'a ParameterValue) -> Result<&'a str, ParamError> {
+/// The value of a double parameter (checked by [`typed`]).
+fn double(v: &ParameterValue) -> f64 {
     match v {
-        ParameterValue::String(s) => Ok(s),
-        _ => Err(perr(name, v, "must be a string")),
+        ParameterValue::Double(d) => *d,
+        _ => f64::NAN,
     }
 }
 
-fn frame_rule(name: &str, v: &ParameterValue) -> Result<String, ParamError> {
-    let s = as_str(name, v)?;
+/// The value of a string parameter (checked by [`typed`]).
+fn string(v: &ParameterValue) -> &str {
+    match v {
+        ParameterValue::String(s) => s,
+        _ => "",
+    }
+}
+
+/// `v` as a value of `kind` (an integer taken for a double when lenient), or the rule.
+fn typed(kind: ParamKind, v: &ParameterValue, typing: Typing) -> Result<ParameterValue, String> {
+    match (kind, v, typing) {
+        (ParamKind::Double, ParameterValue::Double(_), _)
+        | (ParamKind::Integer, ParameterValue::Integer(_), _)
+        | (ParamKind::String, ParameterValue::String(_), _)
+        | (ParamKind::Bool, ParameterValue::Boolean(_), _) => Ok(v.clone()),
+        (ParamKind::Double, ParameterValue::Integer(i), Typing::Lenient) => {
+            Ok(ParameterValue::Double(*i as f64))
+        }
+        (ParamKind::Double, ..) => Err("must be a double (e.g. 1.0)".into()),
+        (ParamKind::Integer, ..) => Err("must be an integer (e.g. 1)".into()),
+        (ParamKind::String, ..) => Err("must be a string".into()),
+        (ParamKind::Bool, ..) => Err("must be a bool (true or false)".into()),
+    }
+}
+
+/// A range bound as the rules print it: `0`, `1`, `1e6`, `1e-9`.
+fn bound(x: f64) -> String {
+    let plain = format!("{x}");
+    if plain.len() <= 6 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Whether a typed value lies within `range`, or the rule.
+fn in_range(range: ParamRange, v: &ParameterValue) -> Result<(), String> {
+    match (range, v) {
+        (ParamRange::Float { from, to, .. }, ParameterValue::Double(x))
+            if !(x.is_finite() && (from..=to).contains(x)) =>
+        {
+            Err(format!("must lie within {}..{}", bound(from), bound(to)))
+        }
+        (ParamRange::Integer { from, to, .. }, ParameterValue::Integer(i))
+            if !(from..=to).contains(i) =>
+        {
+            Err(format!("must lie within {from}..{to}"))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Set step and/or duration together, checking the run they make.
+fn set_run_length(
+    p: &mut NodeParams,
+    step_s: Option<f64>,
+    duration_s: Option<f64>,
+) -> Result<(), String> {
+    let o = RunOptions {
+        integrator: p.engine.integrator,
+        step_s: step_s.unwrap_or(p.engine.step_s),
+        duration_s: duration_s.unwrap_or(p.engine.duration_s),
+        ..RunOptions::default()
+    };
+    o.total_steps().map_err(|e| {
+        let e = e.to_string();
+        e.split_once(": ").map(|(_, r)| r.to_string()).unwrap_or(e)
+    })?;
+    p.engine.step_s = o.step_s;
+    p.engine.duration_s = o.duration_s;
+    Ok(())
+}
+
+fn frame_rule(s: &str) -> Result<String, String> {
     if s.is_empty() {
-        return Err(perr(name, v, "a tf frame id must not be empty"));
+        return Err("a tf frame id must not be empty".into());
     }
     if s.starts_with('/') {
-        return Err(perr(
-            name,
-            v,
-            "a tf2 frame id must not start with '/' (tf2 rejects it)",
-        ));
+        return Err("a tf2 frame id must not start with '/' (tf2 rejects it)".into());
     }
     if s.chars().any(|c| c.is_whitespace() || c.is_control()) {
-        return Err(perr(name, v, "a tf frame id must not contain whitespace"));
+        return Err("a tf frame id must not contain whitespace".into());
     }
     Ok(s.to_string())
 }
@@ -258,126 +400,32 @@ fn frame_rule(name: &str, v: &ParameterValue) -> Result<String, ParamError> {
 impl NodeParams {
     /// The declared parameters and their current values, as ROS parameter values.
     pub fn to_values(&self) -> Vec<(&'static str, ParameterValue)> {
-        vec![
-            ("time_scale", ParameterValue::Double(self.time_scale)),
-            ("step", ParameterValue::Double(self.engine.step_s)),
-            ("duration", ParameterValue::Double(self.engine.duration_s)),
-            (
-                "integrator",
-                ParameterValue::String(self.engine.integrator.name().into()),
-            ),
-            ("vehicle", ParameterValue::String(self.vehicle_path.clone())),
-            (
-                "frame_id",
-                ParameterValue::String(self.engine.frames.booster.clone()),
-            ),
-            (
-                "child_frame_id",
-                ParameterValue::String(self.engine.frames.nose_cap.clone()),
-            ),
-            (
-                "publish_every",
-                ParameterValue::Integer(self.engine.publish_every as i64),
-            ),
-            ("use_sim_time", ParameterValue::Boolean(self.use_sim_time)),
-        ]
+        SPECS.iter().map(|s| (s.name, (s.get)(self))).collect()
     }
 
-    /// Apply one value, checking its rule (and the rules that tie it to other parameters).
-    /// On error `self` is unchanged.
+    /// Apply one value, checking its type, range and rules (and the rules that tie it to other
+    /// parameters). On error `self` is unchanged.
     pub fn set(
         &mut self,
         name: &str,
         v: &ParameterValue,
         typing: Typing,
     ) -> Result<(), ParamError> {
-        match name {
-            "time_scale" => {
-                let x = as_f64(name, v, typing)?;
-                if !(x.is_finite() && (0.0..=MAX_TIME_SCALE).contains(&x)) {
-                    return Err(perr(
-                        name,
-                        v,
-                        "must lie within 0..1e6 (0 = as fast as possible, 1 = real time)",
-                    ));
-                }
-                self.time_scale = x;
-            }
-            "step" | "duration" => {
-                let x = as_f64(name, v, typing)?;
-                let mut o = RunOptions {
-                    integrator: self.engine.integrator,
-                    step_s: self.engine.step_s,
-                    duration_s: self.engine.duration_s,
-                    ..RunOptions::default()
-                };
-                if name == "step" {
-                    o.step_s = x;
-                } else {
-                    o.duration_s = x;
-                }
-                o.total_steps().map_err(|e| {
-                    perr(
-                        name,
-                        v,
-                        e.to_string()
-                            .split_once(": ")
-                            .map(|(_, r)| r.to_string())
-                            .unwrap_or_else(|| e.to_string()),
-                    )
-                })?;
-                self.engine.step_s = o.step_s;
-                self.engine.duration_s = o.duration_s;
-            }
-            "integrator" => {
-                let s = as_str(name, v)?;
-                self.engine.integrator = s.parse::<Integrator>().map_err(|e| perr(name, v, e))?;
-            }
-            "vehicle" => {
-                let s = as_str(name, v)?;
-                let vehicle = crate::config::load_vehicle(std::path::Path::new(s))
-                    .map_err(|e| perr(name, v, format!("cannot load the vehicle: {e}")))?;
-                self.engine.vehicle = vehicle;
-                self.vehicle_path = s.to_string();
-            }
-            "frame_id" => {
-                let s = frame_rule(name, v)?;
-                if s == self.engine.frames.nose_cap {
-                    return Err(perr(name, v, "must differ from child_frame_id"));
-                }
-                self.engine.frames.booster = s;
-            }
-            "child_frame_id" => {
-                let s = frame_rule(name, v)?;
-                if s == self.engine.frames.booster {
-                    return Err(perr(name, v, "must differ from frame_id"));
-                }
-                self.engine.frames.nose_cap = s;
-            }
-            "publish_every" => match v {
-                ParameterValue::Integer(i) if (1..=PUBLISH_EVERY_MAX).contains(i) => {
-                    self.engine.publish_every = *i as u32
-                }
-                ParameterValue::Integer(_) => {
-                    return Err(perr(name, v, "must lie within 1..1000000"))
-                }
-                _ => return Err(perr(name, v, "must be an integer (e.g. 1)")),
-            },
-            "use_sim_time" => match v {
-                ParameterValue::Boolean(b) => self.use_sim_time = *b,
-                _ => return Err(perr(name, v, "must be a bool (true or false)")),
-            },
-            other => {
-                return Err(ParamError {
-                    name: other.to_string(),
-                    value: show(v),
-                    rule: format!(
-                        "is not a parameter of this node (known: {})",
-                        SPECS.map(|s| s.name).join(", ")
-                    ),
-                })
-            }
-        }
+        let Some(s) = spec(name) else {
+            return Err(ParamError {
+                name: name.to_string(),
+                value: show(v),
+                rule: format!(
+                    "is not a parameter of this node (known: {})",
+                    SPECS.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")
+                ),
+            });
+        };
+        let t = typed(s.kind, v, typing).map_err(|r| perr(name, v, r))?;
+        in_range(s.range, &t).map_err(|r| perr(name, v, r))?;
+        let mut next = self.clone();
+        (s.apply)(&mut next, &t).map_err(|r| perr(name, v, r))?;
+        *self = next;
         Ok(())
     }
 
@@ -397,7 +445,7 @@ impl NodeParams {
         // Frames are applied together so that their cross rule sees both final values.
         let mut deferred = Vec::new();
         for (name, v) in overrides {
-            if !SPECS.iter().any(|s| s.name == name) {
+            if spec(name).is_none() {
                 unknown.push(name.clone());
                 continue;
             }
@@ -409,7 +457,8 @@ impl NodeParams {
         }
         if !deferred.is_empty() {
             for (name, v) in &deferred {
-                let s = frame_rule(name, v)?;
+                typed(ParamKind::String, v, Typing::Lenient).map_err(|r| perr(name, v, r))?;
+                let s = frame_rule(string(v)).map_err(|r| perr(name, v, r))?;
                 if name.as_str() == "frame_id" {
                     p.engine.frames.booster = s;
                 } else {
@@ -481,6 +530,57 @@ mod tests {
             format!("{:?}", p.to_values()),
             format!("{:?}", d.to_values())
         );
+    }
+
+    #[test]
+    fn the_readme_table_is_the_parameter_table() {
+        // The README's `### Parameters` table: name, type and default of every parameter, in
+        // the table's order.
+        let readme = include_str!("../../README.md");
+        let section = readme
+            .split("\n### Parameters")
+            .nth(1)
+            .expect("README has a Parameters section");
+        let rows: Vec<Vec<&str>> = section
+            .lines()
+            .skip_while(|l| !l.starts_with('|'))
+            .take_while(|l| l.starts_with('|'))
+            .skip(2)
+            .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+            .collect();
+        let d = NodeParams::default();
+        assert_eq!(rows.len(), SPECS.len(), "{rows:?}");
+        for (row, s) in rows.iter().zip(&SPECS) {
+            assert_eq!(row[0], format!("`{}`", s.name));
+            assert_eq!(row[1], s.kind.name(), "{}", s.name);
+            let default = row[2].trim_matches('`');
+            let ok = match (s.get)(&d) {
+                V::Double(x) => default.parse::<f64>() == Ok(x),
+                V::Integer(i) => default.parse::<i64>() == Ok(i),
+                V::Boolean(b) => default.parse::<bool>() == Ok(b),
+                V::String(t) => default == t || (t.is_empty() && default == "\"\""),
+                _ => false,
+            };
+            assert!(ok, "{}: README says {default}", s.name);
+        }
+    }
+
+    #[test]
+    fn types_ranges_and_values_round_trip() {
+        // Every parameter takes its own current value back; beyond its range it is refused
+        // with the range.
+        let mut p = NodeParams::default();
+        for s in &SPECS {
+            let v = (s.get)(&p);
+            p.set(s.name, &v, Typing::Strict).unwrap();
+            let beyond = match s.range {
+                ParamRange::Float { to, .. } => V::Double(to * 2.0 + 1.0),
+                ParamRange::Integer { to, .. } => V::Integer(to + 1),
+                ParamRange::None => continue,
+            };
+            let e = p.check(s.name, &beyond, Typing::Strict).unwrap_err();
+            assert!(e.rule.starts_with("must lie within "), "{e}");
+        }
     }
 
     #[test]
