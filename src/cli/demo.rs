@@ -59,31 +59,14 @@ fn yaml<T: Serialize>(topic: &str, m: &T) -> String {
     format!("# {topic}\n{body}---")
 }
 
-/// Run 0464's booster state, in SI (the report's British figures in the comments).
-fn booster_0464(stamp_ns: i64) -> BoosterState {
-    let c = builtin_case("run0464_sled").map(|c| c.conditions);
-    let (q, alpha, rho, g) = match c {
-        Some(c) => (
-            c.dynamic_pressure_pa,
-            c.angle_of_attack_rad,
-            c.air_density_kg_m3,
-            c.gravity_mps2,
-        ),
-        None => (9576.051797, 80f64.to_radians(), 1.2255708292, 9.81456),
-    };
-    let mut b = BoosterState {
-        altitude: 0.0,
-        dynamic_pressure: q,    // 200 lb/ft^2
-        angle_of_attack: alpha, // 80 deg
-        flight_path_angle: 0.0,
-        pitch_rate: 0.0,
-        air_density: rho, // 0.002378 slug/ft^3
-        gravity: g,       // 32.2 ft/s^2
-        ..Default::default()
-    };
-    b.header.stamp = crate::msgs::builtin_interfaces::Time::from_nanos(stamp_ns);
+/// Run 0464's booster state and command as the demo publishes them, from the built-in
+/// `config/cases/run0464_sled.toml` (80 deg, 200 lb/ft^2, 0.002378 slug/ft^3, 32.2 ft/s^2,
+/// DV 76 ft/s in SI; the proximity case has the same conditions).
+fn run0464() -> anyhow::Result<(BoosterState, SeparationCommand)> {
+    let case = builtin_case("run0464_sled").context("the built-in case run0464_sled")?;
+    let (mut b, c) = crate::engine::inputs_for(&case.conditions);
     b.header.frame_id = "booster".into();
-    b
+    Ok((b, c))
 }
 
 struct Driver {
@@ -118,10 +101,8 @@ async fn separation(
 ) -> anyhow::Result<(ClearanceStatus, Option<ContactEvent>)> {
     let mut cmd = SeparationCommand {
         id,
-        delta_v: 23.1648, // 76 ft/s
         free_flight,
-        duration: 0.0,
-        ..Default::default()
+        ..run0464()?.1
     };
     cmd.header.stamp =
         crate::msgs::builtin_interfaces::Time::from_nanos(crate::ros::time::system_now_ns());
@@ -187,7 +168,10 @@ fn phase(p: u8) -> &'static str {
     ClearanceStatus::phase_name(p)
 }
 
-const HOW_TO: &str = r#"
+/// How to do the same from a ROS 2 Jazzy shell, with the demo's own booster state and command.
+fn how_to(b: &BoosterState, c: &SeparationCommand) -> String {
+    format!(
+        r#"
 # The same from ROS 2 Jazzy (nosecap_msgs built with colcon from msg/, or any shell that knows it):
 #   colcon build --packages-select nosecap_msgs && source install/setup.bash
 #   export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST      # keep it on this machine
@@ -195,13 +179,16 @@ const HOW_TO: &str = r#"
 #   ros2 topic echo /clearance_status                   # terminal 2: a late echo sees the current phase
 #   ros2 topic echo /cap_pose
 #   ros2 topic pub --once -w 1 /booster_state nosecap_msgs/msg/BoosterState \
-#     "{dynamic_pressure: 9576.05, angle_of_attack: 1.3962634, air_density: 1.2255708, gravity: 9.81456}"
+#     "{{dynamic_pressure: {:.2}, angle_of_attack: {:.7}, air_density: {:.7}, gravity: {}}}"
 #   ros2 topic pub --once -w 1 /separation_command nosecap_msgs/msg/SeparationCommand \
-#     "{id: 1, delta_v: 23.1648, free_flight: true}"
+#     "{{id: 1, delta_v: {}, free_flight: true}}"
 #   ros2 param list /nosecap;  ros2 param set /nosecap time_scale 0.0
 #   ros2 bag record /cap_pose /cap_state /clearance_status /contact_event /tf /tf_static
 #   rviz2   # fixed frame 'booster'; add TF and MarkerArray on /markers
-"#;
+"#,
+        b.dynamic_pressure, b.angle_of_attack, b.air_density, b.gravity, c.delta_v
+    )
+}
 
 /// Run `nosecap demo`.
 pub fn run(args: Args) -> anyhow::Result<u8> {
@@ -318,7 +305,9 @@ async fn demo(args: Args, env: DdsEnv, setup: NodeSetup) -> anyhow::Result<u8> {
     })
     .await?;
 
-    let b = booster_0464(crate::ros::time::system_now_ns());
+    let (mut b, c) = run0464()?;
+    b.header.stamp =
+        crate::msgs::builtin_interfaces::Time::from_nanos(crate::ros::time::system_now_ns());
     println!(
         "{}",
         yaml("/booster_state (published by the demo driver)", &b)
@@ -375,7 +364,7 @@ async fn demo(args: Args, env: DdsEnv, setup: NodeSetup) -> anyhow::Result<u8> {
     for l in &lines {
         println!("{l}");
     }
-    print!("{HOW_TO}");
+    print!("{}", how_to(&b, &c));
     if args.keep_running {
         println!(
             "# the node keeps running (domain {}); Ctrl-C to stop",

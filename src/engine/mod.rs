@@ -197,6 +197,29 @@ pub fn conditions(b: &BoosterState, c: &SeparationCommand) -> Result<Conditions,
     Ok(cond)
 }
 
+/// The booster state and command that give `cond` (the inverse of [`conditions`]): density and
+/// gravity given (altitude 0), the command's `id` and stamps left to the caller, its duration
+/// to the engine's settings.
+pub fn inputs_for(cond: &Conditions) -> (BoosterState, SeparationCommand) {
+    (
+        BoosterState {
+            altitude: 0.0,
+            dynamic_pressure: cond.dynamic_pressure_pa,
+            angle_of_attack: cond.angle_of_attack_rad,
+            flight_path_angle: cond.flight_path_angle_rad,
+            pitch_rate: cond.pitch_rate_rad_s,
+            air_density: cond.air_density_kg_m3,
+            gravity: cond.gravity_mps2,
+            ..Default::default()
+        },
+        SeparationCommand {
+            delta_v: cond.delta_v_mps,
+            duration: 0.0,
+            ..Default::default()
+        },
+    )
+}
+
 /// The run options of a command under the engine's settings.
 pub fn run_options(p: &EngineConfig, c: &SeparationCommand) -> Result<RunOptions, String> {
     let duration = finite("separation_command.duration", c.duration)?;
@@ -419,212 +442,5 @@ impl Engine {
     /// The run in progress: its stepper (read-only).
     pub fn separation(&self) -> Option<&Separation> {
         self.run.as_ref().map(|r| &r.sep)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::{Outcome, Vehicle};
-
-    fn config() -> EngineConfig {
-        EngineConfig::with_vehicle(Arc::new(Vehicle::srb_nose_cap()))
-    }
-
-    /// Run 0464 as a booster state and command (200 lb/ft^2, 80 deg, DV 76 ft/s, sea-level
-    /// density 0.002378 slug/ft^3 and 32.2 ft/s^2 gravity, in SI).
-    pub(crate) fn run0464(free_flight: bool) -> (BoosterState, SeparationCommand) {
-        (
-            BoosterState {
-                altitude: 0.0,
-                dynamic_pressure: 9576.052,
-                angle_of_attack: 80f64.to_radians(),
-                flight_path_angle: 0.0,
-                pitch_rate: 0.0,
-                air_density: 1.225_570_8,
-                gravity: 9.814_56,
-                ..Default::default()
-            },
-            SeparationCommand {
-                id: 7,
-                delta_v: 23.1648,
-                free_flight,
-                duration: 0.0,
-                ..Default::default()
-            },
-        )
-    }
-
-    fn drive(e: &mut Engine) -> Vec<StepEmit> {
-        let mut v = Vec::new();
-        while let Some(r) = e.step(Time::default()) {
-            v.push(r.unwrap());
-        }
-        v
-    }
-
-    #[test]
-    fn a_run_matches_the_batch_runner_and_ends_in_its_outcome() {
-        for free_flight in [false, true] {
-            let p = config();
-            let mut e = Engine::new();
-            let (b, c) = run0464(free_flight);
-            e.booster_state(b.clone());
-            let case = e.case_for(&p, &b, &c).unwrap();
-            let summary = case.run().unwrap();
-            let CommandOutcome::Accepted(first) = e.command(&p, &c, Time::default()) else {
-                panic!("not accepted")
-            };
-            assert_eq!(
-                first.messages.clearance_status.phase,
-                ClearanceStatus::SEPARATING
-            );
-            assert_eq!(first.step, 0);
-            let emits = drive(&mut e);
-            assert_eq!(emits.len() as u64, case.options.total_steps().unwrap());
-            let last = emits.last().unwrap();
-            let want = match summary.outcome {
-                Outcome::Cleared => ClearanceStatus::CLEARED,
-                Outcome::Contact => ClearanceStatus::CONTACT,
-            };
-            let st = &last.messages.clearance_status;
-            assert_eq!(st.phase, want);
-            assert_eq!(st.min_clearance, summary.min_clearance_m);
-            assert_eq!(st.elapsed, summary.final_sample.elapsed_s);
-            assert_eq!(
-                last.messages.cap_pose.pose.position.x,
-                summary.final_sample.booster.x_m
-            );
-            let contacts: Vec<_> = emits
-                .iter()
-                .filter_map(|x| x.messages.contact_event.clone())
-                .collect();
-            assert_eq!(contacts.len(), usize::from(summary.contact.is_some()));
-            if let (Some(k), Some(m)) = (contacts.first(), summary.contact) {
-                assert_eq!(k.elapsed, m.elapsed_s);
-                assert_eq!(k.distance_up_pack, m.distance_up_pack_m);
-            }
-            assert!(emits[..emits.len() - 1].iter().all(|x| {
-                x.messages.clearance_status.phase == ClearanceStatus::SEPARATING
-                    && x.command_id == 7
-                    && x.messages.cap_state.command_id == 7
-            }));
-            assert!(!e.is_running());
-        }
-    }
-
-    #[test]
-    fn rejections_say_why_and_repeats_are_ignored() {
-        let p = config();
-        let mut e = Engine::new();
-        let (b, c) = run0464(false);
-        let t = Time::default();
-        let detail = |o: CommandOutcome| match o {
-            CommandOutcome::Rejected(s) => {
-                assert_eq!(s.phase, ClearanceStatus::REJECTED);
-                s.detail
-            }
-            other => panic!("{other:?}"),
-        };
-        assert!(detail(e.command(&p, &c, t)).contains("no booster_state"));
-        assert!(matches!(e.command(&p, &c, t), CommandOutcome::Repeated(7)));
-        let with = |id: u32| SeparationCommand { id, ..c.clone() };
-        let mut bad = b.clone();
-        bad.dynamic_pressure = f64::NAN;
-        e.booster_state(bad);
-        assert!(detail(e.command(&p, &with(8), t)).contains("booster_state.dynamic_pressure = NaN"));
-        let mut bad = b.clone();
-        bad.angle_of_attack = 4.0;
-        e.booster_state(bad);
-        assert!(detail(e.command(&p, &with(9), t)).contains("booster_state.angle_of_attack = 4"));
-        let mut bad = b.clone();
-        bad.air_density = 0.0;
-        bad.altitude = 1e6;
-        e.booster_state(bad);
-        assert!(detail(e.command(&p, &with(10), t)).contains("booster_state.altitude = 1000000"));
-        let mut bad = b.clone();
-        bad.gravity = -1.0;
-        e.booster_state(bad);
-        assert!(detail(e.command(&p, &with(15), t)).contains("booster_state.gravity = -1"));
-        e.booster_state(b.clone());
-        for (cmd, why) in [
-            (
-                SeparationCommand {
-                    id: 11,
-                    delta_v: f64::INFINITY,
-                    ..c.clone()
-                },
-                "separation_command.delta_v = inf",
-            ),
-            (
-                SeparationCommand {
-                    id: 12,
-                    delta_v: -1.0,
-                    ..c.clone()
-                },
-                "separation_command.delta_v = -1",
-            ),
-            (
-                SeparationCommand {
-                    id: 13,
-                    duration: -1.0,
-                    ..c.clone()
-                },
-                "separation_command.duration = -1",
-            ),
-            (
-                SeparationCommand {
-                    id: 14,
-                    duration: 1e9,
-                    ..c.clone()
-                },
-                "10 000 000 steps",
-            ),
-        ] {
-            let d = detail(e.command(&p, &cmd, t));
-            assert!(d.contains(why), "{d}");
-        }
-        assert!(matches!(
-            e.command(&p, &with(20), t),
-            CommandOutcome::Accepted(_)
-        ));
-        assert!(detail(e.command(&p, &with(21), t)).contains("busy: separation 20"));
-        assert!(matches!(
-            e.command(&p, &with(20), t),
-            CommandOutcome::Repeated(20)
-        ));
-    }
-
-    #[test]
-    fn density_and_gravity_from_altitude_when_zero() {
-        let (mut b, c) = run0464(false);
-        b.air_density = 0.0;
-        b.gravity = 0.0;
-        b.altitude = 5000.0;
-        let cond = conditions(&b, &c).unwrap();
-        assert_eq!(
-            cond.air_density_kg_m3,
-            atmosphere::standard_air(5000.0).unwrap().density_kg_m3
-        );
-        assert_eq!(cond.gravity_mps2, atmosphere::gravity(5000.0).unwrap());
-    }
-
-    #[test]
-    fn publish_every_thins_the_streams_but_keeps_the_last_step() {
-        let p = EngineConfig {
-            publish_every: 10,
-            ..config()
-        };
-        let mut e = Engine::new();
-        let (b, c) = run0464(true);
-        e.booster_state(b);
-        assert!(matches!(
-            e.command(&p, &c, Time::default()),
-            CommandOutcome::Accepted(_)
-        ));
-        let emits = drive(&mut e);
-        let published: Vec<u64> = emits.iter().filter(|x| x.publish).map(|x| x.step).collect();
-        assert!(published.contains(&10) && published.contains(&40) && published.contains(&41));
-        assert!(!published.contains(&1));
     }
 }

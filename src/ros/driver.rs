@@ -539,25 +539,21 @@ mod tests {
         }
     }
 
+    /// Run 0464's booster state and DV, from the built-in `config/cases/run0464_sled.toml`.
+    fn run0464_inputs() -> (BoosterState, SeparationCommand) {
+        let c = crate::config::builtin_case("run0464_sled").unwrap();
+        crate::engine::inputs_for(&c.conditions)
+    }
+
     fn run0464() -> BoosterState {
-        let c = crate::config::builtin_case("run0464_sled")
-            .unwrap()
-            .conditions;
-        BoosterState {
-            dynamic_pressure: c.dynamic_pressure_pa,
-            angle_of_attack: c.angle_of_attack_rad,
-            air_density: c.air_density_kg_m3,
-            gravity: c.gravity_mps2,
-            ..Default::default()
-        }
+        run0464_inputs().0
     }
 
     fn command(id: u32) -> SeparationCommand {
         SeparationCommand {
             id,
-            delta_v: 23.1648,
             free_flight: true,
-            ..Default::default()
+            ..run0464_inputs().1
         }
     }
 

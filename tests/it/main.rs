@@ -20,6 +20,7 @@ mod bag_fuzz;
 mod bag_replay;
 mod cli_simulate;
 mod config_files;
+mod engine;
 mod fuzz_inputs;
 mod hardening_faults;
 mod hardening_physics;

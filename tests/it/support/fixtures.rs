@@ -3,6 +3,7 @@
 //! `run0464_proximity.toml`; the booster state and command below are read from them.
 
 use nosecap::config::load_case;
+use nosecap::engine::inputs_for;
 use nosecap::model::Case;
 use nosecap::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
 use std::path::{Path, PathBuf};
@@ -22,17 +23,7 @@ pub fn case(stem: &str) -> Case {
 /// 32.2 ft/s^2, in SI), as `config/cases/run0464_sled.toml` gives it (the proximity case has the
 /// same conditions).
 pub fn run0464_booster() -> BoosterState {
-    let c = case("run0464_sled").conditions;
-    BoosterState {
-        altitude: 0.0,
-        dynamic_pressure: c.dynamic_pressure_pa,
-        angle_of_attack: c.angle_of_attack_rad,
-        flight_path_angle: c.flight_path_angle_rad,
-        pitch_rate: c.pitch_rate_rad_s,
-        air_density: c.air_density_kg_m3,
-        gravity: c.gravity_mps2,
-        ..Default::default()
-    }
+    inputs_for(&case("run0464_sled").conditions).0
 }
 
 /// Run 0464's separation velocity increment, m/s (DV = 76 ft/s).
