@@ -25,7 +25,7 @@
 use super::reliability::Reliability;
 use super::sweep::Sweep;
 use super::AnalysisError;
-use crate::model::{booster_point, cap_outline_booster};
+use crate::model::{base_points_booster, booster_point, cap_outline_booster};
 use crate::model::{Case, RunSummary, Sample};
 use nalgebra::Vector2;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -340,17 +340,14 @@ impl TrajectoryData {
         let mut pack: Vec<(f64, f64)> =
             vehicle.pack_outline_booster().into_iter().map(zx).collect();
         pack.push(pack[0]);
-        let d = &vehicle.data;
-        let g = &d.geometry;
-        let corner_body = d
+        // The corner is the first tracked point (the CG without one).
+        let corner_body = vehicle
+            .data
             .tracked_points
             .first()
             .map(|p| Vector2::new(p.x1_m, p.z1_m))
             .unwrap_or_else(Vector2::zeros);
-        let p_body = Vector2::new(-g.base_offset_m, -g.base_half_width_m);
-        let q_body = Vector2::new(-g.base_offset_m, g.base_half_width_m);
-        let body_point =
-            |s: &Sample, _theta0: f64, p: Vector2<f64>| zx(booster_point(theta0, s, p));
+        let corner = |s: &Sample| zx(booster_point(theta0, s, corner_body));
         let n = samples.len();
         let stride = (n - 1).div_ceil(SNAPSHOTS - 1).max(1);
         let mut picks: Vec<usize> = (0..n).step_by(stride).collect();
@@ -363,19 +360,16 @@ impl TrajectoryData {
                 let s = &samples[i];
                 Snapshot {
                     elapsed_s: s.elapsed_s,
-                    base: [body_point(s, theta0, p_body), body_point(s, theta0, q_body)],
+                    base: base_points_booster(theta0, s).map(zx),
                     outline: cap_outline_booster(vehicle, theta0, s)
                         .into_iter()
                         .map(zx)
                         .collect(),
-                    corner: body_point(s, theta0, corner_body),
+                    corner: corner(s),
                 }
             })
             .collect();
-        let corner_path = samples
-            .iter()
-            .map(|s| body_point(s, theta0, corner_body))
-            .collect();
+        let corner_path = samples.iter().map(corner).collect();
         let clearance = samples
             .iter()
             .filter(|s| s.checking)

@@ -32,7 +32,7 @@ pub mod vehicle;
 pub use aero::{AeroMode, AeroTables};
 pub use dynamics::{Conditions, State};
 pub use integrator::Integrator;
-pub use separation::{booster_point, cap_outline_booster};
+pub use separation::{base_points_booster, booster_point, cap_outline_booster, mated_to_booster};
 pub use separation::{
     Case, ClampCounts, ContactEvent, CrossingEvent, Outcome, RunOptions, RunSummary, Sample,
     Separation, StepOutput,

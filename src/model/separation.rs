@@ -728,13 +728,28 @@ fn kinematics_at(dynamics: &Dynamics, y: &StateVector, rotation: &Rotation2<f64>
     }
 }
 
+/// A position relative to the mated CG in the report's frame (X, Z, as [`Sample::point_p`]) in
+/// the booster frame (x, z), m, for a separation whose attitude at separation is `theta0_rad`.
+pub fn mated_to_booster(theta0_rad: f64, v: Vector2<f64>) -> Vector2<f64> {
+    let mated = inertial_to_body(theta0_rad) * v;
+    Vector2::new(mated.x, -mated.y)
+}
+
 /// A cap body point (x1, z1 from the CG, m) in the booster frame (x, z), m, at `sample`, for
 /// a separation whose attitude at separation is `theta0_rad`.
 pub fn booster_point(theta0_rad: f64, sample: &Sample, body: Vector2<f64>) -> Vector2<f64> {
     let cg = Vector2::new(sample.y[idx::X], sample.y[idx::Z]);
     let booster_rel = cg + body_to_inertial_from(sample.forces.attitude_sin_cos) * body;
-    let mated = inertial_to_body(theta0_rad) * booster_rel;
-    Vector2::new(mated.x, -mated.y)
+    mated_to_booster(theta0_rad, booster_rel)
+}
+
+/// The cap base's ends P and Q (the report's XP, ZP and XQ, ZQ) in the booster frame (x, z), m,
+/// at `sample` (see [`mated_to_booster`]).
+pub fn base_points_booster(theta0_rad: f64, sample: &Sample) -> [Vector2<f64>; 2] {
+    [
+        mated_to_booster(theta0_rad, sample.point_p),
+        mated_to_booster(theta0_rad, sample.point_q),
+    ]
 }
 
 /// The cap outline in the booster frame (x, z), m, at `sample` (see [`booster_point`]).

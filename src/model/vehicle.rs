@@ -268,6 +268,17 @@ impl Vehicle {
         flip_z(self.cap.vertices())
     }
 
+    /// The tracked points in the cap's own frame (REP-103 x, z = x1, -z1 from the CG), m.
+    pub fn tracked_points_cap_frame(&self) -> Vec<nalgebra::Vector2<f64>> {
+        let body: Vec<_> = self
+            .data
+            .tracked_points
+            .iter()
+            .map(|p| nalgebra::Vector2::new(p.x1_m, p.z1_m))
+            .collect();
+        flip_z(&body)
+    }
+
     /// Mass, kg.
     pub fn mass_kg(&self) -> f64 {
         self.data.mass_properties.mass_kg

@@ -18,7 +18,7 @@ use super::nosecap_msgs::{CapState, ClearanceStatus, ContactEvent};
 use super::std_msgs::{ColorRGBA, Header};
 use super::tf2_msgs::TFMessage;
 use super::visualization_msgs::{Marker, MarkerArray};
-use crate::model::dynamics::{idx, inertial_to_body};
+use crate::model::dynamics::idx;
 use crate::model::separation::BoosterFrame;
 use crate::model::{self, Outcome, Sample, Separation, StepOutput};
 use nalgebra::Vector2;
@@ -52,12 +52,6 @@ pub const MARKER_NS_TRAIL: &str = "trail";
 pub const MARKER_NS_CONTACT: &str = "contact";
 /// The cap's outline at its mated position, on `markers_static`.
 pub const MARKER_NS_CAP_MATED: &str = "cap_mated";
-
-/// A point of the pitch plane in the booster frame, from a mated-body-frame vector (x1, z1)
-/// with the report's Z1 sign.
-fn from_mated(v: Vector2<f64>) -> Point {
-    Point::new(v.x, 0.0, -v.y)
-}
 
 /// The cap's pose in the booster frame.
 pub fn cap_pose_in_booster(b: &BoosterFrame) -> Pose {
@@ -121,9 +115,7 @@ pub fn cap_state(
     let f = &sample.forces;
     let b = &sample.booster;
     let y = &sample.y;
-    // P and Q are relative to the mated CG in the report's booster-moving inertial axes; the
-    // booster frame is those axes turned by the attitude at separation.
-    let to_mated = inertial_to_body(sep.theta0_rad());
+    let [p, q] = model::base_points_booster(sep.theta0_rad(), sample);
     let booster_velocity = sep.booster_velocity();
     CapState {
         header: Header::new(stamp, &frames.booster),
@@ -148,8 +140,8 @@ pub fn cap_state(
         u: b.vx_mps,
         w: b.vz_mps,
         velocity: sample.relative_velocity.norm(),
-        point_p: from_mated(to_mated * sample.point_p),
-        point_q: from_mated(to_mated * sample.point_q),
+        point_p: Point::new(p.x, 0.0, p.y),
+        point_q: Point::new(q.x, 0.0, q.y),
         pitch: b.theta_rad,
         pitch_rate: y[idx::THETA_DOT],
         u1: y[idx::U1],
@@ -316,7 +308,7 @@ const TRAIL_COLOR: ColorRGBA = ColorRGBA::new(0.0, 0.8, 1.0, 1.0);
 const CONTACT_COLOR: ColorRGBA = ColorRGBA::new(1.0, 0.0, 0.0, 1.0);
 
 /// A closed line through (x, z) points (y = 0).
-fn closed(v: Vec<nalgebra::Vector2<f64>>) -> Vec<Point> {
+fn closed(v: Vec<Vector2<f64>>) -> Vec<Point> {
     let mut out: Vec<Point> = v.iter().map(|p| Point::new(p.x, 0.0, p.y)).collect();
     if out.len() > 2 {
         out.push(out[0]);
@@ -377,11 +369,10 @@ pub fn markers(
     frames: &FrameIds,
 ) -> MarkerArray {
     let vehicle = &sep.case().vehicle;
-    let data = &vehicle.data;
-    let tracked = data
-        .tracked_points
+    let tracked = vehicle
+        .tracked_points_cap_frame()
         .iter()
-        .map(|p| Point::new(p.x1_m, 0.0, -p.z1_m))
+        .map(|p| Point::new(p.x, 0.0, p.y))
         .collect();
     let mut out = vec![
         pack_marker(vehicle, stamp, frames),
