@@ -32,6 +32,10 @@ pub const ZSTD_LEVEL: i32 = 1;
 pub const ZSTD_MAGIC: [u8; 4] = [0x28, 0xb5, 0x2f, 0xfd];
 /// Largest decompressed message accepted (a frame claiming more is refused, not allocated).
 pub const MAX_MESSAGE_BYTES: u64 = 256 << 20;
+/// Largest decompressed file-mode storage file accepted, bytes (64 GiB). The copy goes to a
+/// temporary file, so this bounds the disk a corrupt or hostile `.zstd` file can fill; reading
+/// stops there with an error naming the file.
+pub const MAX_DECOMPRESSED_FILE_BYTES: u64 = 64 << 30;
 
 /// rosbag2's `--compression-mode`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -112,9 +116,15 @@ pub fn compress_file(path: &Path) -> Result<PathBuf, BagError> {
 }
 
 /// Decompress a file-mode storage file into an anonymous temporary file (removed when
-/// closed), rewound to its start.
+/// closed), rewound to its start; at most [`MAX_DECOMPRESSED_FILE_BYTES`].
 pub fn decompress_file(path: &Path) -> Result<File, BagError> {
-    use std::io::{Seek, SeekFrom};
+    decompress_file_limited(path, MAX_DECOMPRESSED_FILE_BYTES)
+}
+
+/// [`decompress_file`] with a limit of `limit` decompressed bytes: a file that decompresses to
+/// more is an error naming it and the limit (what was decompressed is dropped).
+pub fn decompress_file_limited(path: &Path, limit: u64) -> Result<File, BagError> {
+    use std::io::{Read, Seek, SeekFrom};
     let input = File::open(path).map_err(|e| BagError::io(path, e))?;
     let mut tmp = tempfile::tempfile().map_err(|e| {
         BagError::invalid(
@@ -124,16 +134,29 @@ pub fn decompress_file(path: &Path) -> Result<File, BagError> {
             ),
         )
     })?;
+    let not_zstd = |e: std::io::Error| {
+        BagError::format(
+            path,
+            format!("not a whole zstd stream (file-mode compression): {e}"),
+        )
+    };
     {
         let mut w = BufWriter::with_capacity(1 << 20, &mut tmp);
-        zstd::stream::copy_decode(BufReader::with_capacity(1 << 20, input), &mut w).map_err(
-            |e| {
-                BagError::format(
-                    path,
-                    format!("not a whole zstd stream (file-mode compression): {e}"),
-                )
-            },
-        )?;
+        let decoder =
+            zstd::stream::read::Decoder::with_buffer(BufReader::with_capacity(1 << 20, input))
+                .map_err(not_zstd)?;
+        let n =
+            std::io::copy(&mut decoder.take(limit.saturating_add(1)), &mut w).map_err(not_zstd)?;
+        if n > limit {
+            return Err(BagError::format(
+                path,
+                format!(
+                    "decompresses to more than {limit} bytes ({:.1} GiB), the limit for one \
+                     file-mode storage file; not read",
+                    limit as f64 / (1u64 << 30) as f64
+                ),
+            ));
+        }
         w.flush().map_err(|e| BagError::io(path, e))?;
     }
     tmp.seek(SeekFrom::Start(0))
@@ -198,6 +221,29 @@ mod tests {
             CompressionMode::of_metadata("", "").unwrap(),
             CompressionMode::None
         );
+    }
+
+    #[test]
+    fn file_decompression_stops_at_its_limit_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("bag_0.mcap");
+        let size = 3u64 << 20;
+        let data: Vec<u8> = (0..size).map(|i| (i % 251) as u8).collect();
+        std::fs::write(&plain, &data).unwrap();
+        let z = compress_file(&plain).unwrap();
+        // At the limit exactly: read whole.
+        let mut f = decompress_file_limited(&z, size).unwrap();
+        let mut back = Vec::new();
+        std::io::Read::read_to_end(&mut f, &mut back).unwrap();
+        assert!(back == data);
+        // One byte over: refused, naming the file and the limit.
+        let e = decompress_file_limited(&z, size - 1)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(&z.display().to_string()), "{e}");
+        assert!(e.contains(&format!("more than {} bytes", size - 1)), "{e}");
+        // The default limit is far above it.
+        assert!(decompress_file(&z).is_ok());
     }
 
     #[test]

@@ -2,7 +2,13 @@
 //! summary or footer and which other readers refuse, back into a complete bag holding every
 //! message of every whole chunk. The file is read front to back, one chunk in memory at a time;
 //! a chunk that is cut off or fails its CRC ends the scan, and everything before it is kept.
+//!
+//! A message-mode bag (rosbag2's `--compression-mode message`, said by `metadata.yaml` beside
+//! the file or by the file's opening `rosbag2` record) stays one: its zstd frames are copied as
+//! they are and the new bag's metadata says `compression_mode: MESSAGE`.
 
+use super::compression::CompressionMode;
+use super::metadata::BagMetadata;
 use super::qos::parse_profiles_str;
 use super::writer::{BagSummary, BagWriter, WriterOptions};
 use super::{mcap_error_text, BagError, TopicSpec};
@@ -73,6 +79,8 @@ struct State {
     channels: HashMap<u16, Channel>,
     topic_of: HashMap<u16, super::writer::TopicId>,
     messages: u64,
+    /// The messages are zstd frames (message mode), copied as they are.
+    frames: bool,
 }
 
 impl State {
@@ -133,7 +141,11 @@ impl State {
                         id
                     }
                 };
-                out.write(id, header.log_time, header.publish_time, &data)?;
+                if self.frames {
+                    out.write_stored(id, header.log_time, header.publish_time, &data)?;
+                } else {
+                    out.write(id, header.log_time, header.publish_time, &data)?;
+                }
                 self.messages += 1;
             }
             _ => {}
@@ -142,14 +154,62 @@ impl State {
     }
 }
 
+/// The compression mode of the bag being recovered: `metadata.yaml` in the directory `input`
+/// when it has one that parses, else the `rosbag2` record the writer put at the start of `path`
+/// (before its first chunk); none when neither says.
+fn compression_of(input: &Path, path: &Path) -> CompressionMode {
+    let mode = |m: &BagMetadata| CompressionMode::from_metadata(&m.compression_mode);
+    if input.is_dir() {
+        if let Some(m) = BagMetadata::read_dir(input).ok().as_ref().and_then(mode) {
+            return m;
+        }
+    }
+    let Ok(mut file) = File::open(path) else {
+        return CompressionMode::None;
+    };
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_emit_chunks(true)
+            .with_skip_end_magic(true)
+            .with_record_length_limit(size.min(usize::MAX as u64 / 2) as usize),
+    );
+    while let Some(Ok(ev)) = reader.next_event() {
+        match ev {
+            LinearReadEvent::ReadRequest(n) => match file.read(reader.insert(n)) {
+                Ok(got) => reader.notify_read(got),
+                Err(_) => break,
+            },
+            LinearReadEvent::Record { opcode, data } => match mcap::parse_record(opcode, data) {
+                Ok(Record::Metadata(m)) if m.name == "rosbag2" => {
+                    return m
+                        .metadata
+                        .get("serialized_metadata")
+                        .and_then(|s| BagMetadata::parse_serialized(s).ok())
+                        .as_ref()
+                        .and_then(mode)
+                        .unwrap_or_default();
+                }
+                Ok(Record::Chunk { .. } | Record::Message { .. }) | Err(_) => break,
+                Ok(_) => {}
+            },
+        }
+    }
+    CompressionMode::None
+}
+
 /// Recover the MCAP file `input` (or the one `.mcap` in directory `input`) into new bag
-/// directory `output`.
+/// directory `output`. A message-mode input gives a message-mode bag whatever `options` say.
 pub fn recover(
     input: &Path,
     output: &Path,
-    options: WriterOptions,
+    mut options: WriterOptions,
 ) -> Result<RecoverReport, BagError> {
     let path = find_mcap(input)?;
+    let frames = compression_of(input, &path) == CompressionMode::Message;
+    if frames {
+        options.compression_mode = CompressionMode::Message;
+    }
     let mut file = File::open(&path).map_err(|e| BagError::io(&path, e))?;
     let size = file.metadata().map_err(|e| BagError::io(&path, e))?.len();
     if size == 0 {
@@ -164,7 +224,10 @@ pub fn recover(
             .with_record_length_limit(size.min(usize::MAX as u64 / 2) as usize),
     );
     let mut out = BagWriter::create(output, options)?;
-    let mut st = State::default();
+    let mut st = State {
+        frames,
+        ..State::default()
+    };
     let mut chunks = 0u64;
     let mut consumed = 0u64; // bytes of input belonging to whole records
     let mut read_total = 0u64;

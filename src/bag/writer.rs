@@ -444,6 +444,30 @@ impl BagWriter {
         publish_time_ns: u64,
         data: &[u8],
     ) -> Result<(), BagError> {
+        let compress = self.options.compression_mode == CompressionMode::Message;
+        self.write_as(topic, log_time_ns, publish_time_ns, data, compress)
+    }
+
+    /// Write a message's bytes as the storage keeps them: in message mode `data` is already
+    /// its zstd frame (what `nosecap bag recover` copies from a message-mode file).
+    pub fn write_stored(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+        data: &[u8],
+    ) -> Result<(), BagError> {
+        self.write_as(topic, log_time_ns, publish_time_ns, data, false)
+    }
+
+    fn write_as(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+        data: &[u8],
+        compress: bool,
+    ) -> Result<(), BagError> {
         if topic.0 >= self.topics.len() {
             return Err(BagError::invalid(&self.file, "unknown topic id"));
         }
@@ -452,7 +476,7 @@ impl BagWriter {
             self.split()?;
         }
         let compressed;
-        let data = if self.options.compression_mode == CompressionMode::Message {
+        let data = if compress {
             compressed = match compression::compress_message(data) {
                 Ok(z) => z,
                 Err(e) => return Err(self.fail(format!("zstd: {e}"))),

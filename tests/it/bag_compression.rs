@@ -264,6 +264,51 @@ fn message_mode_is_zstd_frames_read_by_rosbags_and_by_us() {
 }
 
 #[test]
+fn recovering_a_message_mode_bag_keeps_its_compression_mode() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("mk");
+    write_bag(
+        &dir,
+        3000,
+        1_000_000,
+        WriterOptions {
+            compression_mode: CompressionMode::Message,
+            chunk_size_bytes: 4096,
+            ..Default::default()
+        },
+    );
+    let whole = chatter(&dir);
+    // What a killed writer leaves: the file cut off, no metadata.yaml beside it (so the mode can
+    // come only from the file's opening rosbag2 record).
+    let cut_dir = tmp.path().join("cut");
+    std::fs::create_dir(&cut_dir).unwrap();
+    let bytes = std::fs::read(dir.join("mk_0.mcap")).unwrap();
+    let cut = cut_dir.join("mk_0.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 5]).unwrap();
+    for (name, input) in [("from_dir", &cut_dir), ("from_file", &cut)] {
+        let out = tmp.path().join(name);
+        let rep = bag::recover(input, &out, WriterOptions::default()).unwrap();
+        assert!(!rep.was_complete && rep.messages > 100, "{rep:?}");
+        let m = BagMetadata::read_dir(&out).unwrap();
+        assert_eq!(m.compression_mode, "MESSAGE");
+        assert_eq!(m.compression_format, "zstd");
+        // The frames are copied as they are (not compressed twice): both readers get the CDR.
+        let bytes = std::fs::read(out.join(&m.relative_file_paths[0])).unwrap();
+        for msg in mcap::MessageStream::new(&bytes).unwrap() {
+            let msg = msg.unwrap();
+            let cdr = zstd::decode_all(&msg.data[..]).unwrap();
+            assert_eq!(&cdr[..4], &[0, 1, 0, 0]);
+        }
+        let texts = chatter(&out);
+        assert!(texts.len() > 100 && texts.len() < whole.len());
+        assert_eq!(texts[..], whole[..texts.len()]);
+        let v = rosbags_read(&out);
+        assert_eq!(v["topics"]["/chatter"]["count"], texts.len() as u64);
+        assert_eq!(v["messages"]["/chatter"][0]["msg"]["data"], "hello 0");
+    }
+}
+
+#[test]
 fn a_corrupt_message_frame_is_an_error_naming_file_and_topic() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bad");
