@@ -4,9 +4,9 @@
 //!   costs), single-threaded: trajectories per second per core.
 //! - `analysis/dispersion_20000/threads=N`: a whole 20,000-run campaign on the sled (100 runs
 //!   when `cargo test` runs it once as a check) with the built-in spec (the draws from the
-//!   counter-based generator, the dispersed vehicle sharing the base's tables, the applied values
-//!   read back, the run, the tally) on 1 thread and on every core: per run against
-//!   `trajectory/run0464_sled`, and the scaling.
+//!   counter-based generator, the dispersed vehicle sharing the base's tables and moving its
+//!   cap outline with the CG, the applied values read back, the run, the tally) on 1 thread and
+//!   on every core: per run against `trajectory/run0464_sled`, and the scaling.
 //! - `analysis/dispersion_draw_and_build`: what a campaign adds to each trajectory (the draws,
 //!   the dispersed case, the applied values read back).
 //! - `analysis/reliability_grid/threads=N`: the grid phase of `nosecap reliability` on the sled
