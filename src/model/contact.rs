@@ -154,6 +154,8 @@ enum Mover {
 pub struct ContactCheck {
     /// Per moving point: a lower bound of its clearance at the current step's start, m.
     lower: Vec<f64>,
+    /// Per moving point: the point and, for a cap vertex, its distance from the CG, m.
+    slots: Vec<(Mover, f64)>,
     started: bool,
     pub min_clearance_m: f64,
     pub min_clearance_elapsed_s: f64,
@@ -178,9 +180,15 @@ const LOCATE_TOLERANCE: f64 = 1e-13;
 
 impl ContactCheck {
     pub fn new(vehicle: &Vehicle) -> Self {
-        let n = movers(vehicle).count();
+        let slots: Vec<(Mover, f64)> = movers(vehicle)
+            .map(|m| match m {
+                Mover::Cap(i) => (m, vehicle.cap.vertices()[i].norm()),
+                Mover::Pack(_) => (m, 0.0),
+            })
+            .collect();
         Self {
-            lower: vec![f64::INFINITY; n],
+            lower: vec![f64::INFINITY; slots.len()],
+            slots,
             started: false,
             min_clearance_m: f64::INFINITY,
             min_clearance_elapsed_s: 0.0,
@@ -223,10 +231,18 @@ impl ContactCheck {
         let cg_mated = (frames.to_mated * k0.cg, frames.to_mated * k1.cg);
         let mut candidate: Option<(f64, f64, Mover)> = None;
         let mut searched = false;
-        for (slot, mover) in movers(vehicle).enumerate() {
-            let threshold = self.min_clearance_m.max(0.0);
+        // Before the contact a point is searched where it may cross zero or go below the run's
+        // minimum; after it, only where it may go below the minimum.
+        let detect = self.contact.is_none();
+        for slot in 0..self.slots.len() {
+            let (mover, cap_radius) = self.slots[slot];
+            let threshold = if detect {
+                self.min_clearance_m.max(0.0)
+            } else {
+                self.min_clearance_m
+            };
             let (radius, coriolis) = match mover {
-                Mover::Cap(i) => (vehicle.cap.vertices()[i].norm(), 0.0),
+                Mover::Cap(_) => (cap_radius, 0.0),
                 Mover::Pack(i) => {
                     let p = vehicle.envelope.outline().vertices()[i];
                     let r = (p - cg_mated.0).norm().max((p - cg_mated.1).norm()) + h * speed;
@@ -241,23 +257,31 @@ impl ContactCheck {
             let (p0, v0) = mover_point(vehicle, frames, mover, k0);
             let (p1, v1) = mover_point(vehicle, frames, mover, k1);
             let other = other_outline(vehicle, mover);
+            // How far the point's path may stray from a chord, from the motion's bounds: it sets
+            // the search's samples and their Lipschitz bounds.
             let sag = h * h / 8.0 * (accel + angular * radius + rate * rate * radius + coriolis);
-            let bound = other
-                .parts()
-                .iter()
-                .map(|lines| {
-                    lines.iter().fold(f64::NEG_INFINITY, |m, l| {
-                        m.max(l.value(p0).min(l.value(p1)) - sag)
-                    })
-                })
-                .fold(f64::INFINITY, f64::min);
-            if bound > threshold {
+            let curve = Hermite::new(p0, v0 * h, p1, v1 * h);
+            // The line bounds are bounds on the curve itself, which strays from its chord by at
+            // most its own sag.
+            let curve_sag = curve.sag();
+            let bound = other.segment_bound(p0, p1) - curve_sag;
+            // A negative line bound holds only for a convex outline.
+            if bound > threshold && (bound > 0.0 || other.is_convex()) {
                 self.lower[slot] = other.line_bound(p1).max(bound);
                 continue;
             }
-            searched = true;
-            let curve = Hermite::new(p0, v0 * h, p1, v1 * h);
-            let found = search(other, &curve, threshold, sag);
+            let found = match end_minimum(other, p1, curve.m1, curve_sag, detect) {
+                Some(end) => Found {
+                    min: end,
+                    s_min: 1.0,
+                    end,
+                    negative: None,
+                },
+                None => {
+                    searched = true;
+                    search(other, &curve, self.min_clearance_m, detect, sag)
+                }
+            };
             self.lower[slot] = found.end;
             if found.min < self.min_clearance_m {
                 self.min_clearance_m = found.min;
@@ -540,6 +564,16 @@ impl Hermite {
             + self.m1 * (s3 - s2)
     }
 
+    /// The most the curve strays from the chord of any part of it, as a fraction `f` of the
+    /// step: `f^2` times this. Its second derivative is linear in s, so the larger of its end
+    /// values bounds it, and a curve strays from a chord by at most 1/8 of that bound.
+    fn sag(&self) -> f64 {
+        let d = (self.p1 - self.p0) * 6.0;
+        let at0 = d - self.m0 * 4.0 - self.m1 * 2.0;
+        let at1 = -d + self.m0 * 2.0 + self.m1 * 4.0;
+        at0.norm().max(at1.norm()) / 8.0
+    }
+
     /// d/ds.
     fn velocity(&self, s: f64) -> Vector2<f64> {
         let s2 = s * s;
@@ -563,18 +597,23 @@ struct Found {
 }
 
 /// Search the clearance of the point on `curve` against `other` over the step: samples every
-/// [`SAMPLE_SPACING_M`] of path, and a golden-section search of each interval whose Lipschitz
-/// bound (the clearance moves no faster than the point) does not clear `threshold`. `sag`
-/// bounds how far the curve strays from the chord of a sampled interval's ends.
-fn search(other: &Outline, curve: &Hermite, threshold: f64, sag: f64) -> Found {
+/// [`SAMPLE_SPACING_M`] of path, then a golden-section search of each interval whose Lipschitz
+/// bound (the clearance moves no faster than the point) may hold a value below both the run's
+/// minimum so far (`floor`) and the smallest sample, or, with `detect`, a value below zero.
+/// Other intervals cannot change what the search finds: their least value exceeds a sample's.
+/// `sag` bounds how far the curve strays from the chord of a sampled interval's ends.
+fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) -> Found {
+    const MOST: usize = 64;
     let chord = (curve.p1 - curve.p0).norm() + sag;
-    let n = ((chord / SAMPLE_SPACING_M).ceil() as usize).clamp(2, 64);
+    let n = ((chord / SAMPLE_SPACING_M).ceil() as usize).clamp(2, MOST);
     let g = |s: f64| other.signed_distance(curve.at(s));
-    let mut prev = (0.0, g(0.0), curve.at(0.0));
+    let curve_sag = curve.sag();
+    // The samples: fraction, clearance, position.
+    let mut samples = [(0.0, 0.0, Vector2::zeros()); MOST + 1];
     let mut found = Found {
-        min: prev.1,
+        min: f64::INFINITY,
         s_min: 0.0,
-        end: prev.1,
+        end: 0.0,
         negative: None,
     };
     let consider = |found: &mut Found, s: f64, value: f64| {
@@ -583,13 +622,26 @@ fn search(other: &Outline, curve: &Hermite, threshold: f64, sag: f64) -> Found {
             found.s_min = s;
         }
     };
-    for j in 1..=n {
+    for (j, sample) in samples.iter_mut().enumerate().take(n + 1) {
         let s = j as f64 / n as f64;
         let p = curve.at(s);
-        let value = g(s);
+        let value = other.signed_distance(p);
         consider(&mut found, s, value);
+        *sample = (s, value, p);
+    }
+    found.end = samples[n].1;
+    let below = floor.min(found.min);
+    for j in 1..=n {
+        let (prev, (s, value, p)) = (samples[j - 1], samples[j]);
         let length = (p - prev.2).norm() + sag / n as f64;
-        if prev.1.min(value) - 0.5 * length <= threshold {
+        let lipschitz = prev.1.min(value) - 0.5 * length;
+        let lines = other.segment_bound(prev.2, p) - curve_sag / (n * n) as f64;
+        let bound = if lines > 0.0 || other.is_convex() {
+            lipschitz.max(lines)
+        } else {
+            lipschitz
+        };
+        if bound <= below || (detect && bound <= 0.0) {
             let (s_min, g_min) = golden_min(&g, prev.0, s);
             consider(&mut found, s_min, g_min);
             if found.negative.is_none() && prev.1 > 0.0 {
@@ -600,10 +652,38 @@ fn search(other: &Outline, curve: &Hermite, threshold: f64, sag: f64) -> Found {
                 }
             }
         }
-        prev = (s, value, p);
-        found.end = value;
     }
     found
+}
+
+/// The clearance at the step's end, when it is the least over the step, from a bound alone.
+/// For a convex outline, take the line through the nearest boundary point `q` to the end `p1`
+/// with the unit normal `u` of the clearance's gradient there (`(p1 - q) / d`, `d` the signed
+/// distance; inside, `q` on an edge and `u` its outward normal). It supports the outline, so the
+/// signed distance is at least `l(x) = u . (x - q)` everywhere, with equality at `p1`. When the
+/// clearance is still falling at the end (`l'(1) = u . m1 < 0` per step fraction), then with the
+/// curve's second derivative bounded by `8 sag`, `l(1 - d) >= l(1) + d (|l'(1)| - 4 sag d)`,
+/// above `l(1)` for every `d` in (0, 1] when `|l'(1)| > 4 sag`: the end is the minimum, which
+/// the search would find by evaluating it. With `detect`, only for a positive end (no zero
+/// crossing is then possible).
+fn end_minimum(
+    other: &Outline,
+    p1: Vector2<f64>,
+    m1: Vector2<f64>,
+    sag: f64,
+    detect: bool,
+) -> Option<f64> {
+    if !other.is_convex() {
+        return None;
+    }
+    let nearest = other.nearest(p1);
+    let d = nearest.distance_m;
+    let edge_inside = matches!(nearest.feature, Feature::Edge(_));
+    if d == 0.0 || !d.is_finite() || (d < 0.0 && !edge_inside) || (detect && d <= 0.0) {
+        return None;
+    }
+    let u = (p1 - nearest.point) / d;
+    (u.dot(&m1) < -4.0 * sag).then_some(d)
 }
 
 /// The minimum of `g` on [a, b] by golden section (assumes one minimum there; its ends count).

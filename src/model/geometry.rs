@@ -297,6 +297,28 @@ impl Outline {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// A lower bound of the distance to the region over the segment from `a` to `b` (and over
+    /// any path within `sag` of it, less `sag`): [`Self::line_bound`] with each line taken at the
+    /// smaller of its values at the ends, since a line's value is linear along the segment. A
+    /// lower bound wherever it is positive, and everywhere for a convex outline (one part, whose
+    /// largest line value is the signed distance inside).
+    #[inline]
+    pub fn segment_bound(&self, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+        self.parts
+            .iter()
+            .map(|lines| {
+                lines
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |m, l| m.max(l.value(a).min(l.value(b))))
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether the region is convex (one convex part).
+    pub fn is_convex(&self) -> bool {
+        self.parts.len() == 1
+    }
+
     /// The largest distance of a vertex from `origin`, m.
     pub fn radius_from(&self, origin: Vector2<f64>) -> f64 {
         self.vertices
