@@ -240,10 +240,29 @@ impl Outline {
         best
     }
 
-    /// Signed distance from `p` to the outline, m (positive outside; infinite for points only).
+    /// Signed distance from `p` to the outline, m (positive outside; infinite for points only):
+    /// the same value as [`Self::nearest`]'s, without keeping the nearest point and feature.
     #[inline]
     pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
-        self.nearest(p).distance_m
+        if !self.is_region() {
+            return f64::INFINITY;
+        }
+        let best_squared = self
+            .vertices
+            .iter()
+            .zip(&self.edges)
+            .map(|(a, (ab, inv))| {
+                let ap = p - a;
+                let t = (ap.dot(ab) * inv).clamp(0.0, 1.0);
+                (ap - ab * t).norm_squared()
+            })
+            .fold(f64::INFINITY, |m, d| if d < m { d } else { m });
+        let d = best_squared.sqrt();
+        if self.contains(p) {
+            -d
+        } else {
+            d
+        }
     }
 
     /// The gradient of [`Self::signed_distance`] at `p` (a unit vector pointing out of the
