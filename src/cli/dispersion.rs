@@ -2,8 +2,8 @@
 //! `nosecap::analysis::dispersion`), with shards that merge into the unsharded answer.
 
 use super::case_args::CaseArgs;
-use super::sweep::{cli_error, emit, pool, pretty, progress, warn_if_no_font};
-use super::InputError;
+use super::output::{emit, pool, pretty, progress, warn_if_no_font};
+use super::{cli_error, InputError};
 use crate::analysis::dispersion::{self, Campaign, Shard, Spec, Tally};
 use crate::analysis::plot::{self, ScatterPoint};
 use crate::analysis::stats;

@@ -1,5 +1,7 @@
 //! The command line: one file per subcommand, each with its clap `Args` and a `run` function.
-//! `main.rs` only parses and maps the outcome to an exit status.
+//! `main.rs` only parses and maps the outcome to an exit status. What several commands share
+//! lives once: the case options (`case_args`), the grid of conditions (`grid_args`), the bag
+//! writer options (`bag_args`) and the analysis commands' output (`output`).
 //!
 //! Exit status: 0 success; 1 a run that completed with a failure to report (e.g. a test
 //! scenario that did not meet its expectation); 2 bad input (arguments, files, values).
@@ -9,7 +11,9 @@ pub mod bag_args;
 pub mod case_args;
 pub mod demo;
 pub mod dispersion;
+pub mod grid_args;
 pub mod node;
+pub mod output;
 pub mod reliability;
 pub mod replay;
 pub mod simulate;
@@ -49,6 +53,15 @@ pub enum Command {
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct InputError(pub String);
+
+/// An analysis error at the command line: bad input maps to exit status 2.
+pub(crate) fn cli_error(e: crate::analysis::AnalysisError) -> anyhow::Error {
+    if e.is_input() {
+        InputError(e.to_string()).into()
+    } else {
+        anyhow::Error::new(e)
+    }
+}
 
 /// Run a parsed command line; returns the process exit status.
 pub fn run(cli: Cli) -> anyhow::Result<u8> {

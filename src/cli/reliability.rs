@@ -3,12 +3,12 @@
 //! `nosecap::analysis::reliability`); shards for a batch scheduler and their merge.
 
 use super::case_args::CaseArgs;
-use super::sweep::{cli_error, emit, parse_range, pool, pretty, progress, warn_if_no_font};
-use super::InputError;
+use super::grid_args::{parse_range, GridArgs};
+use super::output::{emit, pool, pretty, progress, warn_if_no_font};
+use super::{cli_error, InputError};
 use crate::analysis::dispersion::{Shard, Spec};
 use crate::analysis::plot;
 use crate::analysis::reliability::{Criterion, Definition, Point, Reliability, Requirement, Study};
-use crate::analysis::{params, sweep};
 use serde_json::{json, Map, Value};
 use std::io::Write;
 use std::path::PathBuf;
@@ -22,14 +22,6 @@ pub enum Format {
     Json,
     /// One line per condition for a person.
     Text,
-}
-
-fn vary_help() -> String {
-    format!(
-        "Vary a case input over COUNT values from START to STOP (repeatable: the grid of \
-         conditions is the product, as `nosecap sweep` takes it). Names: {}",
-        params::NAMES_HELP
-    )
 }
 
 /// Arguments of `nosecap reliability`.
@@ -52,14 +44,8 @@ JOB_COMPLETION_INDEX with --shard-count), then once more with --merge and the sh
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
-    #[arg(
-        long = "vary",
-        value_name = "NAME=START:STOP:COUNT",
-        allow_hyphen_values = true,
-        help = "Vary a case input: NAME=START:STOP:COUNT (repeatable; see --help for the names)",
-        long_help = vary_help()
-    )]
-    pub vary: Vec<String>,
+    #[command(flatten)]
+    pub grid: GridArgs,
     /// Dispersion spec (TOML; default: the built-in config/dispersions/default.toml).
     #[arg(long, value_name = "FILE")]
     pub spec: Option<PathBuf>,
@@ -179,12 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let requirement =
         Requirement::new(args.reliability, args.confidence, args.criterion).map_err(cli_error)?;
     let base = args.case.load()?;
-    let axes = args
-        .vary
-        .iter()
-        .map(|v| sweep::Axis::parse(v))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(cli_error)?;
+    let axes = args.grid.axes()?;
     let spec = match &args.spec {
         Some(p) => Spec::load(p),
         None => Ok(Spec::builtin()),

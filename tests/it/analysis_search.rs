@@ -276,7 +276,10 @@ fn sweep_arguments_parse() {
     let Command::Sweep(a) = cli.command else {
         panic!("not sweep")
     };
-    assert_eq!(a.vary, ["alpha_deg=60:90:4", "pitch_rate_deg_s=-10:10:3"]);
+    assert_eq!(
+        a.grid.vary,
+        ["alpha_deg=60:90:4", "pitch_rate_deg_s=-10:10:3"]
+    );
     assert_eq!(a.margin, 0.05);
     assert_eq!(a.threads, Some(2));
     assert_eq!(a.format, nosecap::cli::sweep::Format::Json);
@@ -288,7 +291,7 @@ fn sweep_arguments_parse() {
     let Command::Sweep(d) = Cli::try_parse_from(["nosecap", "sweep"]).unwrap().command else {
         panic!()
     };
-    assert!(d.vary.is_empty());
+    assert!(d.grid.vary.is_empty());
     assert_eq!(d.margin, 0.0);
     assert_eq!(d.format, nosecap::cli::sweep::Format::Csv);
     assert_eq!(d.delta_v_range, "0:60.96");
