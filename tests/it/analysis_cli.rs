@@ -1,16 +1,8 @@
 //! `nosecap sweep` and `nosecap dispersion` as processes (issue 5's command-line contract):
 //! outputs, exit statuses, thread-count independence, sharded runs merged by the command.
 
+use crate::support::process::nosecap;
 use serde_json::Value;
-use std::process::{Command, Output};
-
-fn nosecap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nosecap"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nosecap")
-}
 
 fn ok(args: &[&str]) -> Vec<u8> {
     let out = nosecap(args);

@@ -3,6 +3,7 @@
 //! auto` from a scheduler's environment, bad input refused with status 2, and the committed run
 //! 0464 answer re-checked by direct dispersion campaigns.
 
+use crate::support::process::nosecap;
 use nosecap::analysis::dispersion::{Campaign, Shard, Spec};
 use nosecap::analysis::params::Quantity;
 use nosecap::analysis::reliability::{Criterion, Definition, Reliability, Requirement, Study};
@@ -10,7 +11,6 @@ use nosecap::config::builtin_case;
 use nosecap::model::Outcome;
 use proptest::prelude::*;
 use serde_json::Value;
-use std::process::Command;
 
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
@@ -208,15 +208,6 @@ fn shard_auto_reads_slurm_and_kubernetes() {
         let msg = Shard::auto(e, count, 10).unwrap_err().to_string();
         assert!(msg.contains(want), "{want}: {msg}");
     }
-}
-
-fn nosecap(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_nosecap"))
-        .args(args)
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("JOB_COMPLETION_INDEX")
-        .output()
-        .unwrap()
 }
 
 #[test]

@@ -2,48 +2,11 @@
 //! against the `rosbags` reader and writer (PyPI), a second implementation of rosbag2's format,
 //! and against the splitting rule of rosbag2's `SequentialWriter` worked out by hand.
 
+use crate::support::bags::{cdr_string, rosbags_read, string_spec, write_bag};
 use nosecap::bag::compression::{CompressionMode, ZSTD_MAGIC};
-use nosecap::bag::{self, BagMetadata, BagReader, BagWriter, QosProfile, TopicSpec, WriterOptions};
+use nosecap::bag::{BagMetadata, BagReader, BagWriter, WriterOptions};
 use std::path::Path;
 use std::time::Duration;
-
-fn string_spec(name: &str) -> TopicSpec {
-    TopicSpec {
-        name: name.into(),
-        type_name: "std_msgs/msg/String".into(),
-        schema_encoding: "ros2msg".into(),
-        schema_text: "string data\n".into(),
-        type_hash: "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18".into(),
-        qos: vec![QosProfile::default_reliable()],
-    }
-}
-
-fn cdr_string(s: &str) -> Vec<u8> {
-    let mut v = vec![0, 1, 0, 0];
-    v.extend_from_slice(&((s.len() + 1) as u32).to_le_bytes());
-    v.extend_from_slice(s.as_bytes());
-    v.push(0);
-    v
-}
-
-/// `n` messages on /chatter every `dt_ns` from t = 1 s, and one on /status every tenth.
-fn write_bag(dir: &Path, n: u64, dt_ns: u64, options: WriterOptions) -> bag::BagSummary {
-    let mut w = BagWriter::create(dir, options).unwrap();
-    let a = w.add_topic(string_spec("/chatter")).unwrap();
-    let mut spec_b = string_spec("/status");
-    spec_b.qos = vec![QosProfile::transient_local(1)];
-    let b = w.add_topic(spec_b).unwrap();
-    for i in 0..n {
-        let t = 1_000_000_000 + i * dt_ns;
-        w.write(a, t + 10, t, &cdr_string(&format!("hello {i}")))
-            .unwrap();
-        if i % 10 == 0 {
-            w.write(b, t + 20, t + 5, &cdr_string(&format!("status {i}")))
-                .unwrap();
-        }
-    }
-    w.finish().unwrap()
-}
 
 fn names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
@@ -52,23 +15,6 @@ fn names(dir: &Path) -> Vec<String> {
         .collect();
     v.sort();
     v
-}
-
-/// Run the `rosbags` peer on `bag`; returns its JSON.
-fn rosbags_read(bag: &Path) -> serde_json::Value {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let out = std::process::Command::new("python3")
-        .arg(&script)
-        .arg(bag)
-        .output()
-        .expect("python3 runs (the rosbags peer needs python3 with `pip install rosbags`)");
-    assert!(
-        out.status.success(),
-        "rosbags could not read {}: {}",
-        bag.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
 }
 
 /// Every /chatter text our reader returns, in order.
@@ -161,7 +107,7 @@ fn file_mode_split_by_size_is_read_by_rosbags_and_by_us() {
         .iter()
         .enumerate()
         .all(|(i, t)| *t == format!("hello {i}")));
-    check_rosbags_chatter(&rosbags_read(&dir), n);
+    check_rosbags_chatter(&rosbags_read(&dir, &[]), n);
 }
 
 #[test]
@@ -207,11 +153,11 @@ fn split_by_duration_follows_rosbag2s_rule() {
     assert_eq!(m.starting_time_ns, t(0));
     assert_eq!(m.duration_ns, t(34) - t(0));
     // Each file is a whole bag of its own that rosbags reads.
-    let v = rosbags_read(&dir.join("dur_1.mcap"));
+    let v = rosbags_read(&dir.join("dur_1.mcap"), &[]);
     assert_eq!(v["topics"]["/chatter"]["count"], 10);
     assert_eq!(v["topics"]["/status"]["count"], 2);
     assert_eq!(v["messages"]["/chatter"][0]["msg"]["data"], "hello 11");
-    check_rosbags_chatter(&rosbags_read(&dir), 35);
+    check_rosbags_chatter(&rosbags_read(&dir, &[]), 35);
     assert_eq!(chatter(&dir).len(), 35);
 }
 
@@ -254,7 +200,7 @@ fn message_mode_is_zstd_frames_read_by_rosbags_and_by_us() {
         .enumerate()
         .all(|(i, t)| *t == format!("hello {i}")));
     assert_eq!(texts.len(), 300);
-    check_rosbags_chatter(&rosbags_read(&dir), 300);
+    check_rosbags_chatter(&rosbags_read(&dir, &[]), 300);
     // A bare file of the bag: its rosbag2 record says MESSAGE, so it reads too.
     let mut r = BagReader::open(&dir.join("mz_1.mcap")).unwrap();
     assert_eq!(r.compression(), CompressionMode::Message);
@@ -376,7 +322,7 @@ fn reindex_restores_a_deleted_metadata_yaml() {
         want.topics.sort_by(|a, b| a.topic.name.cmp(&b.topic.name));
         back.topics.sort_by(|a, b| a.topic.name.cmp(&b.topic.name));
         assert_eq!(back, want, "{name}");
-        check_rosbags_chatter(&rosbags_read(&dir), 500);
+        check_rosbags_chatter(&rosbags_read(&dir, &[]), 500);
         assert_eq!(chatter(&dir).len(), 500);
     }
 }
@@ -441,7 +387,7 @@ fn cli_flags_as_ros2_bag_record_names_them() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let m2 = BagMetadata::read_dir(&replayed).unwrap();
     assert_eq!(m2.compression_mode, "MESSAGE");
-    let v = rosbags_read(&replayed);
+    let v = rosbags_read(&replayed, &[]);
     let total: u64 = v["topics"]
         .as_object()
         .unwrap()

@@ -1,48 +1,8 @@
 //! The bag container on its own: write a bag with a standard type, read it back with our reader,
 //! with the `mcap` crate's indexed reader, and with the Python `rosbags` reader.
 
-use nosecap::bag::{self, BagReader, BagWriter, QosProfile, TopicSpec, WriterOptions};
-use std::path::Path;
-
-/// `std_msgs/msg/String` as Jazzy describes it (schema text and REP-2016 hash; the hash is the
-/// value `rosbags`' Jazzy typestore computes for it).
-fn string_spec(name: &str) -> TopicSpec {
-    TopicSpec {
-        name: name.into(),
-        type_name: "std_msgs/msg/String".into(),
-        schema_encoding: "ros2msg".into(),
-        schema_text: "string data\n".into(),
-        type_hash: "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18".into(),
-        qos: vec![QosProfile::default_reliable()],
-    }
-}
-
-/// CDR of a `std_msgs/String`: encapsulation header, uint32 length with NUL, bytes, NUL.
-fn cdr_string(s: &str) -> Vec<u8> {
-    let mut v = vec![0, 1, 0, 0];
-    v.extend_from_slice(&((s.len() + 1) as u32).to_le_bytes());
-    v.extend_from_slice(s.as_bytes());
-    v.push(0);
-    v
-}
-
-fn write_bag(dir: &Path, n: u64, options: WriterOptions) -> bag::BagSummary {
-    let mut w = BagWriter::create(dir, options).unwrap();
-    let a = w.add_topic(string_spec("/chatter")).unwrap();
-    let mut spec_b = string_spec("/status");
-    spec_b.qos = vec![QosProfile::transient_local(1)];
-    let b = w.add_topic(spec_b).unwrap();
-    for i in 0..n {
-        let t = 1_000_000_000 + i * 1_000_000;
-        w.write(a, t + 10, t, &cdr_string(&format!("hello {i}")))
-            .unwrap();
-        if i % 10 == 0 {
-            w.write(b, t + 20, t + 5, &cdr_string(&format!("status {i}")))
-                .unwrap();
-        }
-    }
-    w.finish().unwrap()
-}
+use crate::support::bags::{cdr_string, rosbags_read, rosbags_try_read, string_spec, write_bag};
+use nosecap::bag::{self, BagReader, BagWriter, QosProfile, WriterOptions};
 
 #[test]
 fn round_trip_through_our_reader() {
@@ -51,6 +11,7 @@ fn round_trip_through_our_reader() {
     let s = write_bag(
         &dir,
         1000,
+        1_000_000,
         WriterOptions {
             chunk_size_bytes: 4096,
             ..Default::default()
@@ -101,6 +62,7 @@ fn zstd_bag_reads_back() {
     write_bag(
         &dir,
         500,
+        1_000_000,
         WriterOptions {
             compression: bag::writer::Compression::Zstd,
             chunk_size_bytes: 2048,
@@ -118,6 +80,7 @@ fn opens_in_the_mcap_crate_with_summary_and_index() {
     write_bag(
         &dir,
         300,
+        1_000_000,
         WriterOptions {
             chunk_size_bytes: 1024,
             ..Default::default()
@@ -185,24 +148,6 @@ fn opens_in_the_mcap_crate_with_summary_and_index() {
     assert_eq!(parsed, bag::BagMetadata::read_dir(&dir).unwrap());
 }
 
-/// Run the `rosbags` peer on `bag`; returns its JSON.
-pub fn rosbags_read(bag: &Path, extra: &[&str]) -> serde_json::Value {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let out = std::process::Command::new("python3")
-        .arg(&script)
-        .arg(bag)
-        .args(extra)
-        .output()
-        .expect("python3 runs (the rosbags peer needs python3 with `pip install rosbags`)");
-    assert!(
-        out.status.success(),
-        "rosbags could not read {}: {}",
-        bag.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
 #[test]
 fn rosbags_reads_directory_and_bare_mcap() {
     let tmp = tempfile::tempdir().unwrap();
@@ -210,6 +155,7 @@ fn rosbags_reads_directory_and_bare_mcap() {
     write_bag(
         &dir,
         200,
+        1_000_000,
         WriterOptions {
             chunk_size_bytes: 2048,
             ..Default::default()
@@ -245,14 +191,8 @@ fn rosbags_refuses_a_wrong_hash() {
     let a = w.add_topic(spec).unwrap();
     w.write(a, 1, 1, &cdr_string("x")).unwrap();
     w.finish().unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let out = std::process::Command::new("python3")
-        .arg(&script)
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("hash mismatch"));
+    let e = rosbags_try_read(&dir, &[]).expect_err("rosbags refuses a wrong type hash");
+    assert!(e.contains("hash mismatch"), "{e}");
 }
 
 #[test]
@@ -262,6 +202,7 @@ fn rosbags_reads_zstd_chunks() {
     write_bag(
         &dir,
         300,
+        1_000_000,
         WriterOptions {
             compression: bag::writer::Compression::Zstd,
             chunk_size_bytes: 2048,

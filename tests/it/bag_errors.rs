@@ -2,6 +2,7 @@
 //! clear error or warning (never a panic); a killed writer's file and a disk-full writer's file
 //! are recovered up to their last whole chunk, and nothing written before is lost.
 
+use crate::support::bags::{cdr_string, rosbags_read, rosbags_try_read, string_spec, MSG_DIR};
 use nosecap::bag::{
     BagError, BagMessage, BagReader, BagWriter, QosProfile, TopicSpec, WriterOptions,
 };
@@ -40,37 +41,14 @@ fn chunky(dir: &Path) -> PathBuf {
 }
 
 fn rosbags_refuses(path: &Path) -> String {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let o = Command::new("python3")
-        .arg(&script)
-        .arg(path)
-        .output()
-        .unwrap();
-    assert!(
-        !o.status.success(),
-        "rosbags read {} without complaint",
-        path.display()
-    );
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    match rosbags_try_read(path, &[]) {
+        Ok(_) => panic!("rosbags read {} without complaint", path.display()),
+        Err(e) => e,
+    }
 }
 
 fn rosbags_count(path: &Path) -> u64 {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let msg = Path::new(env!("CARGO_MANIFEST_DIR")).join("msg/msg");
-    let o = Command::new("python3")
-        .arg(&script)
-        .arg(path)
-        .arg("--msg-dir")
-        .arg(&msg)
-        .args(["--max-per-topic", "0"])
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "rosbags: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = rosbags_read(path, &["--msg-dir", MSG_DIR, "--max-per-topic", "0"]);
     v["topics"]
         .as_object()
         .unwrap()
@@ -266,27 +244,6 @@ fn broken_metadata_names_the_file_and_field() {
     std::fs::remove_file(&meta).unwrap();
     let r = BagReader::open(&bag).unwrap();
     assert!(r.warnings()[0].contains("no metadata.yaml"));
-}
-
-/// `std_msgs/msg/String` (not one of nosecap's types): Jazzy's schema text and hash.
-fn string_spec(name: &str) -> TopicSpec {
-    TopicSpec {
-        name: name.into(),
-        type_name: "std_msgs/msg/String".into(),
-        schema_encoding: "ros2msg".into(),
-        schema_text: "string data\n".into(),
-        type_hash: "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18".into(),
-        qos: vec![QosProfile::default_reliable()],
-    }
-}
-
-/// CDR of a `std_msgs/String`.
-fn cdr_string(s: &str) -> Vec<u8> {
-    let mut v = vec![0, 1, 0, 0];
-    v.extend_from_slice(&((s.len() + 1) as u32).to_le_bytes());
-    v.extend_from_slice(s.as_bytes());
-    v.push(0);
-    v
 }
 
 #[test]

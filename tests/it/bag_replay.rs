@@ -7,6 +7,7 @@
 //! 1e-9 rad, final elapsed time within 1e-12 s (replay and the batch runner run the same stepper,
 //! so the figures agree to rounding).
 
+use crate::support::bags::{rosbags_read, MSG_DIR};
 use nosecap::bag::{BagReader, WriterOptions};
 use nosecap::cli::bag::MakeStorage;
 use nosecap::cli::replay::{self, ReplayOptions, ReplayReport};
@@ -120,22 +121,7 @@ fn check(name: &str, report: &ReplayReport) {
 
 /// Run the rosbags peer (types from msg/) on an output bag.
 fn rosbags(bag: &Path) -> Value {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let msg = Path::new(env!("CARGO_MANIFEST_DIR")).join("msg/msg");
-    let out = std::process::Command::new("python3")
-        .arg(&script)
-        .arg(bag)
-        .arg("--msg-dir")
-        .arg(&msg)
-        .output()
-        .expect("python3 with `pip install rosbags` runs the bag peer");
-    assert!(
-        out.status.success(),
-        "rosbags could not read {}: {}",
-        bag.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    rosbags_read(bag, &["--msg-dir", MSG_DIR])
 }
 
 /// What the foreign reader decoded must agree with the replay.

@@ -1,16 +1,8 @@
 //! `nosecap simulate` as a process: the run 0464 regression file, the output formats, and every
 //! bad input's message and exit status (issue 2).
 
+use crate::support::process::nosecap;
 use serde_json::Value;
-use std::process::{Command, Output};
-
-fn nosecap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nosecap"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nosecap")
-}
 
 fn json(args: &[&str]) -> Value {
     let out = nosecap(args);

@@ -10,6 +10,7 @@
 //!   reader opens; SIGKILL leaves one `nosecap bag recover` restores up to its last chunk; a
 //!   full disk is reported and the node keeps publishing.
 
+use crate::support::bags::{rosbags_try_read, MSG_DIR};
 use crate::support::dds::*;
 use crate::support::process::*;
 use nosecap::msgs::geometry_msgs::PoseStamped;
@@ -281,21 +282,7 @@ fn node_records() -> bool {
 }
 
 fn rosbags_read(bag: &Path) -> Result<serde_json::Value, String> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/rosbags_read.py");
-    let msg = Path::new(env!("CARGO_MANIFEST_DIR")).join("msg/msg");
-    let o = Command::new("python3")
-        .arg(&script)
-        .arg(bag)
-        .arg("--msg-dir")
-        .arg(&msg)
-        .arg("--max-per-topic")
-        .arg("0")
-        .output()
-        .unwrap();
-    if !o.status.success() {
-        return Err(String::from_utf8_lossy(&o.stderr).into_owned());
-    }
-    serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())
+    rosbags_try_read(bag, &["--msg-dir", MSG_DIR, "--max-per-topic", "0"])
 }
 
 /// Message counts per topic as the rosbags reader reports them.

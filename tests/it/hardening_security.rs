@@ -16,14 +16,10 @@
 
 use crate::support::dds::*;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
-use nosecap::msgs::RosMessage;
 use nosecap::ros::dds::DdsEnv;
 use ros2_client::qos::Durability;
-use ros2_client::{
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
-    Subscription,
-};
-use serde::{de::DeserializeOwned, Serialize};
+use ros2_client::{Context, Subscription};
+use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
@@ -258,85 +254,7 @@ fn secure_context(domain: u16, enclave_dir: &Path) -> Result<Context, String> {
         .map_err(|e| e.to_string())
 }
 
-fn type_name<T: RosMessage>() -> MessageTypeName {
-    let p: Vec<&str> = T::TYPE_NAME.split('/').collect();
-    MessageTypeName::new(p[0], p[2])
-}
-
-/// A ROS node of the test on a given context.
-struct Actor {
-    _context: Context,
-    node: Node,
-}
-
-impl Actor {
-    fn new(context: Context, name: &str) -> Self {
-        let mut node = context
-            .new_node(
-                NodeName::new("/", name).unwrap(),
-                NodeOptions::new().enable_rosout(false),
-            )
-            .expect("node");
-        let spinner = node.spinner().expect("spinner");
-        tokio::spawn(async move {
-            let _ = spinner.spin().await;
-        });
-        Self {
-            _context: context,
-            node,
-        }
-    }
-
-    fn try_publisher<T: RosMessage + Serialize>(
-        &mut self,
-        topic: &str,
-        qos: QosProfile,
-    ) -> Result<Publisher<T>, String> {
-        let t = self
-            .node
-            .create_topic(&Name::parse(topic).unwrap(), type_name::<T>(), &qos)
-            .map_err(|e| e.to_string())?;
-        self.node
-            .create_publisher(&t, Some(qos))
-            .map_err(|e| e.to_string())
-    }
-
-    fn subscription<T: RosMessage + DeserializeOwned>(
-        &mut self,
-        topic: &str,
-        qos: QosProfile,
-    ) -> Subscription<T> {
-        let t = self
-            .node
-            .create_topic(&Name::parse(topic).unwrap(), type_name::<T>(), &qos)
-            .unwrap();
-        self.node.create_subscription(&t, Some(qos)).unwrap()
-    }
-
-    async fn wait_publisher<T: 'static>(&self, s: &Subscription<T>, what: &str) {
-        let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
-        while s.get_publisher_count(&self.node) == 0 {
-            assert!(
-                tokio::time::Instant::now() < deadline,
-                "no publisher matched {what} within 30 s"
-            );
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        }
-    }
-
-    async fn wait_matched<T: Serialize>(&self, p: &Publisher<T>, what: &str) {
-        let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
-        while p.get_subscription_count(&self.node) == 0 {
-            assert!(
-                tokio::time::Instant::now() < deadline,
-                "no subscriber matched {what} within 30 s"
-            );
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        }
-    }
-}
-
-/// Messages `sub` receives within `window`.
+/// The messages `sub` receives within `window` (none is fine).
 async fn collect_for<T: DeserializeOwned + Clone + 'static>(
     sub: &Subscription<T>,
     window: Duration,
@@ -356,7 +274,7 @@ async fn collect_for<T: DeserializeOwned + Clone + 'static>(
 
 /// An intruder publishes a booster state and command `id` for `window` and is never matched
 /// nor answered; returns how many of its writes went out.
-async fn intrude(mut intruder: Actor, id: u32, window: Duration) -> u32 {
+async fn intrude(mut intruder: Peer, id: u32, window: Duration) -> u32 {
     let booster = intruder
         .try_publisher::<BoosterState>("/booster_state", best_effort(10))
         .expect("an intruder may create local writers");
@@ -416,17 +334,10 @@ async fn only_keystore_participants_can_command_a_secured_node() {
     // The node on a participant with the /nosecap enclave's credentials.
     let ctx = secure_context(domain, &secure_root(&store, "/nosecap"))
         .expect("a participant with the keystore's credentials");
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let node = tokio::spawn(nosecap::ros::run(
-        ctx,
-        setup(&["--ros-args", "-p", "time_scale:=0.0"]),
-        async {
-            let _ = stop_rx.await;
-        },
-    ));
+    let node = start_node_on(ctx, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
 
     // The operator, of the same keystore, is answered.
-    let mut op = Actor::new(
+    let mut op = Peer::on(
         secure_context(domain, &secure_root(&store, "/operator")).unwrap(),
         "operator",
     );
@@ -470,16 +381,16 @@ async fn only_keystore_participants_can_command_a_secured_node() {
 
     // A participant without credentials, and one with another CA's credentials, publish for
     // a few seconds each: never matched, never answered.
-    let plain = Actor::new(DdsEnv::localhost(domain).context().unwrap(), "intruder");
+    let plain = Peer::on(DdsEnv::localhost(domain).context().unwrap(), "intruder");
     let sent_plain = intrude(plain, 2, Duration::from_secs(4)).await;
     let rogue_ctx = secure_context(domain, &secure_root(&rogue_store, "/operator"))
         .expect("the rogue's own credentials are valid for its own CA");
-    let sent_rogue = intrude(Actor::new(rogue_ctx, "rogue"), 3, Duration::from_secs(4)).await;
+    let sent_rogue = intrude(Peer::on(rogue_ctx, "rogue"), 3, Duration::from_secs(4)).await;
     assert!(sent_plain > 10 && sent_rogue > 10);
 
     // An enclave of the keystore whose permissions deny the command topic cannot create the
     // writer at all.
-    let mut observer = Actor::new(
+    let mut observer = Peer::on(
         secure_context(domain, &secure_root(&store, "/observer")).unwrap(),
         "observer",
     );
@@ -512,12 +423,7 @@ async fn only_keystore_participants_can_command_a_secured_node() {
     assert!(st.iter().all(|m| m.command_id != 2 && m.command_id != 3));
 
     booster_task.abort();
-    let _ = stop_tx.send(());
-    tokio::time::timeout(Duration::from_secs(10), node)
-        .await
-        .expect("node stops")
-        .unwrap()
-        .unwrap();
+    node.stop().await;
 }
 
 /// Credentials that do not verify are refused when the participant is created, with a reason.

@@ -6,64 +6,9 @@
 //!
 //! Skips (with a message) when the `cyclonedds` Python package is missing, except in CI.
 
+use crate::support::cyclone::Cyclone;
 use crate::support::dds::*;
 use nosecap::config::builtin_case;
-use std::process::Command;
-use std::time::Duration;
-
-/// Cyclone DDS on `lo` only, with 127.0.0.1 as a discovery peer.
-const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces>\
-<NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General><Discovery>\
-<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>\
-<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
-
-fn python() -> String {
-    std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-fn cyclone_available(test: &str) -> bool {
-    let ok = Command::new(python())
-        .args(["-c", "import cyclonedds.domain"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if ok {
-        return true;
-    }
-    assert!(
-        std::env::var("CI").map_or(true, |v| v != "true"),
-        "{test}: the cyclonedds Python package is required in CI (pip install cyclonedds)"
-    );
-    eprintln!(
-        "SKIPPED {test}: the cyclonedds Python package is not installed (pip install cyclonedds)"
-    );
-    false
-}
-
-/// Run the Cyclone peer with `args`; returns its JSON output.
-async fn peer(args: &[String]) -> serde_json::Value {
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/peers/cyclonedds_peer.py"
-    );
-    let mut cmd = tokio::process::Command::new(python());
-    cmd.arg(script)
-        .args(args)
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .kill_on_drop(true);
-    let out = tokio::time::timeout(Duration::from_secs(60), cmd.output())
-        .await
-        .expect("cyclone peer finishes within 60 s")
-        .expect("cyclone peer starts");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "cyclone peer failed: {}\nstdout: {stdout}\nstderr: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let line = stdout.lines().last().unwrap_or("");
-    serde_json::from_str(line).unwrap_or_else(|e| panic!("peer output {stdout:?}: {e}"))
-}
 
 /// A float64 the peer sent as its IEEE-754 bits.
 fn f(v: &serde_json::Value, key: &str) -> f64 {
@@ -74,35 +19,19 @@ fn f(v: &serde_json::Value, key: &str) -> f64 {
     )
 }
 
-fn s(v: &str) -> String {
-    v.to_string()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs a network namespace"]
 async fn cyclone_dds_drives_the_node_with_the_ros2_dds_names() {
-    let name = "cyclone_dds_drives_the_node_with_the_ros2_dds_names";
-    require_netns();
-    if !cyclone_available(name) {
+    let Some(cyclone) = Cyclone::start() else {
         return;
-    }
-    let domain = domain();
+    };
     let node = start_node(
-        domain,
+        cyclone.domain,
         setup(&["--ros-args", "-r", "__ns:=/sim", "-p", "time_scale:=0.0"]),
     );
     // Afterbody present: contact, as the batch runner says.
     let want = builtin_case("run0464_proximity").unwrap().run().unwrap();
-    let got = peer(&[
-        s("run"),
-        s("--domain"),
-        domain.to_string(),
-        s("--ns"),
-        s("/sim"),
-        s("--id"),
-        s("77"),
-    ])
-    .await;
+    let got = cyclone.run("run", &["--ns", "/sim", "--id", "77"]).await;
     assert_eq!(got["command_id"], 77);
     assert_eq!(got["phase"], 3, "CONTACT: {got}");
     assert_eq!(f(&got, "min_clearance"), want.min_clearance_m);
@@ -110,17 +39,9 @@ async fn cyclone_dds_drives_the_node_with_the_ros2_dds_names() {
     assert_eq!(got["frame_id"], "booster");
     // Sled: cleared.
     let want = builtin_case("run0464_sled").unwrap().run().unwrap();
-    let got = peer(&[
-        s("run"),
-        s("--domain"),
-        domain.to_string(),
-        s("--ns"),
-        s("/sim"),
-        s("--id"),
-        s("78"),
-        s("--free-flight"),
-    ])
-    .await;
+    let got = cyclone
+        .run("run", &["--ns", "/sim", "--id", "78", "--free-flight"])
+        .await;
     assert_eq!(got["phase"], 2, "CLEARED: {got}");
     assert_eq!(f(&got, "min_clearance"), want.min_clearance_m);
     node.stop().await;
@@ -129,21 +50,14 @@ async fn cyclone_dds_drives_the_node_with_the_ros2_dds_names() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs a network namespace"]
 async fn a_cyclone_clock_publisher_drives_use_sim_time() {
-    let name = "a_cyclone_clock_publisher_drives_use_sim_time";
-    require_netns();
-    if !cyclone_available(name) {
+    let Some(cyclone) = Cyclone::start() else {
         return;
-    }
-    let domain = domain();
-    let node = start_node(domain, setup(&["--ros-args", "-p", "use_sim_time:=true"]));
-    let got = peer(&[
-        s("clock"),
-        s("--domain"),
-        domain.to_string(),
-        s("--id"),
-        s("5"),
-    ])
-    .await;
+    };
+    let node = start_node(
+        cyclone.domain,
+        setup(&["--ros-args", "-p", "use_sim_time:=true"]),
+    );
+    let got = cyclone.run("clock", &["--id", "5"]).await;
     assert_eq!(got["phase"], 2, "CLEARED: {got}");
     // The final status is stamped in sim time: the clock at separation plus 41 steps.
     let t0 = got["t0_ns"].as_i64().unwrap();
@@ -203,15 +117,8 @@ fn jazzy_hashes() -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
 
-async fn graph(domain: u16) -> Vec<serde_json::Value> {
-    let got = peer(&[
-        s("graph"),
-        s("--domain"),
-        domain.to_string(),
-        s("--seconds"),
-        s("3"),
-    ])
-    .await;
+async fn graph(cyclone: &Cyclone) -> Vec<serde_json::Value> {
+    let got = cyclone.run("graph", &["--seconds", "3"]).await;
     got["endpoints"].as_array().unwrap().clone()
 }
 
@@ -222,19 +129,17 @@ async fn graph(domain: u16) -> Vec<serde_json::Value> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs a network namespace"]
 async fn cyclone_reads_every_endpoint_with_its_type_hash_and_no_clock_reader() {
-    let name = "cyclone_reads_every_endpoint_with_its_type_hash_and_no_clock_reader";
-    require_netns();
-    if !cyclone_available(name) {
-        return;
-    }
     let golden = jazzy_hashes();
     for sim_time in [false, true] {
-        let domain = domain();
+        // A domain for each node, so the first one's endpoints cannot linger into the second.
+        let Some(cyclone) = Cyclone::start() else {
+            return;
+        };
         let node = start_node(
-            domain,
+            cyclone.domain,
             setup(&["--ros-args", "-p", &format!("use_sim_time:={sim_time}")]),
         );
-        let endpoints = graph(domain).await;
+        let endpoints = graph(&cyclone).await;
         node.stop().await;
         let topics: Vec<&str> = endpoints
             .iter()
@@ -290,14 +195,14 @@ async fn cyclone_reads_every_endpoint_with_its_type_hash_and_no_clock_reader() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs a network namespace"]
 async fn cyclone_calls_the_introspection_services_and_reads_diagnostics() {
-    let name = "cyclone_calls_the_introspection_services_and_reads_diagnostics";
-    require_netns();
-    if !cyclone_available(name) {
+    let Some(cyclone) = Cyclone::start() else {
         return;
-    }
-    let domain = domain();
-    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.0"]));
-    let got = peer(&[s("introspect"), s("--domain"), domain.to_string()]).await;
+    };
+    let node = start_node(
+        cyclone.domain,
+        setup(&["--ros-args", "-p", "time_scale:=0.0"]),
+    );
+    let got = cyclone.run("introspect", &[]).await;
     node.stop().await;
     let types = got["types"].as_object().unwrap();
     assert_eq!(types.len(), 5, "{got}");
@@ -354,23 +259,16 @@ async fn cyclone_calls_the_introspection_services_and_reads_diagnostics() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs a network namespace"]
 async fn cyclone_drives_the_separate_action_goal_feedback_result_and_cancel() {
-    let name = "cyclone_drives_the_separate_action_goal_feedback_result_and_cancel";
-    require_netns();
-    if !cyclone_available(name) {
+    let Some(cyclone) = Cyclone::start() else {
         return;
-    }
-    let domain = domain();
+    };
     // Ten times slower than real time: a run lasts about 1.6 s, long enough to send a second
     // goal into it and to cancel one.
-    let node = start_node(domain, setup(&["--ros-args", "-p", "time_scale:=0.1"]));
-    let got = peer(&[
-        s("action"),
-        s("--domain"),
-        domain.to_string(),
-        s("--id"),
-        s("300"),
-    ])
-    .await;
+    let node = start_node(
+        cyclone.domain,
+        setup(&["--ros-args", "-p", "time_scale:=0.1"]),
+    );
+    let got = cyclone.run("action", &["--id", "300"]).await;
     node.stop().await;
     let want = builtin_case("run0464_sled").unwrap().run().unwrap();
     assert_eq!(got["accepted_1"], true, "{got}");

@@ -88,6 +88,11 @@ pub fn start_node(domain: u16, setup: NodeSetup) -> RunningNode {
     let ctx = DdsEnv::localhost(domain)
         .context()
         .expect("node participant");
+    start_node_on(ctx, setup)
+}
+
+/// Start the node on a participant of the test's making (e.g. one with security credentials).
+pub fn start_node_on(ctx: Context, setup: NodeSetup) -> RunningNode {
     let (tx, rx) = oneshot::channel::<()>();
     let handle = tokio::spawn(async move {
         nosecap::ros::run(ctx, setup, async {
@@ -100,6 +105,10 @@ pub fn start_node(domain: u16, setup: NodeSetup) -> RunningNode {
         handle: Some(handle),
     }
 }
+
+/// How long discovery may take to match two endpoints: generous, since a loaded 2-core machine
+/// (a build next to the tests) slows SPDP/SEDP by seconds; a healthy match takes well under 1 s.
+pub const MATCH_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// The test's own ROS 2 participant and node.
 pub struct Peer {
@@ -131,10 +140,16 @@ fn type_name<T: RosMessage>() -> MessageTypeName {
 }
 
 impl Peer {
+    /// A peer named `name` on a loopback-only participant of `domain`.
     pub fn new(domain: u16, name: &str) -> Self {
         let context = DdsEnv::localhost(domain)
             .context()
             .expect("peer participant");
+        Self::on(context, name)
+    }
+
+    /// A peer named `name` on `context` (e.g. one with security credentials), its node spun.
+    pub fn on(context: Context, name: &str) -> Self {
         let mut node = context
             .new_node(
                 NodeName::new("/", name).unwrap(),
@@ -153,11 +168,23 @@ impl Peer {
         topic: &str,
         qos: QosProfile,
     ) -> Publisher<T> {
+        self.try_publisher(topic, qos)
+            .unwrap_or_else(|e| panic!("a writer on {topic}: {e}"))
+    }
+
+    /// A writer on `topic`, or why the participant may not have one (e.g. its permissions).
+    pub fn try_publisher<T: RosMessage + Serialize>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<Publisher<T>, String> {
         let t = self
             .node
             .create_topic(&Name::parse(topic).unwrap(), type_name::<T>(), &qos)
-            .unwrap();
-        self.node.create_publisher(&t, Some(qos)).unwrap()
+            .map_err(|e| e.to_string())?;
+        self.node
+            .create_publisher(&t, Some(qos))
+            .map_err(|e| e.to_string())
     }
 
     pub fn subscription<T: RosMessage + DeserializeOwned>(
@@ -172,25 +199,26 @@ impl Peer {
         self.node.create_subscription(&t, Some(qos)).unwrap()
     }
 
-    /// Wait until `p` has a matched subscriber (polls the match count the spinner keeps).
+    /// Wait until `p` has a matched subscriber (polls the match count the spinner keeps), at
+    /// most [`MATCH_TIMEOUT`].
     pub async fn wait_matched<T: Serialize>(&self, p: &Publisher<T>, what: &str) {
-        let deadline = tokio::time::Instant::now() + Duration::from_secs(20);
+        let deadline = tokio::time::Instant::now() + MATCH_TIMEOUT;
         while p.get_subscription_count(&self.node) == 0 {
             assert!(
                 tokio::time::Instant::now() < deadline,
-                "no subscriber matched {what} within 20 s"
+                "no subscriber matched {what} within {MATCH_TIMEOUT:?}"
             );
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
 
-    /// Wait until `s` has a matched publisher.
+    /// Wait until `s` has a matched publisher, at most [`MATCH_TIMEOUT`].
     pub async fn wait_publisher<T: 'static>(&self, s: &Subscription<T>, what: &str) {
-        let deadline = tokio::time::Instant::now() + Duration::from_secs(20);
+        let deadline = tokio::time::Instant::now() + MATCH_TIMEOUT;
         while s.get_publisher_count(&self.node) == 0 {
             assert!(
                 tokio::time::Instant::now() < deadline,
-                "no publisher matched {what} within 20 s"
+                "no publisher matched {what} within {MATCH_TIMEOUT:?}"
             );
             tokio::time::sleep(Duration::from_millis(10)).await;
         }

@@ -1,7 +1,10 @@
 //! What the integration tests share: the DDS rig (a node in this process or as a child, a peer,
 //! domain ids handed out once each, matched endpoints), the node binary as a child process,
-//! fixtures read from the project's files, and the mutators of the fuzz campaigns.
+//! fixtures read from the project's files, the mutators of the fuzz campaigns, and the bag
+//! tests' String topic, bag writer and foreign reader.
 
+pub mod bags;
+pub mod cyclone;
 pub mod dds;
 pub mod fixtures;
 pub mod mutate;

@@ -1,9 +1,22 @@
-//! Shared by the `hardening_*` and `soak_*` tests (included with `#[path]`): the node binary as
-//! a child process on a loopback-only domain, and what /proc says about it.
-#![allow(dead_code)]
+//! The nosecap binary as a child process: a command run to its end (the CLI tests), the node
+//! on a loopback-only domain (the `hardening_*` and `soak_*` tests), and what /proc says about
+//! it.
 
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+/// Run `nosecap ARGS` to its end in the project's directory (relative paths name the project's
+/// files), without a batch scheduler's environment (no shard is taken from it).
+pub fn nosecap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nosecap"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("SLURM_ARRAY_TASK_COUNT")
+        .env_remove("JOB_COMPLETION_INDEX")
+        .output()
+        .expect("run nosecap")
+}
 
 /// Resident set size of `pid`, KiB.
 pub fn rss_kib(pid: u32) -> Option<u64> {
