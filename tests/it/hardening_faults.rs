@@ -16,7 +16,7 @@ use crate::support::process::*;
 use nosecap::msgs::geometry_msgs::PoseStamped;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
 use ros2_client::qos::Durability;
-use ros2_client::{Publisher, Subscription};
+use ros2_client::Subscription;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
@@ -35,16 +35,6 @@ fn long_command(id: u32, duration_s: f64) -> SeparationCommand {
         duration: duration_s,
         ..command(id, 23.1648, true)
     }
-}
-
-/// Publish run 0464's booster state at 20 Hz until the returned task is aborted.
-fn keep_booster_coming(p: Publisher<BoosterState>) -> tokio::task::JoinHandle<()> {
-    tokio::spawn(async move {
-        loop {
-            let _ = p.publish(run0464_booster());
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    })
 }
 
 fn status_qos() -> ros2_client::QosProfile {
@@ -81,22 +71,27 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
     let tmp = tempfile::tempdir().unwrap();
     let log = tmp.path().join("node.log");
     let mut node = spawn_node(domain, &["-p", "time_scale:=1.0"], &log);
+    // A 12 s run (3072 steps at 2^-8 s) in real time, and participants that come and go during
+    // its first 6 s: a joiner takes a second or more to be matched on a loaded machine, and the
+    // last one's command must still find the run going (answered busy).
+    const RUN_S: f64 = 12.0;
+    const CHURN: Duration = Duration::from_secs(6);
+    let steps = (RUN_S * 256.0) as usize;
     let mut peer = Peer::new(domain, "steady");
     let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
     let commands = peer
         .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
     let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
-    let poses = peer.subscription::<PoseStamped>("/cap_pose", reliable(2000, Durability::Volatile));
+    let poses = peer.subscription::<PoseStamped>("/cap_pose", reliable(4000, Durability::Volatile));
     peer.wait_matched(&commands, "separation_command").await;
     peer.wait_matched(&booster, "booster_state").await;
     peer.wait_publisher(&poses, "cap_pose").await;
     let booster_task = keep_booster_coming(booster);
-    tokio::time::sleep(Duration::from_millis(200)).await;
+    wait_booster_held(&commands, &status, 900..1000).await;
 
-    // A 3 s run: 768 steps.
-    commands.publish(long_command(1, 3.0)).unwrap();
+    commands.publish(long_command(1, RUN_S)).unwrap();
     let pose_reader = tokio::spawn(async move {
-        collect_until(&poses, Duration::from_secs(60), |p| p.len() >= 769).await
+        collect_until(&poses, Duration::from_secs(90), |p| p.len() > steps).await
     });
 
     // Meanwhile: participants that join with readers of every output and a command writer,
@@ -106,7 +101,7 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
     let mut churn_ids = Vec::new();
     let t0 = tokio::time::Instant::now();
     let mut k = 0u32;
-    while t0.elapsed() < Duration::from_millis(2200) {
+    while t0.elapsed() < CHURN {
         k += 1;
         let mut passer = Peer::new(domain, &format!("passer_{k}"));
         let _p: Subscription<PoseStamped> =
@@ -142,7 +137,11 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
     assert!(k >= 3, "only {k} participants came and went during the run");
 
     let p = pose_reader.await.unwrap();
-    assert_eq!(p.len(), 769, "the steady subscriber received every step");
+    assert_eq!(
+        p.len(),
+        steps + 1,
+        "the steady subscriber received every step"
+    );
     let stamps: Vec<i64> = p.iter().map(|p| p.header.stamp.to_nanos()).collect();
     assert!(
         stamps.windows(2).all(|w| w[1] - w[0] == 3_906_250),
@@ -154,7 +153,7 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
     .await;
     let last = st.iter().rev().find(|m| m.command_id == 1).unwrap();
     assert_eq!(last.phase, ClearanceStatus::CLEARED, "{last:?}");
-    assert_eq!(last.elapsed, 3.0);
+    assert_eq!(last.elapsed, RUN_S);
 
     // And the next command is served.
     commands.publish(command(2, 23.1648, false)).unwrap();
@@ -165,10 +164,12 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
     let last = st.iter().rev().find(|m| m.command_id == 2).unwrap();
     assert_eq!(last.phase, ClearanceStatus::CONTACT, "{last:?}");
     println!(
-        "{k} participants joined and left during a 3 s run ({} command writers, {} reader \
-         creations and deletions); 769 of 769 steps received in order",
+        "{k} participants joined and left during a {RUN_S} s run ({} command writers, {} \
+         reader creations and deletions); {} of {} steps received in order",
         churn_ids.len(),
-        k * 5 + k * 3
+        k * 5 + k * 3,
+        p.len(),
+        steps + 1
     );
     booster_task.abort();
     assert_eq!(terminate(&mut node), Some(0), "{}", log_text(&log));
@@ -192,7 +193,7 @@ async fn a_restarted_node_tells_late_joiners_where_things_stand() {
     peer.wait_matched(&commands, "separation_command").await;
     peer.wait_matched(&booster, "booster_state").await;
     let booster_task = keep_booster_coming(booster);
-    tokio::time::sleep(Duration::from_millis(200)).await;
+    wait_booster_held(&commands, &status, 900..1000).await;
 
     // A finished run: a late joiner sees its final phase.
     commands.publish(long_command(1, 0.5)).unwrap();

@@ -257,23 +257,34 @@ fn outlines_signed_distances_and_features_by_hand() {
     );
 }
 
-/// `nosecap sweep --dcap <deck> --format json`'s minimum DV.
-fn sweep_min_dv(mode: &str, vehicle: &str, step: Option<&str>) -> f64 {
+/// `nosecap sweep --dcap <deck> --format json`, started (at `step`, or the default 2^-8 s).
+fn start_sweep(mode: &str, vehicle: &str, step: Option<&str>) -> std::process::Child {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_nosecap"));
-    cmd.current_dir(root()).args([
-        "sweep",
-        "--dcap",
-        "config/dcap/run0464.dcap",
-        mode,
-        "--vehicle",
-        vehicle,
-        "--format",
-        "json",
-    ]);
+    cmd.current_dir(root())
+        .args([
+            "sweep",
+            "--dcap",
+            "config/dcap/run0464.dcap",
+            mode,
+            "--vehicle",
+            vehicle,
+            "--format",
+            "json",
+            // One worker each: the eight sweeps run side by side instead.
+            "--threads",
+            "1",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
     if let Some(s) = step {
         cmd.args(["--step", s]);
     }
-    let out = cmd.output().unwrap();
+    cmd.spawn().unwrap()
+}
+
+/// The minimum DV a sweep started by [`start_sweep`] reports.
+fn min_dv(sweep: std::process::Child) -> f64 {
+    let out = sweep.wait_with_output().unwrap();
     assert!(
         out.status.success(),
         "{}",
@@ -287,18 +298,26 @@ fn sweep_min_dv(mode: &str, vehicle: &str, step: Option<&str>) -> f64 {
 
 #[test]
 fn minimum_dv_is_independent_of_the_step_with_either_vehicle() {
+    // All eight sweeps at once, one thread each (the result does not depend on the thread
+    // count): each sweep's bisection is sequential, so one after the other they leave cores
+    // idle; side by side the cores stay busy (the 2^-14 s sweeps are most of the time).
+    let mut sweeps = Vec::new();
     for vehicle in [
         "config/vehicles/srb_nose_cap.toml",
         "config/vehicles/srb_nose_cap_dist.toml",
     ] {
         load_vehicle(&root().join(vehicle)).unwrap();
         for mode in ["--proximity", "--free-flight"] {
-            let default = sweep_min_dv(mode, vehicle, None);
-            let fine = sweep_min_dv(mode, vehicle, Some("0.00006103515625"));
-            assert!(
-                (default - fine).abs() <= 0.005,
-                "{vehicle} {mode}: {default} m/s at 2^-8 s, {fine} m/s at 2^-14 s"
-            );
+            let default = start_sweep(mode, vehicle, None);
+            let fine = start_sweep(mode, vehicle, Some("0.00006103515625"));
+            sweeps.push((vehicle, mode, default, fine));
         }
+    }
+    for (vehicle, mode, default, fine) in sweeps {
+        let (default, fine) = (min_dv(default), min_dv(fine));
+        assert!(
+            (default - fine).abs() <= 0.005,
+            "{vehicle} {mode}: {default} m/s at 2^-8 s, {fine} m/s at 2^-14 s"
+        );
     }
 }

@@ -296,21 +296,34 @@ where
             qos,
         )
         .unwrap();
-    tokio::time::timeout(T, client.wait_for_service(&peer.node))
+    // ros2-client's `wait_for_service` checks the match state once, then again only when a
+    // graph event arrives, and drops events while its 8-deep channel is full (a burst of
+    // discovery on a loaded machine): one wait can sleep through the match. Wait again every
+    // second (each new wait checks the current state first) until the deadline.
+    let deadline = tokio::time::Instant::now() + T;
+    while tokio::time::timeout(Duration::from_secs(1), client.wait_for_service(&peer.node))
         .await
-        .expect("service appears");
+        .is_err()
+    {
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "{node_fqn}/{service} did not appear within {T:?}"
+        );
+    }
     // The client may see the server before the server has matched the client's response
-    // reader (discovery is not symmetric in time), so the first reply can be lost: retry, as
-    // `ros2 param` would be re-run.
-    for _ in 0..30 {
+    // reader (discovery is not symmetric in time), so the first reply can be lost: ask again,
+    // as `ros2 param` would be re-run, waiting longer each time (a loaded machine answers
+    // slowly), until the deadline.
+    let deadline = tokio::time::Instant::now() + T;
+    let mut wait = Duration::from_secs(1);
+    while tokio::time::Instant::now() < deadline {
         let id = client.async_send_request(req.clone()).await.unwrap();
-        if let Ok(r) =
-            tokio::time::timeout(Duration::from_secs(1), client.async_receive_response(id)).await
-        {
+        if let Ok(r) = tokio::time::timeout(wait, client.async_receive_response(id)).await {
             return r.unwrap();
         }
+        wait = (wait * 2).min(Duration::from_secs(8));
     }
-    panic!("no response from {node_fqn}/{service} in 30 attempts");
+    panic!("no response from {node_fqn}/{service} within {T:?}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -462,7 +475,8 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
     let mut want: Vec<u64> = vec![0, 10, 20, 30, 40, 41, crossing_step];
     want.sort();
     want.dedup();
-    send_booster(&booster, &run0464_booster()).await;
+    let booster_task = keep_booster_coming(booster);
+    wait_booster_held(&commands, &status, 900..1000).await;
     commands.publish(command(3, 23.1648, true)).unwrap();
     let st = collect_until(&status, T, |s| of(s, 3).is_some_and(|m| is_final(&m))).await;
     assert_eq!(of(&st, 3).unwrap().phase, ClearanceStatus::CLEARED);
@@ -476,6 +490,7 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
         "no more than {} poses: {p:?} then {extra:?}",
         want.len()
     );
+    booster_task.abort();
     node.stop().await;
 }
 
@@ -604,10 +619,16 @@ async fn garbage_on_a_subscribed_topic_is_logged_and_dropped() {
     peer.wait_matched(&bad_command, "separation_command").await;
     peer.wait_matched(&commands, "separation_command").await;
     peer.wait_matched(&booster, "booster_state").await;
-    for i in 0..20u8 {
-        bad_booster.publish(i).unwrap();
-        bad_command.publish(i).unwrap();
-    }
+    // The node's booster_state reader is best effort: what the garbage writer sends before the
+    // node's side of discovery has matched it is lost. Keep the garbage coming until both drops
+    // are logged.
+    let garbage = tokio::spawn(async move {
+        for i in 0u8.. {
+            let _ = bad_booster.publish(i);
+            let _ = bad_command.publish(i);
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    });
     let logs = collect_until(&rosout, T, |l| {
         let dropped = |topic: &str| {
             l.iter().any(|m| {
@@ -618,11 +639,14 @@ async fn garbage_on_a_subscribed_topic_is_logged_and_dropped() {
         dropped("/booster_state") && dropped("/separation_command")
     })
     .await;
+    garbage.abort();
     assert!(logs.iter().all(|m| m.get_level() <= Log::WARN));
     // The node keeps serving.
-    send_booster(&booster, &run0464_booster()).await;
+    let booster_task = keep_booster_coming(booster);
+    wait_booster_held(&commands, &status, 900..1000).await;
     commands.publish(command(8, 23.1648, true)).unwrap();
     let st = collect_until(&status, T, |s| of(s, 8).is_some_and(|m| is_final(&m))).await;
     assert_eq!(of(&st, 8).unwrap().phase, ClearanceStatus::CLEARED);
+    booster_task.abort();
     node.stop().await;
 }

@@ -250,6 +250,54 @@ pub async fn collect_until<T: DeserializeOwned + Clone + 'static>(
     got
 }
 
+/// Publish run 0464's booster state at 20 Hz until the returned task is aborted.
+pub fn keep_booster_coming(p: Publisher<BoosterState>) -> tokio::task::JoinHandle<()> {
+    tokio::spawn(async move {
+        loop {
+            let _ = p.publish(run0464_booster());
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    })
+}
+
+/// Wait until the node holds a booster state while the caller keeps publishing one
+/// ([`keep_booster_coming`]): the
+/// node's reader is best effort, and samples a writer sends before the node's side of
+/// discovery has matched it are lost, so a match seen from the writer's side is not enough.
+/// Probes with commands the node refuses either way (a non-finite duration; ids `probe_ids`):
+/// "no booster_state received yet" until it holds one, then the duration's rule. Fails after
+/// [`MATCH_TIMEOUT`].
+pub async fn wait_booster_held(
+    commands: &Publisher<SeparationCommand>,
+    status: &Subscription<ClearanceStatus>,
+    probe_ids: std::ops::Range<u32>,
+) {
+    let deadline = tokio::time::Instant::now() + MATCH_TIMEOUT;
+    for id in probe_ids {
+        commands
+            .publish(SeparationCommand {
+                duration: f64::NAN,
+                ..command(id, 23.1648, true)
+            })
+            .unwrap();
+        let st = collect_until(status, MATCH_TIMEOUT, |s| {
+            s.iter().any(|m| m.command_id == id)
+        })
+        .await;
+        let answer = st.iter().find(|m| m.command_id == id).unwrap();
+        assert_eq!(answer.phase, ClearanceStatus::REJECTED, "{answer:?}");
+        if !answer.detail.starts_with("no booster_state") {
+            return;
+        }
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "no booster state reached the node within {MATCH_TIMEOUT:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    panic!("no booster state reached the node within the probe ids");
+}
+
 /// Publish a booster state a few times (the node's reader is best effort).
 pub async fn send_booster(p: &Publisher<BoosterState>, b: &BoosterState) {
     for _ in 0..5 {
