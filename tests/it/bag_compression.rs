@@ -4,7 +4,7 @@
 
 use crate::support::bags::{cdr_string, rosbags_read, string_spec, write_bag};
 use nosecap::bag::compression::{CompressionMode, ZSTD_MAGIC};
-use nosecap::bag::{BagMetadata, BagReader, BagWriter, WriterOptions};
+use nosecap::bag::{self, BagMetadata, BagReader, BagWriter, WriterOptions};
 use std::path::Path;
 use std::time::Duration;
 
@@ -248,7 +248,7 @@ fn recovering_a_message_mode_bag_keeps_its_compression_mode() {
         let texts = chatter(&out);
         assert!(texts.len() > 100 && texts.len() < whole.len());
         assert_eq!(texts[..], whole[..texts.len()]);
-        let v = rosbags_read(&out);
+        let v = rosbags_read(&out, &[]);
         assert_eq!(v["topics"]["/chatter"]["count"], texts.len() as u64);
         assert_eq!(v["messages"]["/chatter"][0]["msg"]["data"], "hello 0");
     }
