@@ -7,7 +7,9 @@
 //! - a full 0.16 s run (41 steps) at time_scale 0: command -> final status over DDS, and the
 //!   engine alone (no DDS) in this process;
 //! - real-time pacing error as the node measures it (its `/rosout` line at the end of each run)
-//!   and as a subscriber sees it (pose arrival against t0 + k*step);
+//!   and as a subscriber sees it (pose arrival against t0 + k*step), and command -> first
+//!   `cap_pose` at time_scale 1 (the same path as at time_scale 0 with no step computed and
+//!   sent right behind it: the difference is what the rest of the run costs the first pose);
 //! - `booster_state` at 10 kHz for 5 s: whether the node keeps up (the next command latches the
 //!   last state sent) and its CPU while doing so;
 //! - the node's CPU while idle;
@@ -591,6 +593,7 @@ async fn main() {
     let mut node_max = Vec::new();
     let mut node_p50 = Vec::new();
     let mut seen_err = Vec::new();
+    let mut paced_first = Vec::new();
     {
         let logs = rosout.async_stream();
         let poses = pose_sub.async_stream();
@@ -600,6 +603,7 @@ async fn main() {
         }
         for id in 0..pacing_runs {
             let cid = 100_000 + id;
+            let sent = Instant::now();
             cmd_pub.publish(command(cid)).unwrap();
             let mut arrivals = Vec::new();
             while arrivals.len() < 42 {
@@ -609,6 +613,7 @@ async fn main() {
                 }
             }
             if let Some(a0) = arrivals.first() {
+                paced_first.push((*a0 - sent).as_secs_f64() * 1e6);
                 for (k, a) in arrivals.iter().enumerate() {
                     let due = *a0 + Duration::from_nanos(3_906_250 * k as u64);
                     let e = if *a >= due {
@@ -664,6 +669,11 @@ async fn main() {
         "real-time pacing error per run, node's own max (time_scale 1)",
         "us",
         &mut node_max,
+    );
+    summary(
+        "command -> first cap_pose at time_scale 1 (no step right behind it)",
+        "us",
+        &mut paced_first,
     );
     summary(
         "pose arrival vs t0 + k*step at the subscriber (includes DDS jitter)",

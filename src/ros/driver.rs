@@ -11,9 +11,9 @@
 //!
 //! Real time: step k of a run started at instant t0 is due at `t0 + k * step / time_scale`
 //! ([`Pacer`]); the wait sleeps on tokio's timer to within [`FINE_WINDOW`] of the deadline, then
-//! waits the rest precisely on a thread of the blocking pool (OS sleep, then a short spin), so
-//! no runtime worker blocks ([`Timer::Precise`]). Under a paused test clock [`Timer::Tokio`]
-//! waits on tokio's timer alone.
+//! waits the rest precisely on a timer thread of its own (an OS sleep with 1 ns timer slack,
+//! then a short spin), so no runtime worker blocks ([`Timer::Precise`]). Under a paused test
+//! clock [`Timer::Tokio`] waits on tokio's timer alone.
 
 use super::log::Logger;
 use super::params::NodeParams;
@@ -84,7 +84,7 @@ pub trait Sink {
 /// How a real-time deadline is waited for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Timer {
-    /// tokio's timer to within [`FINE_WINDOW`], then a blocking-pool thread (the node).
+    /// tokio's timer to within [`FINE_WINDOW`], then the precise timer thread (the node).
     Precise,
     /// tokio's timer alone (millisecond-grained; a paused test clock).
     Tokio,
@@ -95,8 +95,10 @@ pub enum Timer {
 /// next millisecond, then the driver's tick), so 3 ms leaves margin.
 pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
 
-/// The last part of a precise wait is a spin (an OS sleep wakes tens of microseconds late).
-const SPIN: std::time::Duration = std::time::Duration::from_micros(100);
+/// The last part of a precise wait is a spin: an OS sleep, even with a timer slack of 1 ns,
+/// wakes tens of microseconds late on a VM (a halted vCPU is woken by an interrupt), and more
+/// when the machine is busy.
+const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
 
 /// Sleep the calling thread until `deadline`: an OS sleep to within [`SPIN`], then a spin.
 pub fn precise_sleep_until(deadline: std::time::Instant) {
@@ -114,23 +116,141 @@ pub fn precise_sleep_until(deadline: std::time::Instant) {
     }
 }
 
+/// At `time_scale` 0, how long the run waits after its first outputs before it computes the
+/// next step (with [`Timer::Precise`]). RustDDS sends on its event-loop thread, not in the
+/// write call: without the pause the rest of the run (41 steps, about 200 writes) starts at
+/// once, and on a 2-CPU machine it competes with that thread and with the subscriber's for the
+/// CPUs while the first `cap_pose` is on its way (command -> first `cap_pose` measured 668 us
+/// against 336 us for a paced run's, whose next step is 3.9 ms away; `benches/node_latency.sh`).
+/// The pause lets the first outputs leave first, at this cost to the whole run.
+pub const FIRST_OUTPUT_HOLD: Duration = Duration::from_micros(200);
+
+/// The precise timer: one thread of its own (`nosecap-timer`, started on first use) that waits
+/// for the deadlines it is given, earliest first, and answers each on its oneshot at the
+/// deadline. The thread runs with a timer slack of 1 ns (`PR_SET_TIMERSLACK`; the default 50 us
+/// slack lets the kernel fire a sleep that much later to batch wake-ups), sleeps to within
+/// [`SPIN`] of the earliest deadline, then spins. Nothing of it runs on a runtime worker, and
+/// it is always there: no blocking-pool thread has to be found or started per step.
+mod precise {
+    use std::collections::BinaryHeap;
+    use std::sync::mpsc;
+    use std::sync::OnceLock;
+    use std::time::{Duration, Instant};
+    use tokio::sync::oneshot;
+
+    /// A deadline, how long before it the thread stops sleeping and spins, and who to tell
+    /// (ordered earliest first in a max-heap).
+    struct Wait(Instant, Duration, oneshot::Sender<()>);
+
+    impl PartialEq for Wait {
+        fn eq(&self, o: &Self) -> bool {
+            self.0 == o.0
+        }
+    }
+    impl Eq for Wait {}
+    impl PartialOrd for Wait {
+        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Wait {
+        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+            o.0.cmp(&self.0)
+        }
+    }
+
+    fn thread() -> Option<&'static mpsc::Sender<Wait>> {
+        static TX: OnceLock<Option<mpsc::Sender<Wait>>> = OnceLock::new();
+        TX.get_or_init(|| {
+            let (tx, rx) = mpsc::channel::<Wait>();
+            std::thread::Builder::new()
+                .name("nosecap-timer".into())
+                .spawn(move || run(rx))
+                .ok()
+                .map(|_| tx)
+        })
+        .as_ref()
+    }
+
+    fn run(rx: mpsc::Receiver<Wait>) {
+        #[cfg(target_os = "linux")]
+        // SAFETY: PR_SET_TIMERSLACK takes an unsigned long and touches no memory.
+        unsafe {
+            libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0);
+        }
+        let mut waits: BinaryHeap<Wait> = BinaryHeap::new();
+        loop {
+            // Sleep (taking new requests) until the earliest wait's spin starts.
+            let got = match waits.peek().map(|w| (w.0, w.1)) {
+                None => rx.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
+                Some((t, spin)) => match (t.checked_sub(spin)).filter(|s| *s > Instant::now()) {
+                    Some(s) => rx.recv_timeout(s - Instant::now()),
+                    None => Err(mpsc::RecvTimeoutError::Timeout),
+                },
+            };
+            match got {
+                Ok(w) => {
+                    waits.push(w);
+                    continue;
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) if waits.is_empty() => return,
+                Err(_) => {}
+            }
+            let Some((t, spin)) = waits.peek().map(|w| (w.0, w.1)) else {
+                continue;
+            };
+            if t.checked_sub(spin).is_some_and(|s| s > Instant::now()) {
+                continue;
+            }
+            while Instant::now() < t {
+                std::hint::spin_loop();
+            }
+            while waits.peek().is_some_and(|w| w.0 <= Instant::now()) {
+                if let Some(Wait(_, _, tx)) = waits.pop() {
+                    let _ = tx.send(());
+                }
+            }
+        }
+    }
+
+    /// Resolves at `deadline`, the thread spinning its last `spin` (at once if the timer
+    /// thread could not be started: the wait is then as precise as tokio's timer, which the
+    /// caller has already slept on).
+    pub fn at(deadline: Instant, spin: Duration) -> oneshot::Receiver<()> {
+        let (tx, rx) = oneshot::channel();
+        match thread() {
+            Some(t) => {
+                if let Err(mpsc::SendError(Wait(_, _, tx))) = t.send(Wait(deadline, spin, tx)) {
+                    let _ = tx.send(());
+                }
+            }
+            None => {
+                let _ = tx.send(());
+            }
+        }
+        rx
+    }
+}
+
 /// How the running separation is paced.
 #[derive(Debug)]
 pub enum Pace {
-    /// `time_scale` 0: step after step, yielding between steps so inputs are still handled.
-    Fast,
+    /// `time_scale` 0: step after step, yielding between steps so inputs are still handled;
+    /// the first step after the run's start waits until `hold` (see [`FIRST_OUTPUT_HOLD`]).
+    Fast { hold: Option<Instant> },
     /// `time_scale` > 0: wall-clock deadlines, and the pacing error of each step.
     Real(Pacer, PacingStats),
     /// `use_sim_time`: steps due by `/clock`, caught up in whole steps.
     Sim(SimSchedule),
 }
 
-/// A precise wait in progress: its deadline and the blocking-pool task sleeping until it (kept
-/// across loop turns, so an input arriving during the wait does not start another).
-type Waiting = Option<(Instant, tokio::task::JoinHandle<()>)>;
+/// A precise wait in progress: its deadline and the timer thread's answer (kept across loop
+/// turns, so an input arriving during the wait does not start another).
+type Waiting = Option<(Instant, oneshot::Receiver<()>)>;
 
-/// Wait for `deadline` by `timer`, reusing the wait in `slot` if it is for the same deadline.
-async fn wait_until(deadline: Instant, timer: Timer, slot: &mut Waiting) {
+/// Wait for `deadline` by `timer` (spinning its last [`SPIN`] if `spin`), reusing the wait in
+/// `slot` if it is for the same deadline.
+async fn wait_until(deadline: Instant, spin: bool, timer: Timer, slot: &mut Waiting) {
     if timer == Timer::Tokio {
         tokio::time::sleep_until(deadline).await;
         return;
@@ -144,14 +264,11 @@ async fn wait_until(deadline: Instant, timer: Timer, slot: &mut Waiting) {
         if Instant::now() >= deadline {
             return;
         }
-        let d = deadline.into_std();
-        *slot = Some((
-            deadline,
-            tokio::task::spawn_blocking(move || precise_sleep_until(d)),
-        ));
+        let spin = if spin { SPIN } else { std::time::Duration::ZERO };
+        *slot = Some((deadline, precise::at(deadline.into_std(), spin)));
     }
-    if let Some((_, h)) = slot.as_mut() {
-        let _ = h.await;
+    if let Some((_, rx)) = slot.as_mut() {
+        let _ = rx.await;
     }
     *slot = None;
 }
@@ -232,15 +349,16 @@ impl Driver {
         loop {
             let next = self.engine.next_step().map(|(k, _)| k);
             let due = match (&self.pace, next) {
-                (Some(Pace::Real(p, _)), Some(k)) => Some(Due::At(p.due(k))),
-                (Some(Pace::Fast), Some(_)) => Some(Due::Now),
+                (Some(Pace::Real(p, _)), Some(k)) => Some(Due::At(p.due(k), true)),
+                (Some(Pace::Fast { hold: Some(t) }), Some(_)) => Some(Due::At(*t, false)),
+                (Some(Pace::Fast { hold: None }), Some(_)) => Some(Due::Now),
                 _ => None,
             };
             let timer = self.timer;
             let waiting = &mut self.waiting;
             let step_due = async move {
                 match due {
-                    Some(Due::At(t)) => wait_until(t, timer, waiting).await,
+                    Some(Due::At(t, spin)) => wait_until(t, spin, timer, waiting).await,
                     Some(Due::Now) => tokio::task::yield_now().await,
                     None => std::future::pending().await,
                 }
@@ -333,7 +451,10 @@ impl Driver {
                         step_s,
                     })
                 } else if p.time_scale == 0.0 {
-                    Pace::Fast
+                    Pace::Fast {
+                        hold: (self.timer == Timer::Precise)
+                            .then(|| Instant::now() + FIRST_OUTPUT_HOLD),
+                    }
                 } else {
                     Pace::Real(
                         Pacer {
@@ -404,7 +525,10 @@ impl Driver {
                 }
                 Time::from_nanos(p.stamp_ns(k))
             }
-            Some(Pace::Fast) => Time::from_nanos(self.clock.now_ns()),
+            Some(Pace::Fast { hold }) => {
+                *hold = None;
+                Time::from_nanos(self.clock.now_ns())
+            }
             _ => return,
         };
         self.step(stamp, sink);
@@ -470,7 +594,8 @@ impl Driver {
 /// When the next step is due.
 #[derive(Clone, Copy)]
 enum Due {
-    At(Instant),
+    /// At this instant (spinning the last [`SPIN`] of the wait: a real-time deadline).
+    At(Instant, bool),
     Now,
 }
 
