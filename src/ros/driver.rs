@@ -264,7 +264,11 @@ async fn wait_until(deadline: Instant, spin: bool, timer: Timer, slot: &mut Wait
         if Instant::now() >= deadline {
             return;
         }
-        let spin = if spin { SPIN } else { std::time::Duration::ZERO };
+        let spin = if spin {
+            SPIN
+        } else {
+            std::time::Duration::ZERO
+        };
         *slot = Some((deadline, precise::at(deadline.into_std(), spin)));
     }
     if let Some((_, rx)) = slot.as_mut() {
