@@ -1,6 +1,6 @@
 //! Figures, as SVG or PNG (chosen by the file extension), drawn with `plotters`:
 //!
-//! - [`trajectory_figure`]: the seed's Figure 3 — the cap base line P-Q and the cap outline at
+//! - [`trajectory_figure`]: the report's Figure 3 — the cap base line P-Q and the cap outline at
 //!   successive times relative to the drogue-pack outline, in the booster frame — beside the
 //!   clearance versus time.
 //! - [`sweep_figure`]: the minimum DV over a sweep grid (a curve for one varied input, a map
@@ -20,12 +20,12 @@
 //!
 //! Frames: the booster frame of the model (REP-103: x along the booster axis toward the nose,
 //! z perpendicular in the pitch plane, from the cap CG's mated position). Figure 3 draws z
-//! across (along the cap base before separation, as the seed's abscissa) and x up.
+//! across (along the cap base before separation, as the report's abscissa) and x up.
 
 use super::reliability::Reliability;
 use super::sweep::Sweep;
 use super::AnalysisError;
-use crate::model::{booster_point, cap_outline_booster};
+use crate::model::{base_points_booster, booster_point, cap_outline_booster};
 use crate::model::{Case, RunSummary, Sample};
 use nalgebra::Vector2;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -340,17 +340,14 @@ impl TrajectoryData {
         let mut pack: Vec<(f64, f64)> =
             vehicle.pack_outline_booster().into_iter().map(zx).collect();
         pack.push(pack[0]);
-        let d = &vehicle.data;
-        let g = &d.geometry;
-        let corner_body = d
+        // The corner is the first tracked point (the CG without one).
+        let corner_body = vehicle
+            .data
             .tracked_points
             .first()
             .map(|p| Vector2::new(p.x1_m, p.z1_m))
             .unwrap_or_else(Vector2::zeros);
-        let p_body = Vector2::new(-g.base_offset_m, -g.base_half_width_m);
-        let q_body = Vector2::new(-g.base_offset_m, g.base_half_width_m);
-        let body_point =
-            |s: &Sample, _theta0: f64, p: Vector2<f64>| zx(booster_point(theta0, s, p));
+        let corner = |s: &Sample| zx(booster_point(theta0, s, corner_body));
         let n = samples.len();
         let stride = (n - 1).div_ceil(SNAPSHOTS - 1).max(1);
         let mut picks: Vec<usize> = (0..n).step_by(stride).collect();
@@ -363,19 +360,16 @@ impl TrajectoryData {
                 let s = &samples[i];
                 Snapshot {
                     elapsed_s: s.elapsed_s,
-                    base: [body_point(s, theta0, p_body), body_point(s, theta0, q_body)],
+                    base: base_points_booster(theta0, s).map(zx),
                     outline: cap_outline_booster(vehicle, theta0, s)
                         .into_iter()
                         .map(zx)
                         .collect(),
-                    corner: body_point(s, theta0, corner_body),
+                    corner: corner(s),
                 }
             })
             .collect();
-        let corner_path = samples
-            .iter()
-            .map(|s| body_point(s, theta0, corner_body))
-            .collect();
+        let corner_path = samples.iter().map(corner).collect();
         let clearance = samples
             .iter()
             .filter(|s| s.checking)
@@ -682,7 +676,7 @@ fn clip_above(points: &[(f64, f64)], top: f64) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
-/// Draw the seed's Figure 3 (cap base P-Q and outline at successive times relative to the pack,
+/// Draw the report's Figure 3 (cap base P-Q and outline at successive times relative to the pack,
 /// booster frame) beside the clearance versus time, to `path` (.svg or .png).
 ///
 /// `samples`: the initial sample (`Separation::current()` before the first step) and then every
