@@ -1,16 +1,8 @@
 //! `nosecap simulate` as a process: the run 0464 regression file, the output formats, and every
 //! bad input's message and exit status (issue 2).
 
+use crate::support::process::nosecap;
 use serde_json::Value;
-use std::process::{Command, Output};
-
-fn nosecap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nosecap"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nosecap")
-}
 
 fn json(args: &[&str]) -> Value {
     let out = nosecap(args);
@@ -67,7 +59,7 @@ fn regress_run0464_both_integrators_both_modes() {
 
 #[test]
 fn seed_run0464_case_file_and_deck_agree() {
-    // The project's case file and the seed's deck describe the same run.
+    // The project's case file and NOSECAP's deck describe the same run.
     for (case, mode) in [
         ("config/cases/run0464_proximity.toml", "--proximity"),
         ("config/cases/run0464_sled.toml", "--free-flight"),
