@@ -17,10 +17,14 @@
 //!    the step it is at least the smaller end value less `h^2/8` times the point's acceleration
 //!    bound; the smallest over the parts of the largest over their lines bounds the clearance
 //!    from below over the whole step;
-//! 3. where neither bound clears the point (above zero and above the run's minimum so far), the
-//!    Hermite curve is sampled, every interval the Lipschitz bound cannot clear is searched for
-//!    its minimum (golden section), and a negative minimum is a contact whose first instant is
-//!    located by [`newton_root`] on the integrator's trajectory.
+//! 3. where neither bound clears the point (above zero before the contact, and above the run's
+//!    minimum so far), against a convex outline the step's end is the minimum when the
+//!    supporting line through its nearest boundary point shows the clearance still falling
+//!    faster than the curve can turn ([`end_minimum`]); otherwise the Hermite curve is sampled,
+//!    every interval whose bounds (Lipschitz, and the supporting lines) may hold a value below
+//!    the least sample and the run's minimum, or below zero, is searched for its minimum
+//!    (golden section), and a negative minimum is a contact whose first instant is located by
+//!    [`newton_root`] on the integrator's trajectory.
 //!
 //! The speed and acceleration bounds take the larger of the two ends' values plus their change
 //! over the step: they assume the accelerations do not reverse inside a step, which holds when
