@@ -116,15 +116,6 @@ pub fn precise_sleep_until(deadline: std::time::Instant) {
     }
 }
 
-/// At `time_scale` 0, how long the run waits after its first outputs before it computes the
-/// next step (with [`Timer::Precise`]). RustDDS sends on its event-loop thread, not in the
-/// write call: without the pause the rest of the run (41 steps, about 200 writes) starts at
-/// once, and on a 2-CPU machine it competes with that thread and with the subscriber's for the
-/// CPUs while the first `cap_pose` is on its way (command -> first `cap_pose` measured 668 us
-/// against 336 us for a paced run's, whose next step is 3.9 ms away; `benches/node_latency.sh`).
-/// The pause lets the first outputs leave first, at this cost to the whole run.
-pub const FIRST_OUTPUT_HOLD: Duration = Duration::from_micros(200);
-
 /// The precise timer: one thread of its own (`nosecap-timer`, started on first use) that waits
 /// for the deadlines it is given, earliest first, and answers each on its oneshot at the
 /// deadline. The thread runs with a timer slack of 1 ns (`PR_SET_TIMERSLACK`; the default 50 us
@@ -235,9 +226,8 @@ mod precise {
 /// How the running separation is paced.
 #[derive(Debug)]
 pub enum Pace {
-    /// `time_scale` 0: step after step, yielding between steps so inputs are still handled;
-    /// the first step after the run's start waits until `hold` (see [`FIRST_OUTPUT_HOLD`]).
-    Fast { hold: Option<Instant> },
+    /// `time_scale` 0: step after step, yielding between steps so inputs are still handled.
+    Fast,
     /// `time_scale` > 0: wall-clock deadlines, and the pacing error of each step.
     Real(Pacer, PacingStats),
     /// `use_sim_time`: steps due by `/clock`, caught up in whole steps.
@@ -248,9 +238,8 @@ pub enum Pace {
 /// turns, so an input arriving during the wait does not start another).
 type Waiting = Option<(Instant, oneshot::Receiver<()>)>;
 
-/// Wait for `deadline` by `timer` (spinning its last [`SPIN`] if `spin`), reusing the wait in
-/// `slot` if it is for the same deadline.
-async fn wait_until(deadline: Instant, spin: bool, timer: Timer, slot: &mut Waiting) {
+/// Wait for `deadline` by `timer`, reusing the wait in `slot` if it is for the same deadline.
+async fn wait_until(deadline: Instant, timer: Timer, slot: &mut Waiting) {
     if timer == Timer::Tokio {
         tokio::time::sleep_until(deadline).await;
         return;
@@ -264,12 +253,7 @@ async fn wait_until(deadline: Instant, spin: bool, timer: Timer, slot: &mut Wait
         if Instant::now() >= deadline {
             return;
         }
-        let spin = if spin {
-            SPIN
-        } else {
-            std::time::Duration::ZERO
-        };
-        *slot = Some((deadline, precise::at(deadline.into_std(), spin)));
+        *slot = Some((deadline, precise::at(deadline.into_std(), SPIN)));
     }
     if let Some((_, rx)) = slot.as_mut() {
         let _ = rx.await;
@@ -353,16 +337,15 @@ impl Driver {
         loop {
             let next = self.engine.next_step().map(|(k, _)| k);
             let due = match (&self.pace, next) {
-                (Some(Pace::Real(p, _)), Some(k)) => Some(Due::At(p.due(k), true)),
-                (Some(Pace::Fast { hold: Some(t) }), Some(_)) => Some(Due::At(*t, false)),
-                (Some(Pace::Fast { hold: None }), Some(_)) => Some(Due::Now),
+                (Some(Pace::Real(p, _)), Some(k)) => Some(Due::At(p.due(k))),
+                (Some(Pace::Fast), Some(_)) => Some(Due::Now),
                 _ => None,
             };
             let timer = self.timer;
             let waiting = &mut self.waiting;
             let step_due = async move {
                 match due {
-                    Some(Due::At(t, spin)) => wait_until(t, spin, timer, waiting).await,
+                    Some(Due::At(t)) => wait_until(t, timer, waiting).await,
                     Some(Due::Now) => tokio::task::yield_now().await,
                     None => std::future::pending().await,
                 }
@@ -455,10 +438,7 @@ impl Driver {
                         step_s,
                     })
                 } else if p.time_scale == 0.0 {
-                    Pace::Fast {
-                        hold: (self.timer == Timer::Precise)
-                            .then(|| Instant::now() + FIRST_OUTPUT_HOLD),
-                    }
+                    Pace::Fast
                 } else {
                     Pace::Real(
                         Pacer {
@@ -529,10 +509,7 @@ impl Driver {
                 }
                 Time::from_nanos(p.stamp_ns(k))
             }
-            Some(Pace::Fast { hold }) => {
-                *hold = None;
-                Time::from_nanos(self.clock.now_ns())
-            }
+            Some(Pace::Fast) => Time::from_nanos(self.clock.now_ns()),
             _ => return,
         };
         self.step(stamp, sink);
@@ -598,8 +575,7 @@ impl Driver {
 /// When the next step is due.
 #[derive(Clone, Copy)]
 enum Due {
-    /// At this instant (spinning the last [`SPIN`] of the wait: a real-time deadline).
-    At(Instant, bool),
+    At(Instant),
     Now,
 }
 
