@@ -240,10 +240,29 @@ impl Outline {
         best
     }
 
-    /// Signed distance from `p` to the outline, m (positive outside; infinite for points only).
+    /// Signed distance from `p` to the outline, m (positive outside; infinite for points only):
+    /// the same value as [`Self::nearest`]'s, without keeping the nearest point and feature.
     #[inline]
     pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
-        self.nearest(p).distance_m
+        if !self.is_region() {
+            return f64::INFINITY;
+        }
+        let best_squared = self
+            .vertices
+            .iter()
+            .zip(&self.edges)
+            .map(|(a, (ab, inv))| {
+                let ap = p - a;
+                let t = (ap.dot(ab) * inv).clamp(0.0, 1.0);
+                (ap - ab * t).norm_squared()
+            })
+            .fold(f64::INFINITY, |m, d| if d < m { d } else { m });
+        let d = best_squared.sqrt();
+        if self.contains(p) {
+            -d
+        } else {
+            d
+        }
     }
 
     /// The gradient of [`Self::signed_distance`] at `p` (a unit vector pointing out of the
@@ -295,6 +314,28 @@ impl Outline {
                     .fold(f64::NEG_INFINITY, |m, l| m.max(l.value(p)))
             })
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// A lower bound of the distance to the region over the segment from `a` to `b` (and over
+    /// any path within `sag` of it, less `sag`): [`Self::line_bound`] with each line taken at the
+    /// smaller of its values at the ends, since a line's value is linear along the segment. A
+    /// lower bound wherever it is positive, and everywhere for a convex outline (one part, whose
+    /// largest line value is the signed distance inside).
+    #[inline]
+    pub fn segment_bound(&self, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+        self.parts
+            .iter()
+            .map(|lines| {
+                lines
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |m, l| m.max(l.value(a).min(l.value(b))))
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether the region is convex (one convex part).
+    pub fn is_convex(&self) -> bool {
+        self.parts.len() == 1
     }
 
     /// The largest distance of a vertex from `origin`, m.
