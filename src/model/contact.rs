@@ -20,7 +20,7 @@
 //! 3. where neither bound clears the point (above zero before the contact, and above the run's
 //!    minimum so far), against a convex outline the step's end is the minimum when the
 //!    supporting line through its nearest boundary point shows the clearance still falling
-//!    faster than the curve can turn ([`end_minimum`]); otherwise the Hermite curve is sampled,
+//!    faster than the curve can turn (`end_minimum`); otherwise the Hermite curve is sampled,
 //!    every interval whose bounds (Lipschitz, and the supporting lines) may hold a value below
 //!    the least sample and the run's minimum, or below zero, is searched for its minimum
 //!    (golden section), and a negative minimum is a contact whose first instant is located by
