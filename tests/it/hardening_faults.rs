@@ -347,13 +347,11 @@ async fn record_and_stop(
         .spawn()
         .unwrap();
     let mut peer = Peer::new(domain, "recorder_test");
-    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands = peer
-        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
-    let status = peer.subscription::<ClearanceStatus>("/clearance_status", status_qos());
-    peer.wait_matched(&commands, "separation_command").await;
-    peer.wait_matched(&booster, "booster_state").await;
-    peer.wait_publisher(&status, "clearance_status").await;
+    let Io {
+        booster,
+        commands,
+        status,
+    } = peer.io().await;
     let mut got = collect_until(&status, T, |s| !s.is_empty()).await;
     let booster_task = keep_booster_coming(booster);
     tokio::time::sleep(Duration::from_millis(300)).await;

@@ -9,13 +9,10 @@ use nosecap::bag::BagReader;
 use nosecap::engine::Output;
 use nosecap::msgs::builtin_interfaces::Time;
 use nosecap::msgs::geometry_msgs::PoseStamped;
-use nosecap::msgs::nosecap_msgs::{
-    BoosterState, CapState, ClearanceStatus, ContactEvent, SeparationCommand,
-};
+use nosecap::msgs::nosecap_msgs::{CapState, ClearanceStatus, ContactEvent};
 use nosecap::msgs::tf2_msgs::TFMessage;
 use nosecap::msgs::visualization_msgs::MarkerArray;
 use nosecap::msgs::{self, RosMessage};
-use ros2_client::qos::Durability;
 use std::path::Path;
 use std::time::Duration;
 
@@ -68,16 +65,11 @@ async fn a_replayed_recording_matches_the_live_run_message_for_message() {
     s.record = Some(live.clone());
     let node = start_node(d, s);
     let mut peer = Peer::new(d, "tester");
-    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands = peer
-        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
-    let status = peer.subscription::<ClearanceStatus>(
-        "/clearance_status",
-        reliable(1000, Durability::TransientLocal),
-    );
-    peer.wait_matched(&commands, "separation_command").await;
-    peer.wait_matched(&booster, "booster_state").await;
-    peer.wait_publisher(&status, "clearance_status").await;
+    let Io {
+        booster,
+        commands,
+        status,
+    } = peer.io().await;
     let done = |id: u32| {
         move |s: &[ClearanceStatus]| {
             s.iter().any(|m| {

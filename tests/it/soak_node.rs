@@ -15,8 +15,7 @@
 
 use crate::support::dds::*;
 use crate::support::process::*;
-use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
-use ros2_client::qos::Durability;
+use nosecap::msgs::nosecap_msgs::ClearanceStatus;
 use std::collections::BTreeMap;
 use std::io::Read as _;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -42,16 +41,11 @@ async fn booster_state_at_10_khz_and_command_bursts() {
     let pid = node.id();
 
     let mut peer = Peer::new(domain, "soak");
-    let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
-    let commands = peer
-        .publisher::<SeparationCommand>("/separation_command", reliable(10, Durability::Volatile));
-    let status = peer.subscription::<ClearanceStatus>(
-        "/clearance_status",
-        reliable(1000, Durability::TransientLocal),
-    );
-    peer.wait_matched(&commands, "separation_command").await;
-    peer.wait_matched(&booster, "booster_state").await;
-    peer.wait_publisher(&status, "clearance_status").await;
+    let Io {
+        booster,
+        commands,
+        status,
+    } = peer.io().await;
 
     let stop = Arc::new(AtomicBool::new(false));
     // Statuses, read on a thread of their own.

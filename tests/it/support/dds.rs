@@ -223,6 +223,27 @@ impl Peer {
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
+
+    /// The node's inputs and its status stream ([`Io`]), every one matched.
+    pub async fn io(&mut self) -> Io {
+        let booster = self.publisher::<BoosterState>("/booster_state", best_effort(10));
+        let commands = self.publisher::<SeparationCommand>(
+            "/separation_command",
+            reliable(10, Durability::Volatile),
+        );
+        let status = self.subscription::<ClearanceStatus>(
+            "/clearance_status",
+            reliable(1000, Durability::TransientLocal),
+        );
+        self.wait_matched(&commands, "separation_command").await;
+        self.wait_matched(&booster, "booster_state").await;
+        self.wait_publisher(&status, "clearance_status").await;
+        Io {
+            booster,
+            commands,
+            status,
+        }
+    }
 }
 
 /// Receive messages from `sub` until `done` says so (it sees every message so far), or fail
@@ -334,29 +355,9 @@ impl Rig {
         Rig { domain, node, peer }
     }
 
-    /// The inputs and the status stream, matched.
+    /// The inputs and the status stream, matched ([`Peer::io`]).
     pub async fn io(&mut self) -> Io {
-        let booster = self
-            .peer
-            .publisher::<BoosterState>("/booster_state", best_effort(10));
-        let commands = self.peer.publisher::<SeparationCommand>(
-            "/separation_command",
-            reliable(10, Durability::Volatile),
-        );
-        let status = self.peer.subscription::<ClearanceStatus>(
-            "/clearance_status",
-            reliable(1000, Durability::TransientLocal),
-        );
-        self.peer
-            .wait_matched(&commands, "separation_command")
-            .await;
-        self.peer.wait_matched(&booster, "booster_state").await;
-        self.peer.wait_publisher(&status, "clearance_status").await;
-        Io {
-            booster,
-            commands,
-            status,
-        }
+        self.peer.io().await
     }
 
     /// `/cap_pose` (reliable, volatile, depth 1000), matched.
