@@ -5,6 +5,9 @@
 //! `crate::ros::node` feeds it from DDS and publishes and records what the sink receives; tests
 //! feed it from a channel under tokio's paused clock.
 //!
+//! At `time_scale` 0 a run's second step waits until the first step's outputs are delivered
+//! ([`Sink::delivered`], at most [`FIRST_DELIVERY_MAX`]), then the rest follows at once.
+//!
 //! Pacing is decided when a command is accepted, from the parameters then: `use_sim_time`
 //! first, then `time_scale`. While a separation runs, inputs are still handled between steps, so
 //! a command that arrives meanwhile is refused as busy (by the engine's rule).
@@ -79,6 +82,13 @@ pub trait Sink {
     fn output(&mut self, output: Output);
     /// A command's fate or a run's pacing.
     fn note(&mut self, _note: Note<'_>) {}
+    /// Resolves once the outputs handed out so far have reached their receivers, as far as the
+    /// sink can tell (the node: acknowledged by every matched reliable subscriber); at once by
+    /// default. At `time_scale` 0 the driver waits for it, at most [`FIRST_DELIVERY_MAX`],
+    /// between a run's first step and its second.
+    fn delivered(&mut self) -> impl Future<Output = ()> {
+        std::future::ready(())
+    }
 }
 
 /// How a real-time deadline is waited for.
@@ -94,6 +104,15 @@ pub enum Timer {
 /// wait takes over. tokio wakes a sleep up to about 2 ms after its deadline (rounded up to the
 /// next millisecond, then the driver's tick), so 3 ms leaves margin.
 pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
+
+/// At `time_scale` 0, how long a run's second step waits at most for its first outputs to be
+/// delivered ([`Sink::delivered`]). The rest of the run (40 steps, about 200 writes) then
+/// follows at once. Without the wait it starts while the first outputs are still on their way,
+/// and on a 2-CPU machine the node's writes and the RustDDS event loop's sends take the CPUs
+/// from the subscriber's threads that carry the first `cap_pose` (`benches/node_latency.sh`).
+/// Acknowledgement normally takes one round trip; the bound keeps a subscriber that never
+/// acknowledges from holding the run (tokio's timer: up to a millisecond more).
+pub const FIRST_DELIVERY_MAX: Duration = Duration::from_millis(1);
 
 /// The last part of a precise wait is a spin: an OS sleep, even with a timer slack of 1 ns,
 /// wakes tens of microseconds late on a VM (a halted vCPU is woken by an interrupt), and more
@@ -226,8 +245,10 @@ mod precise {
 /// How the running separation is paced.
 #[derive(Debug)]
 pub enum Pace {
-    /// `time_scale` 0: step after step, yielding between steps so inputs are still handled.
-    Fast,
+    /// `time_scale` 0: step after step, yielding between steps so inputs are still handled;
+    /// the second step waits until the first step's outputs are delivered, at most until
+    /// `first_delivered_by` (see [`FIRST_DELIVERY_MAX`]).
+    Fast { first_delivered_by: Option<Instant> },
     /// `time_scale` > 0: wall-clock deadlines, and the pacing error of each step.
     Real(Pacer, PacingStats),
     /// `use_sim_time`: steps due by `/clock`, caught up in whole steps.
@@ -338,14 +359,20 @@ impl Driver {
             let next = self.engine.next_step().map(|(k, _)| k);
             let due = match (&self.pace, next) {
                 (Some(Pace::Real(p, _)), Some(k)) => Some(Due::At(p.due(k))),
-                (Some(Pace::Fast), Some(_)) => Some(Due::Now),
+                (Some(Pace::Fast { first_delivered_by }), Some(_)) => {
+                    Some(first_delivered_by.map_or(Due::Now, Due::Delivered))
+                }
                 _ => None,
             };
             let timer = self.timer;
             let waiting = &mut self.waiting;
+            let delivered = &mut *sink;
             let step_due = async move {
                 match due {
                     Some(Due::At(t)) => wait_until(t, timer, waiting).await,
+                    Some(Due::Delivered(by)) => {
+                        let _ = tokio::time::timeout_at(by, delivered.delivered()).await;
+                    }
                     Some(Due::Now) => tokio::task::yield_now().await,
                     None => std::future::pending().await,
                 }
@@ -438,7 +465,9 @@ impl Driver {
                         step_s,
                     })
                 } else if p.time_scale == 0.0 {
-                    Pace::Fast
+                    Pace::Fast {
+                        first_delivered_by: Some(Instant::now() + FIRST_DELIVERY_MAX),
+                    }
                 } else {
                     Pace::Real(
                         Pacer {
@@ -509,7 +538,10 @@ impl Driver {
                 }
                 Time::from_nanos(p.stamp_ns(k))
             }
-            Some(Pace::Fast) => Time::from_nanos(self.clock.now_ns()),
+            Some(Pace::Fast { first_delivered_by }) => {
+                *first_delivered_by = None;
+                Time::from_nanos(self.clock.now_ns())
+            }
             _ => return,
         };
         self.step(stamp, sink);
@@ -576,6 +608,8 @@ impl Driver {
 #[derive(Clone, Copy)]
 enum Due {
     At(Instant),
+    /// Once the outputs so far are delivered, or at this instant at the latest.
+    Delivered(Instant),
     Now,
 }
 
@@ -738,6 +772,111 @@ mod tests {
         assert!(d.pacing_history().is_empty());
         assert_eq!(
             tape.statuses().pop().unwrap().phase,
+            ClearanceStatus::CLEARED
+        );
+    }
+
+    /// A tape whose deliveries are reported when the test opens `gate` (never if it does not):
+    /// when each `delivered` was asked for, with how many poses had been handed out then;
+    /// `poses` counts the poses handed out, for the test to watch the run.
+    struct Gated {
+        tape: Tape,
+        gate: Arc<tokio::sync::Notify>,
+        poses: Arc<std::sync::atomic::AtomicUsize>,
+        asked: Vec<(Instant, usize)>,
+    }
+
+    impl Sink for Gated {
+        fn output(&mut self, output: Output) {
+            if matches!(output, Output::CapPose(_)) {
+                self.poses.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            }
+            self.tape.output(output);
+        }
+        async fn delivered(&mut self) {
+            self.asked.push((Instant::now(), self.tape.poses().len()));
+            self.gate.notified().await;
+        }
+    }
+
+    /// A time_scale 0 run of run 0464 on a [`Gated`] sink. With `open`, the test waits (no
+    /// time passing on the paused clock) until the driver has handed out step 0's outputs and
+    /// holds: it checks that no other step came meanwhile, then opens the gate.
+    async fn fast_run_gated(open: bool) -> Gated {
+        let clock = RosClock::new(false);
+        let log = Logger::new("test", Severity::Info, Console::Off, || 0);
+        let params = NodeParams {
+            time_scale: 0.0,
+            ..NodeParams::default()
+        };
+        let mut d = Driver::new(clock, Arc::new(Mutex::new(params)), log, Timer::Tokio);
+        let gate = Arc::new(tokio::sync::Notify::new());
+        let poses = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let (tx, rx) = mpsc::unbounded_channel();
+        let mut sink = Gated {
+            tape: Tape::default(),
+            gate: gate.clone(),
+            poses: poses.clone(),
+            asked: Vec::new(),
+        };
+        let task = tokio::spawn(async move {
+            d.run(&mut Chan(rx), &mut sink, std::future::pending())
+                .await;
+            sink
+        });
+        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(Input::Command(command(1))).unwrap();
+        if open {
+            let t0 = Instant::now();
+            let seen = || poses.load(std::sync::atomic::Ordering::SeqCst);
+            for _ in 0..10_000 {
+                if seen() > 0 {
+                    break;
+                }
+                tokio::task::yield_now().await;
+            }
+            for _ in 0..1000 {
+                tokio::task::yield_now().await;
+            }
+            assert_eq!(seen(), 1, "only step 0 before the delivery");
+            assert_eq!(Instant::now(), t0, "no time passed");
+            gate.notify_one();
+        }
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        drop(tx);
+        task.await.unwrap()
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_fast_run_takes_its_second_step_once_the_first_outputs_are_delivered() {
+        let sink = fast_run_gated(true).await;
+        let poses = sink.tape.poses();
+        assert_eq!(poses.len(), 42);
+        // Asked once, after step 0's outputs and before any other step's.
+        assert_eq!(sink.asked.len(), 1);
+        assert_eq!(sink.asked[0].1, 1);
+        // Step 1 and the rest follow the delivery at once: not at the bound.
+        assert!(poses.iter().all(|(t, _)| *t == poses[0].0));
+        assert_eq!(
+            sink.tape.statuses().pop().unwrap().phase,
+            ClearanceStatus::CLEARED
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_fast_run_waits_for_its_first_delivery_at_most_first_delivery_max() {
+        let sink = fast_run_gated(false).await;
+        let poses = sink.tape.poses();
+        assert_eq!(poses.len(), 42, "the run goes on without the delivery");
+        assert_eq!(sink.asked.len(), 1);
+        // tokio's timer fires on whole milliseconds: up to 1 ms after the bound.
+        let waited = poses[1].0 - poses[0].0;
+        assert!(
+            waited >= FIRST_DELIVERY_MAX && waited <= FIRST_DELIVERY_MAX + Duration::from_millis(1),
+            "{waited:?}"
+        );
+        assert_eq!(
+            sink.tape.statuses().pop().unwrap().phase,
             ClearanceStatus::CLEARED
         );
     }

@@ -698,6 +698,20 @@ impl Sink for NodeSink<'_> {
         self.out.output(output, self.log);
     }
 
+    /// Every stream publisher's messages so far acknowledged by its matched reliable
+    /// subscribers (RustDDS tracks this from their ACKNACKs; best-effort ones are not waited
+    /// for).
+    async fn delivered(&mut self) {
+        let o = self.out;
+        let _ = futures::join!(
+            o.cap_pose.publisher.async_wait_for_acknowledgments(),
+            o.cap_state.publisher.async_wait_for_acknowledgments(),
+            o.tf.publisher.async_wait_for_acknowledgments(),
+            o.markers.publisher.async_wait_for_acknowledgments(),
+            o.status.publisher.async_wait_for_acknowledgments(),
+        );
+    }
+
     fn note(&mut self, note: Note<'_>) {
         let summary = |s: &crate::model::RunSummary| super::action::Summary {
             distin_m: s.crossing.map(|c| c.distance_up_pack_m),
