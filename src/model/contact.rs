@@ -24,7 +24,11 @@
 //!    every interval whose bounds (Lipschitz, and the supporting lines) may hold a value below
 //!    the least sample and the run's minimum, or below zero, is searched for its minimum
 //!    (golden section), and a negative minimum is a contact whose first instant is located by
-//!    [`newton_root`] on the integrator's trajectory.
+//!    [`newton_root`] on the integrator's trajectory. Against a convex outline an interval is
+//!    first bounded by the supporting lines through its ends' nearest boundary points
+//!    (`Interval::shortcut`): where they show its least value at one of its ends, or above what
+//!    the search looks for, the search would return that end or change nothing, and is not run
+//!    (the same result, bit for bit).
 //!
 //! The speed and acceleration bounds take the larger of the two ends' values plus their change
 //! over the step: they assume the accelerations do not reverse inside a step, which holds when
@@ -209,6 +213,28 @@ impl ContactCheck {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// [`Self::clearance_at`] at the state the check has reached (the end of its last step),
+    /// the same value: once checking, each point's running lower bound holds there, so a point
+    /// whose bound is not below the least distance computed so far cannot be the least and is
+    /// passed over (the point with the smallest bound is computed first).
+    pub fn clearance_now(&self, vehicle: &Vehicle, frames: &Frames, k: &Kinematics) -> f64 {
+        if !self.started {
+            return Self::clearance_at(vehicle, frames, k);
+        }
+        let first = (0..self.slots.len())
+            .min_by(|&i, &j| self.lower[i].total_cmp(&self.lower[j]))
+            .unwrap_or(0);
+        let mut best = f64::INFINITY;
+        for slot in std::iter::once(first).chain((0..self.slots.len()).filter(|&i| i != first)) {
+            if self.lower[slot] >= best {
+                continue;
+            }
+            let d = mover_distance(vehicle, frames, self.slots[slot].0, k).0;
+            best = best.min(d);
+        }
+        best
+    }
+
     /// Check one step. `refine(tau)` gives the integrator's own state `tau` into the step (a
     /// partial RK4 step) where the trajectory is refined; `None`: the Hermite curve is final
     /// (the `legacy` integrator). Returns the contact, once, in the step it happens.
@@ -268,10 +294,11 @@ impl ContactCheck {
             // The line bounds are bounds on the curve itself, which strays from its chord by at
             // most its own sag.
             let curve_sag = curve.sag();
-            let bound = other.segment_bound(p0, p1) - curve_sag;
+            let (segment, end_line) = other.segment_and_end_bounds(p0, p1);
+            let bound = segment - curve_sag;
             // A negative line bound holds only for a convex outline.
             if bound > threshold && (bound > 0.0 || other.is_convex()) {
-                self.lower[slot] = other.line_bound(p1).max(bound);
+                self.lower[slot] = end_line.max(bound);
                 continue;
             }
             let found = match end_minimum(other, p1, curve.m1, curve_sag, detect) {
@@ -646,7 +673,17 @@ fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) 
             lipschitz
         };
         if bound <= below || (detect && bound <= 0.0) {
-            let (s_min, g_min) = golden_min(&g, prev.0, s);
+            let interval = Interval {
+                a: prev,
+                b: (s, value, p),
+                chord_sag: curve_sag / (n * n) as f64,
+            };
+            let (s_min, g_min) =
+                match interval.shortcut(other, curve, curve_sag, bound, below, detect) {
+                    Shortcut::Search => golden_min(&g, prev.0, s),
+                    Shortcut::AtEnd => (s, value),
+                    Shortcut::Nothing => continue,
+                };
             consider(&mut found, s_min, g_min);
             if found.negative.is_none() && prev.1 > 0.0 {
                 if g_min < 0.0 {
@@ -658,6 +695,83 @@ fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) 
         }
     }
     found
+}
+
+/// One sampled interval of [`search`]: its ends (fraction of the step, clearance, position) and
+/// how far the curve strays from its chord there.
+struct Interval {
+    a: (f64, f64, Vector2<f64>),
+    b: (f64, f64, Vector2<f64>),
+    chord_sag: f64,
+}
+
+/// What the golden-section search of an interval would find, when bounds alone tell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Shortcut {
+    /// Search it.
+    Search,
+    /// Its least value is its end's: the search returns the end (its value already a sample).
+    AtEnd,
+    /// It holds no value below both the floor and the least sample (nor below zero, with
+    /// `detect`), or its least value is its start's: the search would change nothing.
+    Nothing,
+}
+
+impl Interval {
+    /// For a convex outline, from the supporting lines `l_a`, `l_b` through the nearest boundary
+    /// points of the interval's ends (the signed distance is at least each, everywhere, and
+    /// equals `l_a` at `a`, `l_b` at `b`; see [`Outline::supporting_line_at`]):
+    /// - the least value is at `b` when the clearance still falls there faster than the curve
+    ///   can turn over the interval: with `|c''| <= 8 curve_sag` and width `w`,
+    ///   `l_b(c(b - d)) >= l_b(b) + d (|l_b'(b)| - 4 curve_sag d) > l_b(b)` for `d` in (0, w]
+    ///   when `|l_b'(b)| > 4 curve_sag w`; the golden-section search, which keeps its ends,
+    ///   then returns `b` itself. Likewise at `a` when it rises from there: the search returns
+    ///   `a`, a sample, and changes nothing.
+    /// - otherwise each line is linear along the chord, and the curve within `chord_sag` of it,
+    ///   so the clearance over the interval is at least `min_t max(L_a(t), L_b(t)) - chord_sag`
+    ///   (`L` the lines along the chord; the max of two linear functions is least at an end or
+    ///   where they cross). When that, or `bound`, exceeds `below` (and zero, with `detect`),
+    ///   no value the search could find would change the result: skip it.
+    fn shortcut(
+        &self,
+        other: &Outline,
+        curve: &Hermite,
+        curve_sag: f64,
+        bound: f64,
+        below: f64,
+        detect: bool,
+    ) -> Shortcut {
+        let (Some((ua, qa)), Some((ub, qb))) = (
+            other.supporting_line_at(self.a.2),
+            other.supporting_line_at(self.b.2),
+        ) else {
+            return Shortcut::Search;
+        };
+        let turn = 4.0 * curve_sag * (self.b.0 - self.a.0);
+        if ub.dot(&curve.velocity(self.b.0)) < -turn {
+            return Shortcut::AtEnd;
+        }
+        if ua.dot(&curve.velocity(self.a.0)) > turn {
+            return Shortcut::Nothing;
+        }
+        let (la0, la1) = (ua.dot(&(self.a.2 - qa)), ua.dot(&(self.b.2 - qa)));
+        let (lb0, lb1) = (ub.dot(&(self.a.2 - qb)), ub.dot(&(self.b.2 - qb)));
+        let mut least = la0.max(lb0).min(la1.max(lb1));
+        let (d0, d1) = (la0 - lb0, la1 - lb1);
+        if (d0 < 0.0) != (d1 < 0.0) {
+            let t = d0 / (d0 - d1);
+            let at = (la0 + t * (la1 - la0)).min(lb0 + t * (lb1 - lb0));
+            least = least.min(at);
+        }
+        // A margin far above the rounding of these few products.
+        let lines = least - self.chord_sag - 1e-12;
+        let bound = bound.max(lines);
+        if bound > below && (!detect || bound > 0.0) {
+            Shortcut::Nothing
+        } else {
+            Shortcut::Search
+        }
+    }
 }
 
 /// The clearance at the step's end, when it is the least over the step, from a bound alone.

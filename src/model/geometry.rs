@@ -225,10 +225,7 @@ impl Outline {
         let mut inside = false;
         let mut j = n - 1;
         for i in 0..n {
-            let (a, b) = (self.vertices[i], self.vertices[j]);
-            if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
-                inside = !inside;
-            }
+            inside ^= crosses(self.vertices[i], self.vertices[j], p);
             j = i;
         }
         inside
@@ -268,24 +265,30 @@ impl Outline {
     }
 
     /// Signed distance from `p` to the outline, m (positive outside; infinite for points only):
-    /// the same value as [`Self::nearest`]'s, without keeping the nearest point and feature.
+    /// the same value as [`Self::nearest`]'s, without keeping the nearest point and feature. One
+    /// pass over the edges gives both the distance and the crossing number of [`Self::contains`]
+    /// (the same pairs of vertices, each crossing tested as there).
     #[inline]
     pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
-        if !self.is_region() {
+        let Some(&last) = self.vertices.last().filter(|_| self.is_region()) else {
             return f64::INFINITY;
+        };
+        let mut best_squared = f64::INFINITY;
+        let mut inside = false;
+        // `prev` is vertex i - 1 (wrapping): the pair (i, i - 1) is the one `contains` takes.
+        let mut prev = last;
+        for (&a, (ab, inv)) in self.vertices.iter().zip(&self.edges) {
+            inside ^= crosses(a, prev, p);
+            prev = a;
+            let ap = p - a;
+            let t = (ap.dot(ab) * inv).clamp(0.0, 1.0);
+            let d = (ap - ab * t).norm_squared();
+            if d < best_squared {
+                best_squared = d;
+            }
         }
-        let best_squared = self
-            .vertices
-            .iter()
-            .zip(&self.edges)
-            .map(|(a, (ab, inv))| {
-                let ap = p - a;
-                let t = (ap.dot(ab) * inv).clamp(0.0, 1.0);
-                (ap - ab * t).norm_squared()
-            })
-            .fold(f64::INFINITY, |m, d| if d < m { d } else { m });
         let d = best_squared.sqrt();
-        if self.contains(p) {
+        if inside {
             -d
         } else {
             d
@@ -360,6 +363,41 @@ impl Outline {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// [`Self::segment_bound`] from `a` to `b` and [`Self::line_bound`] at `b`, in one pass over
+    /// the lines (the same values as the two calls).
+    #[inline]
+    pub fn segment_and_end_bounds(&self, a: Vector2<f64>, b: Vector2<f64>) -> (f64, f64) {
+        let (mut segment, mut end) = (f64::INFINITY, f64::INFINITY);
+        for lines in &self.parts {
+            let (mut s, mut e) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+            for l in lines {
+                let vb = l.value(b);
+                s = s.max(l.value(a).min(vb));
+                e = e.max(vb);
+            }
+            segment = segment.min(s);
+            end = end.min(e);
+        }
+        (segment, end)
+    }
+
+    /// A supporting line of a convex region through the nearest boundary point to `p`: the unit
+    /// normal `u` of the signed distance's gradient there and the nearest point `q`, so that the
+    /// signed distance is at least `u . (x - q)` everywhere, with equality at `p`. `None` for a
+    /// region that is not convex, for points only, on the boundary, and inside at a vertex.
+    pub fn supporting_line_at(&self, p: Vector2<f64>) -> Option<(Vector2<f64>, Vector2<f64>)> {
+        if !self.is_convex() {
+            return None;
+        }
+        let nearest = self.nearest(p);
+        let d = nearest.distance_m;
+        let edge = matches!(nearest.feature, Feature::Edge(_));
+        if d == 0.0 || !d.is_finite() || (d < 0.0 && !edge) {
+            return None;
+        }
+        Some(((p - nearest.point) / d, nearest.point))
+    }
+
     /// Whether the region is convex (one convex part).
     pub fn is_convex(&self) -> bool {
         self.parts.len() == 1
@@ -400,6 +438,13 @@ fn parts_of(vertices: &[Vector2<f64>], parts: &[Vec<usize>]) -> Vec<Vec<Line>> {
             supporting_lines(&corners)
         })
         .collect()
+}
+
+/// Whether the edge between `a` and `b` crosses the ray from `p` along +x (one step of the
+/// crossing-number test).
+#[inline(always)]
+fn crosses(a: Vector2<f64>, b: Vector2<f64>, p: Vector2<f64>) -> bool {
+    (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x
 }
 
 /// Twice the signed area of triangle (a, b, c): positive when counter-clockwise.

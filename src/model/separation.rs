@@ -452,10 +452,7 @@ impl Run {
             to_mated: self.to_mated,
         };
         let k = self.kinematics_at(&self.y, &to_inertial);
-        (
-            first,
-            ContactCheck::clearance_at(&case.vehicle, &frames, &k),
-        )
+        (first, self.check.clearance_now(&case.vehicle, &frames, &k))
     }
 
     /// The cap outline in the booster frame (x, z), m, at the current state.
