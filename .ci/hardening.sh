@@ -64,8 +64,10 @@ stage() {
 # The integration-test binary (tests/it), built first (outside the namespace), then run inside
 # it once per stage with the stage's module as the filter (`--include-ignored`: the DDS tests
 # are marked ignored outside a namespace).
+# Cargo's messages and the compiler's diagnostics go to $log_dir/build.log; a failed build
+# prints its last lines.
 test_bin() {
-  cargo test "${profile[@]}" "$@" --no-run --message-format=json 2>/dev/null |
+  cargo test "${profile[@]}" "$@" --no-run --message-format=json-render-diagnostics 2>>"$log_dir/build.log" |
     python3 -c 'import json, sys
 for line in sys.stdin:
     m = json.loads(line)
@@ -90,11 +92,17 @@ stage garbage 900 "${netns[@]}" python3 tests/peers/garbage_dds.py --count "$gar
 
 if [[ "${HARDENING_SECURITY:-1}" == 1 ]]; then
   security=$(test_bin --features security --test it) || security=""
+  if [[ -z "$security" ]]; then
+    # Once more on one job (a compiler killed for memory fails the first), then give up.
+    echo "hardening: the security build failed; free space: $(df -h . | awk 'NR == 2 {print $4}'); retrying with -j 1"
+    security=$(test_bin -j 1 --features security --test it) || security=""
+  fi
   if [[ -n "$security" ]]; then
     # The stage takes about 15 s; a hang inside the DDS Security handshake gets one retry.
     RETRY_ON_HANG=1 stage security 240 "${netns[@]}" "$security" hardening_security:: --include-ignored --nocapture
   else
-    echo "hardening: the security build failed (see: cargo test --features security --test it hardening_security)"
+    echo "hardening: the security build failed (cargo test --features security --test it); its last lines:"
+    tail -n 40 "$log_dir/build.log"
     summary+=("$(printf '%-10s %6s    %s' security - 'FAILED (build)')")
     failed=$((failed + 1))
   fi

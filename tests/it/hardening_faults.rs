@@ -33,7 +33,7 @@ fn is_final(m: &ClearanceStatus) -> bool {
 fn long_command(id: u32, duration_s: f64) -> SeparationCommand {
     SeparationCommand {
         duration: duration_s,
-        ..command(id, 23.1648, true)
+        ..run0464_command(id, true)
     }
 }
 
@@ -116,7 +116,7 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
         );
         passer.wait_matched(&w, "separation_command (passer)").await;
         let id = 100 + k;
-        w.publish(command(id, 23.1648, true)).unwrap();
+        w.publish(run0464_command(id, true)).unwrap();
         churn_ids.push(id);
         for _ in 0..5 {
             let s: Subscription<PoseStamped> =
@@ -156,7 +156,7 @@ async fn endpoints_that_come_and_go_mid_run_do_not_disturb_it() {
     assert_eq!(last.elapsed, RUN_S);
 
     // And the next command is served.
-    commands.publish(command(2, 23.1648, false)).unwrap();
+    commands.publish(run0464_command(2, false)).unwrap();
     let st = collect_until(&status, T, |s| {
         s.iter().any(|m| m.command_id == 2 && is_final(m))
     })
@@ -335,17 +335,19 @@ async fn record_and_stop(
     let bag = dir.join("rec");
     let log = dir.join("node.log");
     let out = std::fs::File::create(&log).unwrap();
-    let mut node = Command::new(env!("CARGO_BIN_EXE_nosecap"))
-        .arg("node")
-        .arg("--record")
-        .arg(&bag)
-        .args(["--ros-args", "-p", "time_scale:=0.0"])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdout(std::process::Stdio::from(out.try_clone().unwrap()))
-        .stderr(std::process::Stdio::from(out))
-        .spawn()
-        .unwrap();
+    let mut node = KillOnDrop(
+        Command::new(env!("CARGO_BIN_EXE_nosecap"))
+            .arg("node")
+            .arg("--record")
+            .arg(&bag)
+            .args(["--ros-args", "-p", "time_scale:=0.0"])
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .stdout(std::process::Stdio::from(out.try_clone().unwrap()))
+            .stderr(std::process::Stdio::from(out))
+            .spawn()
+            .unwrap(),
+    );
     let mut peer = Peer::new(domain, "recorder_test");
     let Io {
         booster,
@@ -356,7 +358,7 @@ async fn record_and_stop(
     let booster_task = keep_booster_coming(booster);
     tokio::time::sleep(Duration::from_millis(300)).await;
     for id in 1..=runs {
-        commands.publish(command(id, 23.1648, id % 2 == 0)).unwrap();
+        commands.publish(run0464_command(id, id % 2 == 0)).unwrap();
         got.extend(
             collect_until(&status, T, |s| {
                 s.iter().any(|m| m.command_id == id && is_final(m))
@@ -471,12 +473,14 @@ async fn a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing()
         bin = env!("CARGO_BIN_EXE_nosecap"),
         log = log.display()
     );
-    let mut node = Command::new("unshare")
-        .args(["-m", "sh", "-c", &script])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .spawn()
-        .unwrap();
+    let mut node = KillOnDrop(
+        Command::new("unshare")
+            .args(["-m", "sh", "-c", &script])
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .spawn()
+            .unwrap(),
+    );
     let mut peer = Peer::new(domain, "disk_full_test");
     let booster = peer.publisher::<BoosterState>("/booster_state", best_effort(10));
     let commands = peer
@@ -489,7 +493,7 @@ async fn a_full_disk_while_recording_is_reported_and_the_node_keeps_publishing()
     // is answered, before and after the disk fills.
     let mut full_at = None;
     for id in 1..=60u32 {
-        commands.publish(command(id, 23.1648, true)).unwrap();
+        commands.publish(run0464_command(id, true)).unwrap();
         let st = collect_until(&status, T, |s| {
             s.iter().any(|m| m.command_id == id && is_final(m))
         })

@@ -192,7 +192,7 @@ async fn every_input_field_at_extreme_values_gets_a_defined_outcome() {
     let mut id = 1000u32;
     for (f, v) in rows {
         id += 1;
-        let (mut b, mut c) = (run0464_booster(), command(id, 23.1648, true));
+        let (mut b, mut c) = (run0464_booster(), run0464_command(id, true));
         // Altitude matters only where density or gravity come from it.
         if matches!(f, Field::Booster("altitude")) {
             b.air_density = 0.0;

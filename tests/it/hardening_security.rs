@@ -292,7 +292,7 @@ async fn intrude(mut intruder: Peer, id: u32, window: Duration) -> u32 {
     let mut sent = 0;
     while tokio::time::Instant::now() < deadline {
         let _ = booster.publish(run0464_booster());
-        let _ = commands.publish(command(id, 23.1648, true));
+        let _ = commands.publish(run0464_command(id, true));
         sent += 1;
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
@@ -371,7 +371,7 @@ async fn only_keystore_participants_can_command_a_secured_node() {
     let idle = collect_until(&status, Duration::from_secs(30), |s| !s.is_empty()).await;
     assert_eq!(idle[0].phase, ClearanceStatus::IDLE, "{idle:?}");
     tokio::time::sleep(Duration::from_millis(300)).await;
-    commands.publish(command(1, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(1, true)).unwrap();
     let st = collect_until(&status, Duration::from_secs(30), |s| {
         s.iter()
             .any(|m| m.command_id == 1 && m.phase == ClearanceStatus::CLEARED)
@@ -414,7 +414,7 @@ async fn only_keystore_participants_can_command_a_secured_node() {
             .all(|m| m.command_id != 2 && m.command_id != 3),
         "an intruder's command was handled: {after:?}"
     );
-    commands.publish(command(4, 23.1648, false)).unwrap();
+    commands.publish(run0464_command(4, false)).unwrap();
     let st = collect_until(&status, Duration::from_secs(30), |s| {
         s.iter()
             .any(|m| m.command_id == 4 && m.phase == ClearanceStatus::CONTACT)

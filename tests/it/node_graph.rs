@@ -76,7 +76,7 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
     };
 
     // No booster state yet.
-    commands.publish(command(1, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(1, true)).unwrap();
     let r = ask(1).await;
     assert_eq!(r.phase, ClearanceStatus::REJECTED);
     assert!(r.detail.contains("no booster_state"), "{}", r.detail);
@@ -145,7 +145,7 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
     for (i, (b, why)) in cases.into_iter().enumerate() {
         send_booster(&booster, &b).await;
         let id = 10 + i as u32;
-        commands.publish(command(id, 23.1648, true)).unwrap();
+        commands.publish(run0464_command(id, true)).unwrap();
         let r = ask(id).await;
         assert_eq!(r.phase, ClearanceStatus::REJECTED, "{why}");
         assert!(r.detail.contains(why), "{why}: {}", r.detail);
@@ -173,7 +173,7 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
             33,
             SeparationCommand {
                 duration: -1.0,
-                ..command(33, 23.1648, true)
+                ..run0464_command(33, true)
             },
             "separation_command.duration = -1",
         ),
@@ -181,7 +181,7 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
             34,
             SeparationCommand {
                 duration: f64::INFINITY,
-                ..command(34, 23.1648, true)
+                ..run0464_command(34, true)
             },
             "separation_command.duration = inf",
         ),
@@ -193,17 +193,17 @@ async fn every_bad_input_is_rejected_with_a_reason_and_repeats_are_logged() {
     }
 
     // Busy: a second command while the first runs (0.16 s in real time).
-    commands.publish(command(40, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(40, true)).unwrap();
     tokio::time::sleep(Duration::from_millis(20)).await;
-    commands.publish(command(41, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(41, true)).unwrap();
     let r = ask(41).await;
     assert_eq!(r.phase, ClearanceStatus::REJECTED);
     assert!(r.detail.contains("busy: separation 40"), "{}", r.detail);
     assert_eq!(ask(40).await.phase, ClearanceStatus::CLEARED);
 
     // A repeated id is ignored (no new status) and logged on /rosout.
-    commands.publish(command(40, 23.1648, true)).unwrap();
-    commands.publish(command(42, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(40, true)).unwrap();
+    commands.publish(run0464_command(42, true)).unwrap();
     let st = collect_until(&status, T, |s| of(s, 42).is_some_and(|m| is_final(&m))).await;
     assert!(
         st.iter().all(|m| m.command_id != 40),
@@ -477,7 +477,7 @@ async fn remapping_namespace_launch_params_file_and_parameter_services() {
     want.dedup();
     let booster_task = keep_booster_coming(booster);
     wait_booster_held(&commands, &status, 900..1000).await;
-    commands.publish(command(3, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(3, true)).unwrap();
     let st = collect_until(&status, T, |s| of(s, 3).is_some_and(|m| is_final(&m))).await;
     assert_eq!(of(&st, 3).unwrap().phase, ClearanceStatus::CLEARED);
     assert_eq!(of(&st, 3).unwrap().header.frame_id, "srb");
@@ -526,7 +526,7 @@ async fn use_sim_time_follows_clock_and_catches_up_in_whole_steps() {
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
     send_booster(&booster, &run0464_booster()).await;
-    commands.publish(command(9, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(9, true)).unwrap();
     let first = collect_until(&poses, T, |p| !p.is_empty()).await;
     assert_eq!(
         first[0].header.stamp.to_nanos(),
@@ -644,7 +644,7 @@ async fn garbage_on_a_subscribed_topic_is_logged_and_dropped() {
     // The node keeps serving.
     let booster_task = keep_booster_coming(booster);
     wait_booster_held(&commands, &status, 900..1000).await;
-    commands.publish(command(8, 23.1648, true)).unwrap();
+    commands.publish(run0464_command(8, true)).unwrap();
     let st = collect_until(&status, T, |s| of(s, 8).is_some_and(|m| is_final(&m))).await;
     assert_eq!(of(&st, 8).unwrap().phase, ClearanceStatus::CLEARED);
     booster_task.abort();

@@ -120,13 +120,13 @@ async fn booster_state_at_10_khz_and_command_bursts() {
         let n = 1 + (burst * 7) % 6;
         for _ in 0..n {
             let free = next_id % 2 == 1;
-            commands.publish(command(next_id, 23.1648, free)).unwrap();
+            commands.publish(run0464_command(next_id, free)).unwrap();
             sent_ids.push(next_id);
             next_id += 1;
         }
         if burst.is_multiple_of(5) {
             commands
-                .publish(command(sent_ids[sent_ids.len() / 2], 23.1648, true))
+                .publish(run0464_command(sent_ids[sent_ids.len() / 2], true))
                 .unwrap();
             repeats += 1;
         }

@@ -298,7 +298,7 @@ pub async fn wait_booster_held(
         commands
             .publish(SeparationCommand {
                 duration: f64::NAN,
-                ..command(id, 23.1648, true)
+                ..run0464_command(id, true)
             })
             .unwrap();
         let st = collect_until(status, MATCH_TIMEOUT, |s| {

@@ -38,10 +38,36 @@ pub fn cpu_s(pid: u32) -> Option<f64> {
     Some(ticks / 100.0)
 }
 
+/// A child process killed when dropped, so that a failed assertion leaves no node running on
+/// the test's domain (a test that ends it itself, with [`terminate`], finds it gone).
+pub struct KillOnDrop(pub Child);
+
+impl std::ops::Deref for KillOnDrop {
+    type Target = Child;
+    fn deref(&self) -> &Child {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for KillOnDrop {
+    fn deref_mut(&mut self) -> &mut Child {
+        &mut self.0
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
 /// Start the node binary on `domain` (loopback only), its log to `log`.
-pub fn spawn_node(domain: u16, ros_args: &[&str], log: &std::path::Path) -> Child {
+pub fn spawn_node(domain: u16, ros_args: &[&str], log: &std::path::Path) -> KillOnDrop {
     let out = std::fs::File::create(log).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_nosecap"))
+    let child = Command::new(env!("CARGO_BIN_EXE_nosecap"))
         .arg("node")
         .arg("--ros-args")
         .args(ros_args)
@@ -50,7 +76,8 @@ pub fn spawn_node(domain: u16, ros_args: &[&str], log: &std::path::Path) -> Chil
         .stdout(Stdio::from(out.try_clone().unwrap()))
         .stderr(Stdio::from(out))
         .spawn()
-        .expect("the nosecap binary starts")
+        .expect("the nosecap binary starts");
+    KillOnDrop(child)
 }
 
 /// SIGTERM `child` and wait (10 s) for its exit status.
