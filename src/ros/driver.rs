@@ -5,8 +5,8 @@
 //! `crate::ros::node` feeds it from DDS and publishes and records what the sink receives; tests
 //! feed it from a channel under tokio's paused clock.
 //!
-//! At `time_scale` 0 a run's second step waits until the first step's outputs are delivered
-//! ([`Sink::delivered`], at most [`FIRST_DELIVERY_MAX`]), then the rest follows at once.
+//! At `time_scale` 0 a run hands out its first output (step 0's `cap_pose`) alone and the
+//! rest once that is delivered ([`Sink::delivered`], at most [`FIRST_DELIVERY_MAX`]).
 //!
 //! Pacing is decided when a command is accepted, from the parameters then: `use_sim_time`
 //! first, then `time_scale`. While a separation runs, inputs are still handled between steps, so
@@ -85,7 +85,7 @@ pub trait Sink {
     /// Resolves once the outputs handed out so far have reached their receivers, as far as the
     /// sink can tell (the node: acknowledged by every matched reliable subscriber); at once by
     /// default. At `time_scale` 0 the driver waits for it, at most [`FIRST_DELIVERY_MAX`],
-    /// between a run's first step and its second.
+    /// between a run's first output (its `cap_pose`) and the rest of the run.
     fn delivered(&mut self) -> impl Future<Output = ()> {
         std::future::ready(())
     }
@@ -105,13 +105,15 @@ pub enum Timer {
 /// next millisecond, then the driver's tick), so 3 ms leaves margin.
 pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
 
-/// At `time_scale` 0, how long a run's second step waits at most for its first outputs to be
-/// delivered ([`Sink::delivered`]). The rest of the run (40 steps, about 200 writes) then
-/// follows at once. Without the wait it starts while the first outputs are still on their way,
-/// and on a 2-CPU machine the node's writes and the RustDDS event loop's sends take the CPUs
-/// from the subscriber's threads that carry the first `cap_pose` (`benches/node_latency.sh`).
-/// Acknowledgement normally takes one round trip; the bound keeps a subscriber that never
-/// acknowledges from holding the run (tokio's timer: up to a millisecond more).
+/// At `time_scale` 0, how long the rest of a run waits at most for its first output (step 0's
+/// `cap_pose`) to be delivered ([`Sink::delivered`]). The rest (step 0's other outputs and
+/// the start log line, then 40 steps, about 200 writes) then follows at once. Without the
+/// wait it follows while the first `cap_pose` is still on its way: a woken thread is queued
+/// on its waker's CPU, so the RustDDS event loop sends the `cap_pose` only once the node's
+/// task stops writing, and the subscriber's task takes it only once its event loop has read
+/// what came after it (`benches/node_latency.sh`; README). Acknowledgement normally takes one
+/// round trip; the bound keeps a subscriber that never acknowledges from holding the run
+/// (tokio's timer: up to a millisecond more).
 pub const FIRST_DELIVERY_MAX: Duration = Duration::from_millis(1);
 
 /// The last part of a precise wait is a spin: an OS sleep, even with a timer slack of 1 ns,
@@ -246,7 +248,7 @@ mod precise {
 #[derive(Debug)]
 pub enum Pace {
     /// `time_scale` 0: step after step, yielding between steps so inputs are still handled;
-    /// the second step waits until the first step's outputs are delivered, at most until
+    /// the rest of the run waits until its first output is delivered, at most until
     /// `first_delivered_by` (see [`FIRST_DELIVERY_MAX`]).
     Fast { first_delivered_by: Option<Instant> },
     /// `time_scale` > 0: wall-clock deadlines, and the pacing error of each step.
@@ -294,6 +296,9 @@ pub struct Driver {
     last_clock_ns: Option<i64>,
     /// The command id of the run a `~/separate` goal started.
     goal: Option<u32>,
+    /// The rest of a `time_scale` 0 run's first step and its start log line, handed out once
+    /// the first output is delivered (or before anything else the driver does).
+    first_rest: Option<(Vec<Output>, String)>,
     /// Every real-time step's pacing error since the start, ns (for a benchmark).
     history: Option<Vec<i64>>,
 }
@@ -316,6 +321,7 @@ impl Driver {
             waiting: None,
             last_clock_ns: None,
             goal: None,
+            first_rest: None,
             history: None,
         }
     }
@@ -387,10 +393,23 @@ impl Driver {
                 _ = step_due => self.step_due(sink),
             }
         }
+        self.send_first_rest(sink);
+    }
+
+    /// Hand out the rest of a fast run's first step, if it is waiting.
+    fn send_first_rest(&mut self, sink: &mut impl Sink) {
+        if let Some((outputs, line)) = self.first_rest.take() {
+            for o in outputs {
+                sink.output(o);
+            }
+            self.log.info(line);
+        }
     }
 
     /// Handle one input.
     pub fn input(&mut self, input: Input, sink: &mut impl Sink) {
+        // What the run's first step still holds came before this input.
+        self.send_first_rest(sink);
         sink.input(&input);
         match input {
             Input::Booster(b) => self.engine.booster_state(b),
@@ -479,9 +498,7 @@ impl Driver {
                         PacingStats::default(),
                     )
                 });
-                // The first outputs go out before the log line (a /rosout write).
-                self.emit(*first, sink);
-                self.log.info(format!(
+                let line = format!(
                     "separation {} started: delta_v {} m/s, {}, {} steps of {} s",
                     c.id,
                     c.delta_v,
@@ -495,7 +512,22 @@ impl Driver {
                         .map(|s| s.total_steps())
                         .unwrap_or(0),
                     step_s,
-                ));
+                );
+                if matches!(self.pace, Some(Pace::Fast { .. })) && self.engine.next_step().is_some()
+                {
+                    // The run's first output (its cap_pose) leaves alone; the rest of the
+                    // step and the log line once it is delivered (see FIRST_DELIVERY_MAX).
+                    sink.note(Note::Emitted(&first));
+                    let mut outputs = first.outputs();
+                    if let Some(o) = outputs.next() {
+                        sink.output(o);
+                    }
+                    self.first_rest = Some((outputs.collect(), line));
+                } else {
+                    // The first outputs go out before the log line (a /rosout write).
+                    self.emit(*first, sink);
+                    self.log.info(line);
+                }
                 Ok(())
             }
         }
@@ -526,6 +558,7 @@ impl Driver {
 
     /// The step the timer (real time) or the yield (fast) was waiting for.
     fn step_due(&mut self, sink: &mut impl Sink) {
+        self.send_first_rest(sink);
         let Some((k, _)) = self.engine.next_step() else {
             return;
         };
@@ -777,7 +810,7 @@ mod tests {
     }
 
     /// A tape whose deliveries are reported when the test opens `gate` (never if it does not):
-    /// when each `delivered` was asked for, with how many poses had been handed out then;
+    /// when each `delivered` was asked for, with how many outputs had been handed out then;
     /// `poses` counts the poses handed out, for the test to watch the run.
     struct Gated {
         tape: Tape,
@@ -794,7 +827,7 @@ mod tests {
             self.tape.output(output);
         }
         async fn delivered(&mut self) {
-            self.asked.push((Instant::now(), self.tape.poses().len()));
+            self.asked.push((Instant::now(), self.tape.outputs.len()));
             self.gate.notified().await;
         }
     }
@@ -838,7 +871,7 @@ mod tests {
             for _ in 0..1000 {
                 tokio::task::yield_now().await;
             }
-            assert_eq!(seen(), 1, "only step 0 before the delivery");
+            assert_eq!(seen(), 1, "only the first pose before the delivery");
             assert_eq!(Instant::now(), t0, "no time passed");
             gate.notify_one();
         }
@@ -848,14 +881,36 @@ mod tests {
     }
 
     #[tokio::test(start_paused = true)]
-    async fn a_fast_run_takes_its_second_step_once_the_first_outputs_are_delivered() {
+    async fn a_fast_run_hands_out_the_rest_once_its_first_output_is_delivered() {
         let sink = fast_run_gated(true).await;
         let poses = sink.tape.poses();
         assert_eq!(poses.len(), 42);
-        // Asked once, after step 0's outputs and before any other step's.
+        // Asked once, after the first output (step 0's cap_pose) and before any other.
         assert_eq!(sink.asked.len(), 1);
         assert_eq!(sink.asked[0].1, 1);
-        // Step 1 and the rest follow the delivery at once: not at the bound.
+        assert!(matches!(sink.tape.outputs[0].1, Output::CapPose(_)));
+        // Every output of the engine's run, in the engine's order.
+        let mut e = Engine::new();
+        e.booster_state(run0464());
+        let CommandOutcome::Accepted(first) =
+            e.command(&NodeParams::default().engine, &command(1), Time::default())
+        else {
+            panic!("run 0464 is accepted")
+        };
+        let mut engine: Vec<Output> = first.outputs().collect();
+        while let Some(Ok(step)) = e.step(Time::default()) {
+            engine.extend(step.outputs());
+        }
+        let kind = |o: &Output| std::mem::discriminant(o);
+        assert_eq!(
+            sink.tape
+                .outputs
+                .iter()
+                .map(|(_, o)| kind(o))
+                .collect::<Vec<_>>(),
+            engine.iter().map(kind).collect::<Vec<_>>()
+        );
+        // The rest follows the delivery at once: not at the bound.
         assert!(poses.iter().all(|(t, _)| *t == poses[0].0));
         assert_eq!(
             sink.tape.statuses().pop().unwrap().phase,
