@@ -12,7 +12,15 @@
 //! Per step and point, cheapest first:
 //! 1. a running lower bound of the point's clearance, lowered each step by the most the point
 //!    can move in a step (speed bound times the step); a point far from the other outline is
-//!    passed over without computing anything about it;
+//!    passed over without computing anything about it. For a cap vertex against a convex pack
+//!    outline a second one: the pack line with the largest value at the point when it was last
+//!    evaluated (its "witness"). The signed distance to a convex region is at least any of its
+//!    supporting lines' values, everywhere, and a line's value moves at the point's velocity
+//!    along its normal: at least the CG velocity's smaller end value along it, less the
+//!    velocity's change over the step, less the spin's `rate * radius`. Lowered by that each
+//!    step (once per line and step, shared by every vertex), it stays a lower bound of the
+//!    clearance over every step; a vertex gliding along a pack side is passed over for as long
+//!    as it does not close on that side;
 //! 2. the convex parts' supporting lines: each line's value is linear in the position, so over
 //!    the step it is at least the smaller end value less `h^2/8` times the point's acceleration
 //!    bound; the smallest over the parts of the largest over their lines bounds the clearance
@@ -164,6 +172,10 @@ pub struct ContactCheck {
     lower: Vec<f64>,
     /// Per moving point: the point and, for a cap vertex, its distance from the CG, m.
     slots: Vec<(Mover, f64)>,
+    /// Per cap vertex against a convex pack outline of at most [`MAX_WITNESS_LINES`] lines: the
+    /// pack line with the largest value at the point when it was last evaluated, and a lower
+    /// bound of that line's value at the current step's start ([`NO_WITNESS`] otherwise).
+    witness: Vec<(usize, f64)>,
     started: bool,
     pub min_clearance_m: f64,
     pub min_clearance_elapsed_s: f64,
@@ -181,6 +193,11 @@ pub struct Step<'a> {
     pub h: f64,
 }
 
+/// Most lines of a convex pack outline whose per-line bounds the check keeps.
+const MAX_WITNESS_LINES: usize = 8;
+/// No witness line (the index of the check's infinite fall).
+const NO_WITNESS: (usize, f64) = (MAX_WITNESS_LINES, f64::NEG_INFINITY);
+
 /// Path spacing of the search's samples, m.
 const SAMPLE_SPACING_M: f64 = 0.02;
 /// Location tolerance of a contact's instant, as a fraction of the step.
@@ -196,6 +213,7 @@ impl ContactCheck {
             .collect();
         Self {
             lower: vec![f64::INFINITY; slots.len()],
+            witness: vec![NO_WITNESS; slots.len()],
             slots,
             started: false,
             min_clearance_m: f64::INFINITY,
@@ -229,8 +247,14 @@ impl ContactCheck {
             if self.lower[slot] >= best {
                 continue;
             }
-            let d = mover_distance(vehicle, frames, self.slots[slot].0, k).0;
-            best = best.min(d);
+            let mover = self.slots[slot].0;
+            let p = mover_point(vehicle, frames, mover, k).0;
+            let other = other_outline(vehicle, mover);
+            // A convex outline's line bound is a lower bound everywhere.
+            if other.is_convex() && other.line_bound(p) >= best {
+                continue;
+            }
+            best = best.min(other.signed_distance(p));
         }
         best
     }
@@ -259,31 +283,55 @@ impl ContactCheck {
             .max(k1.angular_acceleration.abs())
             * 1.5;
         let cg_mated = (frames.to_mated * k0.cg, frames.to_mated * k1.cg);
+        // The most each line of a convex pack outline can fall over the step from the CG's
+        // motion: its rate is `n . v` (mated frame), at least the smaller end value less the
+        // velocity's change over the step (the assumption of the speed bound).
+        let pack = vehicle.envelope.outline();
+        let pack_lines = match pack.parts() {
+            [lines] if lines.len() <= MAX_WITNESS_LINES => lines.as_slice(),
+            _ => &[],
+        };
+        // The last entry is no line's: an infinite fall (a slot without a witness line).
+        let mut falls = [f64::INFINITY; MAX_WITNESS_LINES + 1];
+        if !pack_lines.is_empty() {
+            let (vm0, vm1) = (frames.to_mated * k0.velocity, frames.to_mated * k1.velocity);
+            let change = (k1.velocity - k0.velocity).norm();
+            for (fall, line) in falls.iter_mut().zip(pack_lines) {
+                let slowest = line.normal.dot(&vm0).min(line.normal.dot(&vm1));
+                *fall = h * (change - slowest).max(0.0);
+            }
+        }
+        let (h_speed, h_rate) = (h * speed, h * rate);
         let mut candidate: Option<(f64, f64, Mover)> = None;
         let mut searched = false;
         // Before the contact a point is searched where it may cross zero or go below the run's
         // minimum; after it, only where it may go below the minimum.
         let detect = self.contact.is_none();
+        let threshold_of = |min: f64| if detect { min.max(0.0) } else { min };
+        let mut threshold = threshold_of(self.min_clearance_m);
         for slot in 0..self.slots.len() {
             let (mover, cap_radius) = self.slots[slot];
-            let threshold = if detect {
-                self.min_clearance_m.max(0.0)
-            } else {
-                self.min_clearance_m
-            };
-            let (radius, coriolis) = match mover {
-                Mover::Cap(_) => (cap_radius, 0.0),
+            let radius = match mover {
+                Mover::Cap(_) => cap_radius,
                 Mover::Pack(i) => {
                     let p = vehicle.envelope.outline().vertices()[i];
-                    let r = (p - cg_mated.0).norm().max((p - cg_mated.1).norm()) + h * speed;
-                    (r, 2.0 * rate * (speed + rate * r))
+                    (p - cg_mated.0).norm().max((p - cg_mated.1).norm()) + h_speed
                 }
             };
-            let reach = h * (speed + rate * radius);
-            if self.lower[slot] - reach > threshold {
-                self.lower[slot] -= reach;
+            let spin = h_rate * radius;
+            let (line, value) = self.witness[slot];
+            // A slot without a witness line: -inf - (inf + spin) = -inf.
+            let by_line = value - (falls[line] + spin);
+            let lower = (self.lower[slot] - (h_speed + spin)).max(by_line);
+            if lower > threshold {
+                self.lower[slot] = lower;
+                self.witness[slot].1 = by_line;
                 continue;
             }
+            let coriolis = match mover {
+                Mover::Cap(_) => 0.0,
+                Mover::Pack(_) => 2.0 * rate * (speed + rate * radius),
+            };
             let (p0, v0) = mover_point(vehicle, frames, mover, k0);
             let (p1, v1) = mover_point(vehicle, frames, mover, k1);
             let other = other_outline(vehicle, mover);
@@ -294,7 +342,10 @@ impl ContactCheck {
             // The line bounds are bounds on the curve itself, which strays from its chord by at
             // most its own sag.
             let curve_sag = curve.sag();
-            let (segment, end_line) = other.segment_and_end_bounds(p0, p1);
+            let (segment, end_line, best) = other.segment_and_end_bounds(p0, p1);
+            if matches!(mover, Mover::Cap(_)) && !pack_lines.is_empty() {
+                self.witness[slot] = (best, end_line);
+            }
             let bound = segment - curve_sag;
             // A negative line bound holds only for a convex outline.
             if bound > threshold && (bound > 0.0 || other.is_convex()) {
@@ -317,6 +368,7 @@ impl ContactCheck {
             if found.min < self.min_clearance_m {
                 self.min_clearance_m = found.min;
                 self.min_clearance_elapsed_s = step.t0 + found.s_min * h;
+                threshold = threshold_of(self.min_clearance_m);
             }
             if let (None, Some((left, at))) = (self.contact, found.negative) {
                 if candidate.is_none_or(|c| left < c.0) {
@@ -340,8 +392,22 @@ impl ContactCheck {
     ) -> Option<ContactEvent> {
         let k = step.end;
         let mut inside: Option<(f64, Mover)> = None;
+        let pack = vehicle.envelope.outline();
+        let witnessed = matches!(pack.parts(), [lines] if lines.len() <= MAX_WITNESS_LINES);
         for (slot, mover) in movers(vehicle).enumerate() {
-            let d = mover_distance(vehicle, frames, mover, k).0;
+            let p = mover_point(vehicle, frames, mover, k).0;
+            if let (Mover::Cap(_), true) = (mover, witnessed) {
+                // Against a convex pack the line bound is a lower bound everywhere: a vertex
+                // whose bound is positive and not below the least clearance so far is neither
+                // inside nor the least; its bound is its running bound.
+                let (_, bound, line) = pack.segment_and_end_bounds(p, p);
+                self.witness[slot] = (line, bound);
+                if bound > 0.0 && bound >= self.min_clearance_m {
+                    self.lower[slot] = bound;
+                    continue;
+                }
+            }
+            let d = other_outline(vehicle, mover).signed_distance(p);
             self.lower[slot] = d;
             if d < self.min_clearance_m {
                 self.min_clearance_m = d;
@@ -602,7 +668,8 @@ impl Hermite {
         let d = (self.p1 - self.p0) * 6.0;
         let at0 = d - self.m0 * 4.0 - self.m1 * 2.0;
         let at1 = -d + self.m0 * 2.0 + self.m1 * 4.0;
-        at0.norm().max(at1.norm()) / 8.0
+        // The larger norm (the square root is monotone and correctly rounded: the same value).
+        at0.norm_squared().max(at1.norm_squared()).sqrt() / 8.0
     }
 
     /// d/ds.
@@ -666,6 +733,10 @@ fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) 
         let (prev, (s, value, p)) = (samples[j - 1], samples[j]);
         let length = (p - prev.2).norm() + sag / n as f64;
         let lipschitz = prev.1.min(value) - 0.5 * length;
+        // The bound below is at least this one: passed over already on it alone.
+        if lipschitz > below && !(detect && lipschitz <= 0.0) {
+            continue;
+        }
         let lines = other.segment_bound(prev.2, p) - curve_sag / (n * n) as f64;
         let bound = if lines > 0.0 || other.is_convex() {
             lipschitz.max(lines)

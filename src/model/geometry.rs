@@ -351,34 +351,64 @@ impl Outline {
     /// smaller of its values at the ends, since a line's value is linear along the segment. A
     /// lower bound wherever it is positive, and everywhere for a convex outline (one part, whose
     /// largest line value is the signed distance inside).
+    ///
+    /// A part whose running value already reaches the smallest so far is left at once (its
+    /// value can only grow): the same value, for finite points.
     #[inline]
     pub fn segment_bound(&self, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
-        self.parts
-            .iter()
-            .map(|lines| {
-                lines
-                    .iter()
-                    .fold(f64::NEG_INFINITY, |m, l| m.max(l.value(a).min(l.value(b))))
-            })
-            .fold(f64::INFINITY, f64::min)
+        let mut segment = f64::INFINITY;
+        for lines in &self.parts {
+            let mut s = f64::NEG_INFINITY;
+            for l in lines {
+                let (va, vb) = (l.value(a), l.value(b));
+                let low = if va < vb { va } else { vb };
+                if low > s {
+                    s = low;
+                    if s >= segment {
+                        break;
+                    }
+                }
+            }
+            if s < segment {
+                segment = s;
+            }
+        }
+        segment
     }
 
     /// [`Self::segment_bound`] from `a` to `b` and [`Self::line_bound`] at `b`, in one pass over
-    /// the lines (the same values as the two calls).
+    /// the lines (the same values as the two calls, for finite points), and the index in its
+    /// part of the line with the largest value at `b` in the last part (for a convex outline,
+    /// the line whose value is the line bound at `b`).
     #[inline]
-    pub fn segment_and_end_bounds(&self, a: Vector2<f64>, b: Vector2<f64>) -> (f64, f64) {
-        let (mut segment, mut end) = (f64::INFINITY, f64::INFINITY);
+    pub fn segment_and_end_bounds(&self, a: Vector2<f64>, b: Vector2<f64>) -> (f64, f64, usize) {
+        let (mut segment, mut end, mut best) = (f64::INFINITY, f64::INFINITY, 0);
         for lines in &self.parts {
             let (mut s, mut e) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-            for l in lines {
-                let vb = l.value(b);
-                s = s.max(l.value(a).min(vb));
-                e = e.max(vb);
+            best = 0;
+            for (i, l) in lines.iter().enumerate() {
+                let (va, vb) = (l.value(a), l.value(b));
+                let low = if va < vb { va } else { vb };
+                if low > s {
+                    s = low;
+                }
+                if vb > e {
+                    e = vb;
+                    best = i;
+                }
+                // Neither value of this part can come below the smallest so far any more.
+                if s >= segment && e >= end {
+                    break;
+                }
             }
-            segment = segment.min(s);
-            end = end.min(e);
+            if s < segment {
+                segment = s;
+            }
+            if e < end {
+                end = e;
+            }
         }
-        (segment, end)
+        (segment, end, best)
     }
 
     /// A supporting line of a convex region through the nearest boundary point to `p`: the unit
