@@ -36,7 +36,10 @@
 //!    first bounded by the supporting lines through its ends' nearest boundary points
 //!    (`Interval::shortcut`): where they show its least value at one of its ends, or above what
 //!    the search looks for, the search would return that end or change nothing, and is not run
-//!    (the same result, bit for bit).
+//!    (the same result, bit for bit). Against the cap outline, which is not convex, outside it,
+//!    the same bound is taken per convex part through each part's nearest points (the distance
+//!    to a union is the least distance to its parts): where it is positive and above what the
+//!    search looks for, the search is not run.
 //!
 //! The speed and acceleration bounds take the larger of the two ends' values plus their change
 //! over the step: they assume the accelerations do not reverse inside a step, which holds when
@@ -812,6 +815,9 @@ impl Interval {
         below: f64,
         detect: bool,
     ) -> Shortcut {
+        if !other.is_convex() {
+            return self.parts_shortcut(other, below);
+        }
         let (Some((ua, qa)), Some((ub, qb))) = (
             other.supporting_line_at(self.a.2),
             other.supporting_line_at(self.b.2),
@@ -825,6 +831,25 @@ impl Interval {
         if ua.dot(&curve.velocity(self.a.0)) > turn {
             return Shortcut::Nothing;
         }
+        let lines = self.two_lines((ua, qa), (ub, qb)) - self.chord_sag - LINE_MARGIN_M;
+        let bound = bound.max(lines);
+        if bound > below && (!detect || bound > 0.0) {
+            Shortcut::Nothing
+        } else {
+            Shortcut::Search
+        }
+    }
+}
+
+impl Interval {
+    /// The least over the chord of the larger of two lines' values (each given by its unit
+    /// normal and a point on it): the larger of two linear functions is least at an end or
+    /// where they cross.
+    fn two_lines(
+        &self,
+        (ua, qa): (Vector2<f64>, Vector2<f64>),
+        (ub, qb): (Vector2<f64>, Vector2<f64>),
+    ) -> f64 {
         let (la0, la1) = (ua.dot(&(self.a.2 - qa)), ua.dot(&(self.b.2 - qa)));
         let (lb0, lb1) = (ub.dot(&(self.a.2 - qb)), ub.dot(&(self.b.2 - qb)));
         let mut least = la0.max(lb0).min(la1.max(lb1));
@@ -834,16 +859,38 @@ impl Interval {
             let at = (la0 + t * (la1 - la0)).min(lb0 + t * (lb1 - lb0));
             least = least.min(at);
         }
-        // A margin far above the rounding of these few products.
-        let lines = least - self.chord_sag - 1e-12;
-        let bound = bound.max(lines);
-        if bound > below && (!detect || bound > 0.0) {
+        least
+    }
+
+    /// [`Self::shortcut`] against a region that is not convex, outside it: the distance to the
+    /// region is the least of the distances to its convex parts, and each of those is at least
+    /// the supporting lines of that part through its nearest points to the interval's ends
+    /// ([`Outline::part_support`]). Their least over the chord, less the chord's sag, bounds the
+    /// clearance over the interval from below where it is positive (a path that stays outside
+    /// every part's lines stays outside the region). When that bound is positive and above
+    /// `below` the search would change nothing.
+    fn parts_shortcut(&self, other: &Outline, below: f64) -> Shortcut {
+        let mut least = f64::INFINITY;
+        for part in 0..other.parts().len() {
+            let (Some(a), Some(b)) = (
+                other.part_support(part, self.a.2),
+                other.part_support(part, self.b.2),
+            ) else {
+                return Shortcut::Search;
+            };
+            least = least.min(self.two_lines(a, b));
+        }
+        let lines = least - self.chord_sag - LINE_MARGIN_M;
+        if lines > 0.0 && lines > below {
             Shortcut::Nothing
         } else {
             Shortcut::Search
         }
     }
 }
+
+/// A margin on the interval line bounds, m: far above the rounding of their few products.
+const LINE_MARGIN_M: f64 = 1e-12;
 
 /// The clearance at the step's end, when it is the least over the step, from a bound alone.
 /// For a convex outline, take the line through the nearest boundary point `q` to the end `p1`

@@ -428,6 +428,34 @@ impl Outline {
         Some(((p - nearest.point) / d, nearest.point))
     }
 
+    /// For convex part `part` (an index into [`Self::parts`]), a supporting line through its
+    /// nearest point to `p`: the unit normal `u` and the point `q`, so that the distance from any
+    /// point `x` to that part is at least `u . (x - q)`. `None` when `p` is inside the part or
+    /// on its boundary.
+    pub fn part_support(
+        &self,
+        part: usize,
+        p: Vector2<f64>,
+    ) -> Option<(Vector2<f64>, Vector2<f64>)> {
+        if self.parts[part].iter().all(|l| l.value(p) <= 0.0) {
+            return None;
+        }
+        let corners = &self.part_vertices[part];
+        let mut best = (f64::INFINITY, p);
+        for (k, &i) in corners.iter().enumerate() {
+            let a = self.vertices[i];
+            let ab = self.vertices[corners[(k + 1) % corners.len()]] - a;
+            let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            let q = a + ab * t;
+            let squared = (p - q).norm_squared();
+            if squared < best.0 {
+                best = (squared, q);
+            }
+        }
+        let d = best.0.sqrt();
+        (d > 0.0 && d.is_finite()).then(|| ((p - best.1) / d, best.1))
+    }
+
     /// Whether the region is convex (one convex part).
     pub fn is_convex(&self) -> bool {
         self.parts.len() == 1
