@@ -865,27 +865,34 @@ impl Interval {
     /// [`Self::shortcut`] against a region that is not convex, outside it: the distance to the
     /// region is the least of the distances to its convex parts, and each of those is at least
     /// the supporting lines of that part through its nearest points to the interval's ends
-    /// ([`Outline::part_support`]). Their least over the chord, less the chord's sag, bounds the
-    /// clearance over the interval from below where it is positive (a path that stays outside
-    /// every part's lines stays outside the region). When that bound is positive and above
-    /// `below` the search would change nothing.
+    /// ([`Outline::part_support`]), or its own edge lines, whichever is larger. Their least over
+    /// the chord, less the chord's sag, bounds the clearance over the interval from below where
+    /// it is positive (a path that stays outside every part's lines stays outside the region).
+    /// When that bound is positive and above `below` the search would change nothing.
     fn parts_shortcut(&self, other: &Outline, below: f64) -> Shortcut {
-        let mut least = f64::INFINITY;
-        for part in 0..other.parts().len() {
+        // Each part's bound must exceed this (and zero) for the interval to be passed over.
+        let target = below.max(0.0) + self.chord_sag + LINE_MARGIN_M;
+        for (part, lines) in other.parts().iter().enumerate() {
+            // A part already clear of the target on its own edge lines (the distance to a
+            // convex part is at least its largest line value, and each line is least at an
+            // end of the chord) needs no nearest points.
+            let edges = lines.iter().fold(f64::NEG_INFINITY, |m, l| {
+                m.max(l.value(self.a.2).min(l.value(self.b.2)))
+            });
+            if edges > target {
+                continue;
+            }
             let (Some(a), Some(b)) = (
                 other.part_support(part, self.a.2),
                 other.part_support(part, self.b.2),
             ) else {
                 return Shortcut::Search;
             };
-            least = least.min(self.two_lines(a, b));
+            if self.two_lines(a, b) <= target {
+                return Shortcut::Search;
+            }
         }
-        let lines = least - self.chord_sag - LINE_MARGIN_M;
-        if lines > 0.0 && lines > below {
-            Shortcut::Nothing
-        } else {
-            Shortcut::Search
-        }
+        Shortcut::Nothing
     }
 }
 
