@@ -41,9 +41,12 @@
 //!    to a union is the least distance to its parts): where it is positive and above what the
 //!    search looks for, the search is not run.
 //!
-//! The speed and acceleration bounds take the larger of the two ends' values plus their change
-//! over the step: they assume the accelerations do not reverse inside a step, which holds when
-//! the forces vary on the time scale of the flow (tens of ms) rather than of the step.
+//! The speed and acceleration bounds, and the witness lines' rates, take the larger of the two
+//! ends' values plus their change over the step: they assume the accelerations do not reverse
+//! inside a step, which holds when the forces vary on the time scale of the flow (tens of ms)
+//! rather than of the step. The running bounds also serve [`ContactCheck::clearance_now`] (the
+//! clearance of the samples): a point whose bound is not below the least distance computed is
+//! not computed.
 
 use super::geometry::{Feature, Outline};
 use super::roots::newton_root;
