@@ -351,34 +351,64 @@ impl Outline {
     /// smaller of its values at the ends, since a line's value is linear along the segment. A
     /// lower bound wherever it is positive, and everywhere for a convex outline (one part, whose
     /// largest line value is the signed distance inside).
+    ///
+    /// A part whose running value already reaches the smallest so far is left at once (its
+    /// value can only grow): the same value, for finite points.
     #[inline]
     pub fn segment_bound(&self, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
-        self.parts
-            .iter()
-            .map(|lines| {
-                lines
-                    .iter()
-                    .fold(f64::NEG_INFINITY, |m, l| m.max(l.value(a).min(l.value(b))))
-            })
-            .fold(f64::INFINITY, f64::min)
+        let mut segment = f64::INFINITY;
+        for lines in &self.parts {
+            let mut s = f64::NEG_INFINITY;
+            for l in lines {
+                let (va, vb) = (l.value(a), l.value(b));
+                let low = if va < vb { va } else { vb };
+                if low > s {
+                    s = low;
+                    if s >= segment {
+                        break;
+                    }
+                }
+            }
+            if s < segment {
+                segment = s;
+            }
+        }
+        segment
     }
 
     /// [`Self::segment_bound`] from `a` to `b` and [`Self::line_bound`] at `b`, in one pass over
-    /// the lines (the same values as the two calls).
+    /// the lines (the same values as the two calls, for finite points), and the index in its
+    /// part of the line with the largest value at `b` in the last part (for a convex outline,
+    /// the line whose value is the line bound at `b`).
     #[inline]
-    pub fn segment_and_end_bounds(&self, a: Vector2<f64>, b: Vector2<f64>) -> (f64, f64) {
-        let (mut segment, mut end) = (f64::INFINITY, f64::INFINITY);
+    pub fn segment_and_end_bounds(&self, a: Vector2<f64>, b: Vector2<f64>) -> (f64, f64, usize) {
+        let (mut segment, mut end, mut best) = (f64::INFINITY, f64::INFINITY, 0);
         for lines in &self.parts {
             let (mut s, mut e) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-            for l in lines {
-                let vb = l.value(b);
-                s = s.max(l.value(a).min(vb));
-                e = e.max(vb);
+            best = 0;
+            for (i, l) in lines.iter().enumerate() {
+                let (va, vb) = (l.value(a), l.value(b));
+                let low = if va < vb { va } else { vb };
+                if low > s {
+                    s = low;
+                }
+                if vb > e {
+                    e = vb;
+                    best = i;
+                }
+                // Neither value of this part can come below the smallest so far any more.
+                if s >= segment && e >= end {
+                    break;
+                }
             }
-            segment = segment.min(s);
-            end = end.min(e);
+            if s < segment {
+                segment = s;
+            }
+            if e < end {
+                end = e;
+            }
         }
-        (segment, end)
+        (segment, end, best)
     }
 
     /// A supporting line of a convex region through the nearest boundary point to `p`: the unit
@@ -396,6 +426,34 @@ impl Outline {
             return None;
         }
         Some(((p - nearest.point) / d, nearest.point))
+    }
+
+    /// For convex part `part` (an index into [`Self::parts`]), a supporting line through its
+    /// nearest point to `p`: the unit normal `u` and the point `q`, so that the distance from any
+    /// point `x` to that part is at least `u . (x - q)`. `None` when `p` is inside the part or
+    /// on its boundary.
+    pub fn part_support(
+        &self,
+        part: usize,
+        p: Vector2<f64>,
+    ) -> Option<(Vector2<f64>, Vector2<f64>)> {
+        if self.parts[part].iter().all(|l| l.value(p) <= 0.0) {
+            return None;
+        }
+        let corners = &self.part_vertices[part];
+        let mut best = (f64::INFINITY, p);
+        for (k, &i) in corners.iter().enumerate() {
+            let a = self.vertices[i];
+            let ab = self.vertices[corners[(k + 1) % corners.len()]] - a;
+            let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            let q = a + ab * t;
+            let squared = (p - q).norm_squared();
+            if squared < best.0 {
+                best = (squared, q);
+            }
+        }
+        let d = best.0.sqrt();
+        (d > 0.0 && d.is_finite()).then(|| ((p - best.1) / d, best.1))
     }
 
     /// Whether the region is convex (one convex part).
