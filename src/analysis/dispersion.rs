@@ -319,7 +319,7 @@ pub struct RunRecord {
 /// A campaign: a base case, a spec, a seed and a number of runs.
 #[derive(Debug, Clone)]
 pub struct Campaign {
-    /// The base case (angles settled, see [`settle_angle`]).
+    /// The base case (angles settled, see `settle_angle`).
     pub base: Case,
     pub spec: Spec,
     pub seed: u64,

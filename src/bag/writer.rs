@@ -14,7 +14,7 @@
 //! Crash behaviour: chunks are closed and handed to the operating system every
 //! [`WriterOptions::chunk_size_bytes`] of message data and, when set, every
 //! [`WriterOptions::flush_interval`], so a killed writer leaves whole chunks on disk (see
-//! [`super::recover`]). A write error (disk full) is reported once with its cause; the writer
+//! [`mod@super::recover`]). A write error (disk full) is reported once with its cause; the writer
 //! then refuses further messages and leaves what was already flushed untouched.
 
 use super::compression::{self, CompressionMode};

@@ -55,7 +55,7 @@ pub struct ActionNotify {
 
 impl ActionNotify {
     /// Pass on what the engine published for `command_id`: feedback while it runs, the result
-    /// at its end (a final status: CLEARED, CONTACT; CANCELED comes from [`Self::canceled`]).
+    /// at its end (a final status: CLEARED, CONTACT or CANCELED).
     pub fn status(&mut self, command_id: u32, s: &ClearanceStatus, summary: Option<Summary>) {
         if self.active != Some(command_id) {
             return;

@@ -121,7 +121,7 @@ pub const FIRST_DELIVERY_MAX: Duration = Duration::from_millis(1);
 /// when the machine is busy.
 const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
 
-/// Sleep the calling thread until `deadline`: an OS sleep to within [`SPIN`], then a spin.
+/// Sleep the calling thread until `deadline`: an OS sleep to within `SPIN` (200 us), then a spin.
 pub fn precise_sleep_until(deadline: std::time::Instant) {
     loop {
         let now = std::time::Instant::now();
@@ -141,7 +141,7 @@ pub fn precise_sleep_until(deadline: std::time::Instant) {
 /// for the deadlines it is given, earliest first, and answers each on its oneshot at the
 /// deadline. The thread runs with a timer slack of 1 ns (`PR_SET_TIMERSLACK`; the default 50 us
 /// slack lets the kernel fire a sleep that much later to batch wake-ups), sleeps to within
-/// [`SPIN`] of the earliest deadline, then spins. Nothing of it runs on a runtime worker, and
+/// `SPIN` of the earliest deadline, then spins. Nothing of it runs on a runtime worker, and
 /// it is always there: no blocking-pool thread has to be found or started per step.
 mod precise {
     use std::collections::BinaryHeap;
