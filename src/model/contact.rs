@@ -821,7 +821,7 @@ impl Interval {
         if !other.is_convex() {
             return self.parts_shortcut(other, below);
         }
-        let (Some((ua, qa)), Some((ub, qb))) = (
+        let (Some((ua, qa, _)), Some((ub, qb, _))) = (
             other.supporting_line_at(self.a.2),
             other.supporting_line_at(self.b.2),
         ) else {
@@ -919,16 +919,10 @@ fn end_minimum(
     sag: f64,
     detect: bool,
 ) -> Option<f64> {
-    if !other.is_convex() {
+    let (u, _, d) = other.supporting_line_at(p1)?;
+    if detect && d <= 0.0 {
         return None;
     }
-    let nearest = other.nearest(p1);
-    let d = nearest.distance_m;
-    let edge_inside = matches!(nearest.feature, Feature::Edge(_));
-    if d == 0.0 || !d.is_finite() || (d < 0.0 && !edge_inside) || (detect && d <= 0.0) {
-        return None;
-    }
-    let u = (p1 - nearest.point) / d;
     (u.dot(&m1) < -4.0 * sag).then_some(d)
 }
 

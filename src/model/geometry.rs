@@ -412,10 +412,11 @@ impl Outline {
     }
 
     /// A supporting line of a convex region through the nearest boundary point to `p`: the unit
-    /// normal `u` of the signed distance's gradient there and the nearest point `q`, so that the
-    /// signed distance is at least `u . (x - q)` everywhere, with equality at `p`. `None` for a
-    /// region that is not convex, for points only, on the boundary, and inside at a vertex.
-    pub fn supporting_line_at(&self, p: Vector2<f64>) -> Option<(Vector2<f64>, Vector2<f64>)> {
+    /// normal `u` of the signed distance's gradient there, the nearest point `q`, so that the
+    /// signed distance is at least `u . (x - q)` everywhere, with equality at `p`, and the signed
+    /// distance `d` of `p` itself. `None` for a region that is not convex, for points only, on
+    /// the boundary, and inside at a vertex.
+    pub fn supporting_line_at(&self, p: Vector2<f64>) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
         if !self.is_convex() {
             return None;
         }
@@ -425,7 +426,7 @@ impl Outline {
         if d == 0.0 || !d.is_finite() || (d < 0.0 && !edge) {
             return None;
         }
-        Some(((p - nearest.point) / d, nearest.point))
+        Some(((p - nearest.point) / d, nearest.point, d))
     }
 
     /// For convex part `part` (an index into [`Self::parts`]), a supporting line through its
