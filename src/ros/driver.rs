@@ -121,22 +121,6 @@ pub const FIRST_DELIVERY_MAX: Duration = Duration::from_millis(1);
 /// when the machine is busy.
 const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
 
-/// Sleep the calling thread until `deadline`: an OS sleep to within `SPIN` (200 us), then a spin.
-pub fn precise_sleep_until(deadline: std::time::Instant) {
-    loop {
-        let now = std::time::Instant::now();
-        if now >= deadline {
-            return;
-        }
-        let left = deadline - now;
-        if left > SPIN {
-            std::thread::sleep(left - SPIN);
-        } else {
-            std::hint::spin_loop();
-        }
-    }
-}
-
 /// The precise timer: one thread of its own (`nosecap-timer`, started on first use) that waits
 /// for the deadlines it is given, earliest first, and answers each on its oneshot at the
 /// deadline. The thread runs with a timer slack of 1 ns (`PR_SET_TIMERSLACK`; the default 50 us
@@ -144,15 +128,15 @@ pub fn precise_sleep_until(deadline: std::time::Instant) {
 /// `SPIN` of the earliest deadline, then spins. Nothing of it runs on a runtime worker, and
 /// it is always there: no blocking-pool thread has to be found or started per step.
 mod precise {
+    use super::SPIN;
     use std::collections::BinaryHeap;
     use std::sync::mpsc;
     use std::sync::OnceLock;
-    use std::time::{Duration, Instant};
+    use std::time::Instant;
     use tokio::sync::oneshot;
 
-    /// A deadline, how long before it the thread stops sleeping and spins, and who to tell
-    /// (ordered earliest first in a max-heap).
-    struct Wait(Instant, Duration, oneshot::Sender<()>);
+    /// A deadline and who to tell (ordered earliest first in a max-heap).
+    struct Wait(Instant, oneshot::Sender<()>);
 
     impl PartialEq for Wait {
         fn eq(&self, o: &Self) -> bool {
@@ -193,9 +177,9 @@ mod precise {
         let mut waits: BinaryHeap<Wait> = BinaryHeap::new();
         loop {
             // Sleep (taking new requests) until the earliest wait's spin starts.
-            let got = match waits.peek().map(|w| (w.0, w.1)) {
+            let got = match waits.peek().map(|w| w.0) {
                 None => rx.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
-                Some((t, spin)) => match (t.checked_sub(spin)).filter(|s| *s > Instant::now()) {
+                Some(t) => match (t.checked_sub(SPIN)).filter(|s| *s > Instant::now()) {
                     Some(s) => rx.recv_timeout(s - Instant::now()),
                     None => Err(mpsc::RecvTimeoutError::Timeout),
                 },
@@ -208,31 +192,31 @@ mod precise {
                 Err(mpsc::RecvTimeoutError::Disconnected) if waits.is_empty() => return,
                 Err(_) => {}
             }
-            let Some((t, spin)) = waits.peek().map(|w| (w.0, w.1)) else {
+            let Some(t) = waits.peek().map(|w| w.0) else {
                 continue;
             };
-            if t.checked_sub(spin).is_some_and(|s| s > Instant::now()) {
+            if t.checked_sub(SPIN).is_some_and(|s| s > Instant::now()) {
                 continue;
             }
             while Instant::now() < t {
                 std::hint::spin_loop();
             }
             while waits.peek().is_some_and(|w| w.0 <= Instant::now()) {
-                if let Some(Wait(_, _, tx)) = waits.pop() {
+                if let Some(Wait(_, tx)) = waits.pop() {
                     let _ = tx.send(());
                 }
             }
         }
     }
 
-    /// Resolves at `deadline`, the thread spinning its last `spin` (at once if the timer
+    /// Resolves at `deadline`, the thread spinning its last `SPIN` (at once if the timer
     /// thread could not be started: the wait is then as precise as tokio's timer, which the
     /// caller has already slept on).
-    pub fn at(deadline: Instant, spin: Duration) -> oneshot::Receiver<()> {
+    pub fn at(deadline: Instant) -> oneshot::Receiver<()> {
         let (tx, rx) = oneshot::channel();
         match thread() {
             Some(t) => {
-                if let Err(mpsc::SendError(Wait(_, _, tx))) = t.send(Wait(deadline, spin, tx)) {
+                if let Err(mpsc::SendError(Wait(_, tx))) = t.send(Wait(deadline, tx)) {
                     let _ = tx.send(());
                 }
             }
@@ -276,7 +260,7 @@ async fn wait_until(deadline: Instant, timer: Timer, slot: &mut Waiting) {
         if Instant::now() >= deadline {
             return;
         }
-        *slot = Some((deadline, precise::at(deadline.into_std(), SPIN)));
+        *slot = Some((deadline, precise::at(deadline.into_std())));
     }
     if let Some((_, rx)) = slot.as_mut() {
         let _ = rx.await;
