@@ -20,7 +20,10 @@
 //!    velocity's change over the step, less the spin's `rate * radius`. Lowered by that each
 //!    step (once per line and step, shared by every vertex), it stays a lower bound of the
 //!    clearance over every step; a vertex gliding along a pack side is passed over for as long
-//!    as it does not close on that side;
+//!    as it does not close on that side. A cap vertex's two bounds are not lowered one by one:
+//!    the check sums the per-step falls once per step for all of them (`Travel`), and a vertex
+//!    keeps its bounds plus the sums when they were set, so passing it over costs a few
+//!    subtractions and one comparison;
 //! 2. the convex parts' supporting lines: each line's value is linear in the position, so over
 //!    the step it is at least the smaller end value less `h^2/8` times the point's acceleration
 //!    bound; the smallest over the parts of the largest over their lines bounds the clearance
@@ -174,14 +177,21 @@ enum Mover {
 /// The check's state over a run.
 #[derive(Debug, Clone)]
 pub struct ContactCheck {
-    /// Per moving point: a lower bound of its clearance at the current step's start, m.
+    /// Per moving point: a lower bound of its clearance at the current step's start, m. For a
+    /// cap vertex it is kept as a key ([`Travel`]): the bound when it was set plus what the
+    /// vertex could have travelled until then.
     lower: Vec<f64>,
     /// Per moving point: the point and, for a cap vertex, its distance from the CG, m.
     slots: Vec<(Mover, f64)>,
     /// Per cap vertex against a convex pack outline of at most [`MAX_WITNESS_LINES`] lines: the
     /// pack line with the largest value at the point when it was last evaluated, and a lower
-    /// bound of that line's value at the current step's start ([`NO_WITNESS`] otherwise).
+    /// bound of that line's value when it was set, as a key ([`Travel`]; [`NO_WITNESS`]
+    /// otherwise).
     witness: Vec<(usize, f64)>,
+    /// How far the cap's vertices could have moved since the check started.
+    travel: Travel,
+    /// The running bounds are used (off only to check that they change nothing).
+    running_bounds: bool,
     started: bool,
     pub min_clearance_m: f64,
     pub min_clearance_elapsed_s: f64,
@@ -189,6 +199,63 @@ pub struct ContactCheck {
     /// Steps in which some point was searched (for the benchmarks' and tests' insight).
     pub searched_steps: u64,
 }
+
+/// The most a cap vertex can have moved since the check started, summed step by step from the
+/// same per-step bounds as the running bounds: a vertex at distance `r` from the CG moves in a
+/// step by at most `h speed + h rate r`, and closes on a witness line by at most
+/// `fall[line] + h rate r`. So a bound `b` set when the sums were `(S, R, F)` still holds when
+/// they are `(S', R', F')` after lowering it by `(S' - S) + r (R' - R)` (by the line:
+/// `(F' - F) + r (R' - R)`). The check keeps `b + S + r R` (`b + F + r R`), a key that does not
+/// change while the vertex is passed over, and compares the key less the current sums with
+/// its target: the same bound as lowering `b` step by step, without a store per vertex and
+/// step. Both forms take at each step the larger of the speed bound and the line bound; the
+/// key's is the larger of the two over the whole interval, at most the step-by-step value
+/// (the line bound falls no faster than the speed bound, `fall <= h speed`), and still a lower
+/// bound: each of its two terms is one. [`KEY_MARGIN_M`] covers the sums' rounding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Travel {
+    /// Sum of `h speed`, m.
+    speed_m: f64,
+    /// Sum of `h rate`, rad.
+    turn_rad: f64,
+    /// Per witness line, sum of its falls, m (the last entry, no line's, stays 0).
+    falls_m: [f64; MAX_WITNESS_LINES + 1],
+}
+
+impl Travel {
+    const ZERO: Travel = Travel {
+        speed_m: 0.0,
+        turn_rad: 0.0,
+        falls_m: [0.0; MAX_WITNESS_LINES + 1],
+    };
+
+    /// The key of a bound `value` of a vertex at `radius_m` from the CG (the speed bound's).
+    #[inline(always)]
+    fn key(&self, value: f64, radius_m: f64) -> f64 {
+        value + (self.speed_m + radius_m * self.turn_rad)
+    }
+
+    /// The key of a bound `value` on witness `line`.
+    #[inline(always)]
+    fn line_key(&self, value: f64, line: usize, radius_m: f64) -> f64 {
+        value + (self.falls_m[line] + radius_m * self.turn_rad)
+    }
+
+    /// The bound a vertex's keys give now.
+    #[inline(always)]
+    fn bound(&self, key: f64, (line, line_key): (usize, f64), radius_m: f64) -> f64 {
+        let spin = radius_m * self.turn_rad;
+        let by_speed = key - (self.speed_m + spin);
+        // A vertex without a witness line: -inf - (0 + spin) = -inf.
+        let by_line = line_key - (self.falls_m[line] + spin);
+        by_speed.max(by_line) - KEY_MARGIN_M
+    }
+}
+
+/// A margin on the running bounds' keys, m: far above the rounding of the sums (sums of a few
+/// metres, each term rounded to 1e-16 of them: about 1e-14 m over a run of thousands of
+/// steps).
+const KEY_MARGIN_M: f64 = 1e-12;
 
 /// The step being checked.
 pub struct Step<'a> {
@@ -221,6 +288,8 @@ impl ContactCheck {
             lower: vec![f64::INFINITY; slots.len()],
             witness: vec![NO_WITNESS; slots.len()],
             slots,
+            travel: Travel::ZERO,
+            running_bounds: true,
             started: false,
             min_clearance_m: f64::INFINITY,
             min_clearance_elapsed_s: 0.0,
@@ -237,6 +306,42 @@ impl ContactCheck {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// Check without the running bounds: every point is bounded on its step's lines (and
+    /// searched where those do not clear it) at every step. The same contact and minimum,
+    /// at a higher cost: for the tests of the running bounds.
+    pub fn without_running_bounds(mut self) -> Self {
+        self.running_bounds = false;
+        self
+    }
+
+    /// The running lower bound of `slot`'s clearance at the current step's start, m.
+    #[inline(always)]
+    fn lower_now(&self, slot: usize) -> f64 {
+        match self.slots[slot] {
+            (Mover::Cap(_), radius) => {
+                self.travel
+                    .bound(self.lower[slot], self.witness[slot], radius)
+            }
+            (Mover::Pack(_), _) => self.lower[slot],
+        }
+    }
+
+    /// Set `slot`'s running bound to `value` at the current step's start (the sums as they are).
+    #[inline(always)]
+    fn set_lower(&mut self, slot: usize, value: f64) {
+        self.lower[slot] = match self.slots[slot] {
+            (Mover::Cap(_), radius) => self.travel.key(value, radius),
+            (Mover::Pack(_), _) => value,
+        };
+    }
+
+    /// Set `slot`'s witness line and its value there (a cap vertex against a convex pack).
+    #[inline(always)]
+    fn set_witness(&mut self, slot: usize, line: usize, value: f64) {
+        let radius = self.slots[slot].1;
+        self.witness[slot] = (line, self.travel.line_key(value, line, radius));
+    }
+
     /// [`Self::clearance_at`] at the state the check has reached (the end of its last step),
     /// the same value: once checking, each point's running lower bound holds there, so a point
     /// whose bound is not below the least distance computed so far cannot be the least and is
@@ -246,18 +351,18 @@ impl ContactCheck {
             return Self::clearance_at(vehicle, frames, k);
         }
         let first = (0..self.slots.len())
-            .min_by(|&i, &j| self.lower[i].total_cmp(&self.lower[j]))
+            .min_by(|&i, &j| self.lower_now(i).total_cmp(&self.lower_now(j)))
             .unwrap_or(0);
         let mut best = f64::INFINITY;
         for slot in std::iter::once(first).chain((0..self.slots.len()).filter(|&i| i != first)) {
-            if self.lower[slot] >= best {
+            if self.running_bounds && self.lower_now(slot) >= best {
                 continue;
             }
             let mover = self.slots[slot].0;
             let p = mover_point(vehicle, frames, mover, k).0;
             let other = other_outline(vehicle, mover);
             // A convex outline's line bound is a lower bound everywhere.
-            if other.is_convex() && other.line_bound(p) >= best {
+            if self.running_bounds && other.is_convex() && other.line_bound(p) >= best {
                 continue;
             }
             best = best.min(other.signed_distance(p));
@@ -297,17 +402,18 @@ impl ContactCheck {
             [lines] if lines.len() <= MAX_WITNESS_LINES => lines.as_slice(),
             _ => &[],
         };
-        // The last entry is no line's: an infinite fall (a slot without a witness line).
-        let mut falls = [f64::INFINITY; MAX_WITNESS_LINES + 1];
         if !pack_lines.is_empty() {
             let (vm0, vm1) = (frames.to_mated * k0.velocity, frames.to_mated * k1.velocity);
             let change = (k1.velocity - k0.velocity).norm();
-            for (fall, line) in falls.iter_mut().zip(pack_lines) {
+            for (sum, line) in self.travel.falls_m.iter_mut().zip(pack_lines) {
                 let slowest = line.normal.dot(&vm0).min(line.normal.dot(&vm1));
-                *fall = h * (change - slowest).max(0.0);
+                *sum += h * (change - slowest).max(0.0);
             }
         }
         let (h_speed, h_rate) = (h * speed, h * rate);
+        // The cap vertices' bounds over this step come from the sums to its end.
+        self.travel.speed_m += h_speed;
+        self.travel.turn_rad += h_rate;
         let mut candidate: Option<(f64, f64, Mover)> = None;
         let mut searched = false;
         // Before the contact a point is searched where it may cross zero or go below the run's
@@ -318,22 +424,29 @@ impl ContactCheck {
         for slot in 0..self.slots.len() {
             let (mover, cap_radius) = self.slots[slot];
             let radius = match mover {
-                Mover::Cap(_) => cap_radius,
+                Mover::Cap(_) => {
+                    // Its keys hold over the whole step (the sums include it).
+                    if self.running_bounds
+                        && self
+                            .travel
+                            .bound(self.lower[slot], self.witness[slot], cap_radius)
+                            > threshold
+                    {
+                        continue;
+                    }
+                    cap_radius
+                }
                 Mover::Pack(i) => {
                     let p = vehicle.envelope.outline().vertices()[i];
-                    (p - cg_mated.0).norm().max((p - cg_mated.1).norm()) + h_speed
+                    let radius = (p - cg_mated.0).norm().max((p - cg_mated.1).norm()) + h_speed;
+                    let lower = self.lower[slot] - (h_speed + h_rate * radius);
+                    if self.running_bounds && lower > threshold {
+                        self.lower[slot] = lower;
+                        continue;
+                    }
+                    radius
                 }
             };
-            let spin = h_rate * radius;
-            let (line, value) = self.witness[slot];
-            // A slot without a witness line: -inf - (inf + spin) = -inf.
-            let by_line = value - (falls[line] + spin);
-            let lower = (self.lower[slot] - (h_speed + spin)).max(by_line);
-            if lower > threshold {
-                self.lower[slot] = lower;
-                self.witness[slot].1 = by_line;
-                continue;
-            }
             let coriolis = match mover {
                 Mover::Cap(_) => 0.0,
                 Mover::Pack(_) => 2.0 * rate * (speed + rate * radius),
@@ -350,12 +463,12 @@ impl ContactCheck {
             let curve_sag = curve.sag();
             let (segment, end_line, best) = other.segment_and_end_bounds(p0, p1);
             if matches!(mover, Mover::Cap(_)) && !pack_lines.is_empty() {
-                self.witness[slot] = (best, end_line);
+                self.set_witness(slot, best, end_line);
             }
             let bound = segment - curve_sag;
             // A negative line bound holds only for a convex outline.
             if bound > threshold && (bound > 0.0 || other.is_convex()) {
-                self.lower[slot] = end_line.max(bound);
+                self.set_lower(slot, end_line.max(bound));
                 continue;
             }
             let found = match end_minimum(other, p1, curve.m1, curve_sag, detect) {
@@ -370,7 +483,7 @@ impl ContactCheck {
                     search(other, &curve, self.min_clearance_m, detect, sag)
                 }
             };
-            self.lower[slot] = found.end;
+            self.set_lower(slot, found.end);
             if found.min < self.min_clearance_m {
                 self.min_clearance_m = found.min;
                 self.min_clearance_elapsed_s = step.t0 + found.s_min * h;
@@ -407,14 +520,14 @@ impl ContactCheck {
                 // whose bound is positive and not below the least clearance so far is neither
                 // inside nor the least; its bound is its running bound.
                 let (_, bound, line) = pack.segment_and_end_bounds(p, p);
-                self.witness[slot] = (line, bound);
-                if bound > 0.0 && bound >= self.min_clearance_m {
-                    self.lower[slot] = bound;
+                self.set_witness(slot, line, bound);
+                if self.running_bounds && bound > 0.0 && bound >= self.min_clearance_m {
+                    self.set_lower(slot, bound);
                     continue;
                 }
             }
             let d = other_outline(vehicle, mover).signed_distance(p);
-            self.lower[slot] = d;
+            self.set_lower(slot, d);
             if d < self.min_clearance_m {
                 self.min_clearance_m = d;
                 self.min_clearance_elapsed_s = step.t0 + step.h;
@@ -757,7 +870,8 @@ fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) 
             };
             let (s_min, g_min) =
                 match interval.shortcut(other, curve, curve_sag, bound, below, detect) {
-                    Shortcut::Search => golden_min(&g, prev.0, s),
+                    // The ends' values are the samples' (the same `g` at the same fractions).
+                    Shortcut::Search => golden_min(&g, (prev.0, prev.1), (s, value)),
                     Shortcut::AtEnd => (s, value),
                     Shortcut::Nothing => continue,
                 };
@@ -926,10 +1040,11 @@ fn end_minimum(
     (u.dot(&m1) < -4.0 * sag).then_some(d)
 }
 
-/// The minimum of `g` on [a, b] by golden section (assumes one minimum there; its ends count).
-fn golden_min(g: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+/// The minimum of `g` on [a, b] by golden section (assumes one minimum there; its ends count),
+/// given the ends with their values `g(a)`, `g(b)`.
+fn golden_min(g: &impl Fn(f64) -> f64, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> (f64, f64) {
     const R: f64 = 0.618_033_988_749_894_9;
-    let ends = [(a, g(a)), (b, g(b))];
+    let ends = [(a, ga), (b, gb)];
     let (mut a, mut b) = (a, b);
     let mut c = b - R * (b - a);
     let mut d = a + R * (b - a);

@@ -275,11 +275,16 @@ impl Outline {
         };
         let mut best_squared = f64::INFINITY;
         let mut inside = false;
-        // `prev` is vertex i - 1 (wrapping): the pair (i, i - 1) is the one `contains` takes.
+        // `prev` is vertex i - 1 (wrapping): the pair (i, i - 1) is the one `contains` takes,
+        // each crossing tested as `crosses` tests it, with the side of `prev` carried over.
         let mut prev = last;
+        let mut prev_above = last.y > p.y;
         for (&a, (ab, inv)) in self.vertices.iter().zip(&self.edges) {
-            inside ^= crosses(a, prev, p);
-            prev = a;
+            let above = a.y > p.y;
+            if above != prev_above && p.x < (prev.x - a.x) * (p.y - a.y) / (prev.y - a.y) + a.x {
+                inside = !inside;
+            }
+            (prev, prev_above) = (a, above);
             let ap = p - a;
             let t = (ap.dot(ab) * inv).clamp(0.0, 1.0);
             let d = (ap - ab * t).norm_squared();

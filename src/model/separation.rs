@@ -97,6 +97,16 @@ impl Case {
         while run.advance(self)?.is_some() {}
         Ok(run.summary(run.sample(self)))
     }
+
+    /// [`Self::run`] with the contact check's running bounds off: every point of the outlines
+    /// is bounded on its step's lines, and searched where they do not clear it, at every step.
+    /// The same summary, bit for bit, at a higher cost (what the tests of the bounds compare).
+    pub fn run_without_running_bounds(&self) -> Result<RunSummary, ModelError> {
+        let mut run = Run::new(self)?;
+        run.check = run.check.without_running_bounds();
+        while run.advance(self)?.is_some() {}
+        Ok(run.summary(run.sample(self)))
+    }
 }
 
 /// The booster-frame view of the cap (REP-103): x along the booster axis toward the nose, z

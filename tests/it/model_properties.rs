@@ -93,3 +93,39 @@ fn the_cap_driven_back_into_the_booster_clamps_the_ratio_and_counts_it() {
     let s = c.run().unwrap();
     assert!(s.clamps.separation_ratio > 0, "{:?}", s.clamps);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    /// The contact check's running bounds (the speed and witness-line bounds of each point,
+    /// kept as keys against the summed travel, and the cap parts' bounding circles) only pass
+    /// over points and parts that cannot change what the check finds: with them off, every
+    /// point bounded on its step's lines and searched at every step, the summary is the same,
+    /// bit for bit (the contact, its instant and features, the minimum clearance and when).
+    #[test]
+    fn the_running_bounds_change_no_contact_and_no_minimum(
+        dv in 0.0..45.0f64,
+        alpha in 60.0..100.0f64,
+        rate in -2.0..2.0f64,
+        step_log2 in 7u32..10,
+        free in any::<bool>(),
+        legacy in any::<bool>(),
+        single_corner in any::<bool>(),
+    ) {
+        let mut c = builtin_case("run0464_proximity").unwrap();
+        c.conditions.delta_v_mps = dv;
+        c.conditions.angle_of_attack_rad = alpha.to_radians();
+        c.conditions.pitch_rate_rad_s = rate;
+        c.options.step_s = 0.5f64.powi(step_log2 as i32);
+        if free { c.options.aero_mode = AeroMode::FreeFlight; }
+        if legacy { c.options.integrator = Integrator::Legacy; }
+        if single_corner {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("config/vehicles/srb_nose_cap_dist.toml");
+            c.vehicle = std::sync::Arc::new(nosecap::config::load_vehicle(&path).unwrap());
+        }
+        let bounded = c.run().unwrap();
+        let every_point = c.run_without_running_bounds().unwrap();
+        prop_assert_eq!(bounded, every_point);
+    }
+}
