@@ -122,7 +122,7 @@ proptest! {
         if single_corner {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("config/vehicles/srb_nose_cap_dist.toml");
-            c.vehicle = std::sync::Arc::new(nosecap::config::load_vehicle(&path).unwrap());
+            c.vehicle = nosecap::config::load_vehicle(&path).unwrap();
         }
         let bounded = c.run().unwrap();
         let every_point = c.run_without_running_bounds().unwrap();
