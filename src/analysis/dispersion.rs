@@ -16,7 +16,7 @@
 //! as a case file (and its vehicle file) that `nosecap simulate --case FILE` re-runs alone with
 //! the same result, bit for bit.
 
-use super::params::{self, Param, Quantity};
+use super::params::{Applier, Param, Quantity};
 use super::rng::{self, Draws};
 use super::stats;
 use super::AnalysisError;
@@ -30,7 +30,7 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock, PoisonError};
 
 /// Most runs a rayon task takes at once: small, so that no core idles long at the end of a
 /// campaign (or of a reliability campaign's point) while the other finishes a large share.
@@ -380,56 +380,50 @@ impl Campaign {
             .collect()
     }
 
+    /// A runner of this campaign's runs (what a run works in, reused by the runs given to it).
+    pub fn runner(&self) -> Runner<'_> {
+        Runner {
+            campaign: self,
+            applier: Applier::new(&self.base),
+            values: self.spec.parameters.iter().map(|(p, _)| (p, 0.0)).collect(),
+            applied: vec![0.0; self.spec.parameters.len()],
+        }
+    }
+
     /// The case of run `run` (named after the run) and its drawn and applied values; the applied
     /// values are checked against the drawn ones.
     pub fn case_for(&self, run: u64) -> Result<(Case, Vec<f64>, Vec<f64>), AnalysisError> {
-        let (mut case, drawn, applied) = self.build(run)?;
+        let mut runner = self.runner();
+        let mut case = runner.build(run)?.clone();
         case.name = format!("{} dispersion seed {} run {run}", self.base.name, self.seed);
-        Ok((case, drawn, applied))
+        Ok((case, runner.drawn().collect(), runner.applied.clone()))
     }
 
-    fn build(&self, run: u64) -> Result<(Case, Vec<f64>, Vec<f64>), AnalysisError> {
-        let drawn = self.draws(run)?;
-        let values: Vec<(&Param, f64)> = self
-            .spec
-            .parameters
-            .iter()
-            .zip(&drawn)
-            .map(|((p, _), v)| (p, *v))
-            .collect();
-        let mut case = params::apply(&self.base, &values)
-            .map_err(|e| AnalysisError::input(format!("run {run}: {e}")))?;
-        settle(&mut case);
-        let applied: Vec<f64> = values
-            .iter()
-            .map(|(p, v)| p.applied(&case, &self.base, *v))
-            .collect();
-        for ((p, d), a) in values.iter().zip(&applied) {
-            // NaN (an input that cannot be read back) fails too.
-            let diff = relative_difference(*d, *a);
-            if diff.is_nan() || diff > APPLIED_TOLERANCE {
-                return Err(AnalysisError::Check(format!(
-                    "run {run}: {} was drawn as {d} but {a} was applied",
-                    p.name
-                )));
-            }
-        }
-        Ok((case, drawn, applied))
-    }
-
-    /// Run one run.
+    /// Run one run (with a runner of its own: [`Runner::run`] reuses one).
     pub fn run_one(&self, run: u64) -> Result<RunRecord, AnalysisError> {
-        let (case, drawn, applied) = self.build(run)?;
-        let summary = case.run().map_err(|source| AnalysisError::Model {
-            context: format!("run {run} ({})", self.describe(&drawn)),
-            source,
-        })?;
-        Ok(RunRecord {
-            run,
-            drawn,
-            applied,
-            summary,
-        })
+        self.runner().run(run)
+    }
+
+    /// `f` on every run of `range` on the current rayon pool, in run order, each with the
+    /// runner of the thread it runs on (one per thread, made on its first run).
+    fn each_run<T: Send>(
+        &self,
+        range: Range<u64>,
+        f: impl Fn(&mut Runner<'_>, u64) -> Result<T, AnalysisError> + Sync,
+    ) -> Result<Vec<T>, AnalysisError> {
+        self.check_range(&range)?;
+        let runners: Vec<Mutex<Option<Runner<'_>>>> = (0..rayon::current_num_threads().max(1))
+            .map(|_| Mutex::new(None))
+            .collect();
+        runs_of(range)
+            .map(|r| {
+                let thread = rayon::current_thread_index().unwrap_or(0) % runners.len();
+                let mut slot = runners[thread]
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner);
+                f(slot.get_or_insert_with(|| self.runner()), r)
+            })
+            .collect()
     }
 
     /// Run a range of runs on the current rayon pool, in run order; `on_run` after each.
@@ -438,14 +432,11 @@ impl Campaign {
         range: Range<u64>,
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Vec<RunRecord>, AnalysisError> {
-        self.check_range(&range)?;
-        runs_of(range)
-            .map(|r| {
-                let rec = self.run_one(r);
-                on_run();
-                rec
-            })
-            .collect()
+        self.each_run(range, |runner, r| {
+            let rec = runner.run(r);
+            on_run();
+            rec
+        })
     }
 
     fn check_range(&self, range: &Range<u64>) -> Result<(), AnalysisError> {
@@ -522,21 +513,13 @@ impl Campaign {
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Contacts, AnalysisError> {
         let outcomes = self.outcomes(range, on_run)?;
-        let mut c = Contacts {
+        let mut e = Extremes::default();
+        outcomes.iter().for_each(|r| e.add(r));
+        Ok(Contacts {
             runs: outcomes.len() as u64,
-            contacts: 0,
-            min_clearance: None,
-        };
-        for r in &outcomes {
-            c.contacts += u64::from(r.contact);
-            if c.min_clearance.is_none_or(|m| r.min_clearance_m < m.value) {
-                c.min_clearance = Some(Extreme {
-                    value: r.min_clearance_m,
-                    run: r.run,
-                });
-            }
-        }
-        Ok(c)
+            contacts: e.contacts,
+            min_clearance: e.min_clearance,
+        })
     }
 
     fn outcomes(
@@ -544,18 +527,25 @@ impl Campaign {
         range: Range<u64>,
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Vec<RunOutcome>, AnalysisError> {
-        self.check_range(&range)?;
-        runs_of(range)
-            .map(|r| {
-                let rec = self.run_one(r)?;
-                on_run();
-                Ok(RunOutcome::of(&rec))
-            })
-            .collect()
+        self.each_run(range, |runner, r| {
+            let outcome = runner.outcome(r);
+            on_run();
+            outcome
+        })
     }
 
     fn tally_of(&self, outcomes: &[RunOutcome], shard: Option<Shard>) -> Tally {
-        let mut t = Tally {
+        let mut e = Extremes::default();
+        let mut contact_runs = Vec::new();
+        let mut max_applied_difference: f64 = 0.0;
+        for r in outcomes {
+            e.add(r);
+            if r.contact {
+                contact_runs.push(r.run);
+            }
+            max_applied_difference = max_applied_difference.max(r.max_applied_difference);
+        }
+        Tally {
             case: self.base.name.clone(),
             aero_mode: self.base.options.aero_mode,
             integrator: self.base.options.integrator,
@@ -565,34 +555,122 @@ impl Campaign {
             campaign_runs: self.runs,
             shard,
             runs: outcomes.len() as u64,
-            contacts: 0,
-            contact_runs: Vec::new(),
-            min_clearance: None,
-            max_clearance: None,
-            max_applied_difference: 0.0,
+            contacts: e.contacts,
+            contact_runs,
+            min_clearance: e.min_clearance,
+            max_clearance: e.max_clearance,
+            max_applied_difference,
             failed_cases: Vec::new(),
-        };
-        for r in outcomes {
-            if r.contact {
-                t.contacts += 1;
-                t.contact_runs.push(r.run);
-            }
-            let c = r.min_clearance_m;
-            if t.min_clearance.is_none_or(|m| c < m.value) {
-                t.min_clearance = Some(Extreme {
-                    value: c,
-                    run: r.run,
-                });
-            }
-            if t.max_clearance.is_none_or(|m| c > m.value) {
-                t.max_clearance = Some(Extreme {
-                    value: c,
-                    run: r.run,
-                });
-            }
-            t.max_applied_difference = t.max_applied_difference.max(r.max_applied_difference);
         }
-        t
+    }
+}
+
+/// A campaign's runs of one thread: what a run works in, made once and reused by every run
+/// given to it (the campaign's [`Campaign::run_range`] and the others keep one per thread of
+/// the pool). Its case is the campaign's base case with each run's draws applied in place
+/// ([`Applier`]: no case or vehicle is built per run, the tables stay shared, the outlines are
+/// moved in place), and its buffers hold the run's drawn and applied values. A run's result
+/// depends on its index alone, not on the runs the runner did before.
+#[derive(Debug)]
+pub struct Runner<'c> {
+    campaign: &'c Campaign,
+    applier: Applier,
+    /// The spec's parameters and the last run's drawn values, in spec order.
+    values: Vec<(&'c Param, f64)>,
+    /// The last run's applied values (read back from its case), in spec order.
+    applied: Vec<f64>,
+}
+
+impl Runner<'_> {
+    /// Run run `run`.
+    pub fn run(&mut self, run: u64) -> Result<RunRecord, AnalysisError> {
+        let summary = self.summary(run)?;
+        Ok(RunRecord {
+            run,
+            drawn: self.drawn().collect(),
+            applied: self.applied.clone(),
+            summary,
+        })
+    }
+
+    /// Run run `run` and keep what a tally needs of it.
+    fn outcome(&mut self, run: u64) -> Result<RunOutcome, AnalysisError> {
+        let summary = self.summary(run)?;
+        Ok(RunOutcome::new(run, &summary, self.drawn(), &self.applied))
+    }
+
+    fn summary(&mut self, run: u64) -> Result<RunSummary, AnalysisError> {
+        self.build(run)?
+            .run()
+            .map_err(|source| AnalysisError::Model {
+                context: format!(
+                    "run {run} ({})",
+                    self.campaign.describe(&self.drawn().collect::<Vec<_>>())
+                ),
+                source,
+            })
+    }
+
+    /// The last run's drawn values, in spec order.
+    fn drawn(&self) -> impl Iterator<Item = f64> + '_ {
+        self.values.iter().map(|(_, v)| *v)
+    }
+
+    /// The case of run `run` (named as the base case), its drawn and applied values in this
+    /// runner's buffers; the applied values are checked against the drawn ones.
+    fn build(&mut self, run: u64) -> Result<&Case, AnalysisError> {
+        let c = self.campaign;
+        for (((p, d), (nominal, id)), (_, v)) in c
+            .spec
+            .parameters
+            .iter()
+            .zip(c.nominals.iter().zip(&c.streams))
+            .zip(&mut self.values)
+        {
+            *v = draw_from(Draws::new(c.seed, *id, run), p.quantity, d, *nominal)?;
+        }
+        let case = self
+            .applier
+            .apply(&self.values)
+            .map_err(|e| AnalysisError::input(format!("run {run}: {e}")))?;
+        settle(case);
+        for ((p, v), a) in self.values.iter().zip(&mut self.applied) {
+            *a = p.applied(case, &c.base, *v);
+            // NaN (an input that cannot be read back) fails too.
+            let diff = relative_difference(*v, *a);
+            if diff.is_nan() || diff > APPLIED_TOLERANCE {
+                return Err(AnalysisError::Check(format!(
+                    "run {run}: {} was drawn as {v} but {a} was applied",
+                    p.name
+                )));
+            }
+        }
+        Ok(case)
+    }
+}
+
+/// The contacts and the clearance extremes of runs added in run order (strict comparisons:
+/// the lowest run on a tie).
+#[derive(Debug, Default)]
+struct Extremes {
+    contacts: u64,
+    min_clearance: Option<Extreme>,
+    max_clearance: Option<Extreme>,
+}
+
+impl Extremes {
+    fn add(&mut self, r: &RunOutcome) {
+        self.contacts += u64::from(r.contact);
+        let e = Extreme {
+            value: r.min_clearance_m,
+            run: r.run,
+        };
+        if self.min_clearance.is_none_or(|m| e.value < m.value) {
+            self.min_clearance = Some(e);
+        }
+        if self.max_clearance.is_none_or(|m| e.value > m.value) {
+            self.max_clearance = Some(e);
+        }
     }
 }
 
@@ -625,15 +703,22 @@ struct RunOutcome {
 
 impl RunOutcome {
     fn of(r: &RunRecord) -> Self {
+        Self::new(r.run, &r.summary, r.drawn.iter().copied(), &r.applied)
+    }
+
+    fn new(
+        run: u64,
+        summary: &RunSummary,
+        drawn: impl Iterator<Item = f64>,
+        applied: &[f64],
+    ) -> Self {
         Self {
-            run: r.run,
-            contact: r.summary.outcome == Outcome::Contact,
-            min_clearance_m: r.summary.min_clearance_m,
-            max_applied_difference: r
-                .drawn
-                .iter()
-                .zip(&r.applied)
-                .map(|(d, a)| relative_difference(*d, *a))
+            run,
+            contact: summary.outcome == Outcome::Contact,
+            min_clearance_m: summary.min_clearance_m,
+            max_applied_difference: drawn
+                .zip(applied)
+                .map(|(d, a)| relative_difference(d, *a))
                 .fold(0.0, f64::max),
         }
     }
@@ -1047,6 +1132,46 @@ mod tests {
             .to_string()
             .contains("count from 1"));
         assert!(Shard::parse("4/3", 10).is_err());
+    }
+
+    /// A runner reused over runs in any order gives each run what a runner of its own gives it,
+    /// bit for bit, and so do the per-thread runners of `run_range` and `tally_outcomes`.
+    #[test]
+    fn a_reused_runner_runs_as_a_fresh_one() {
+        let base = crate::config::builtin_case("run0464_sled").unwrap();
+        let c = Campaign::new(&base, Spec::builtin(), 11, 40).unwrap();
+        let fresh: Vec<String> = (0..40)
+            .map(|r| format!("{:?}", c.run_one(r).unwrap()))
+            .collect();
+        let mut runner = c.runner();
+        for r in (0..40).rev().chain([7, 3, 7]) {
+            let rec = runner.run(r).unwrap();
+            assert_eq!(format!("{rec:?}"), fresh[r as usize], "run {r}");
+            let (case, drawn, applied) = c.case_for(r).unwrap();
+            assert_eq!((drawn, applied), (rec.drawn, rec.applied), "run {r}");
+            assert_eq!(
+                format!("{:?}", case.run().unwrap()),
+                format!("{:?}", rec.summary)
+            );
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let recs = pool.install(|| c.run_range(5..40, &|| {}).unwrap());
+        for rec in &recs {
+            assert_eq!(format!("{rec:?}"), fresh[rec.run as usize]);
+        }
+        let whole = c.tally(&pool.install(|| c.run_range(0..40, &|| {}).unwrap()), None);
+        assert_eq!(
+            pool.install(|| c.tally_outcomes(0..40, &|| {}).unwrap()),
+            whole
+        );
+        let contacts = pool.install(|| c.contacts(0..40, &|| {}).unwrap());
+        assert_eq!(
+            (contacts.runs, contacts.contacts, contacts.min_clearance),
+            (40, whole.contacts, whole.min_clearance)
+        );
     }
 
     #[test]

@@ -56,6 +56,20 @@ pub enum Quantity {
 }
 
 impl Quantity {
+    /// Whether this is an input of the vehicle (its data), not of the conditions or options.
+    pub fn is_vehicle(self) -> bool {
+        matches!(
+            self,
+            Quantity::Mass
+                | Quantity::PitchInertia
+                | Quantity::CgFraction
+                | Quantity::CpFraction
+                | Quantity::CnScale
+                | Quantity::CaScale
+                | Quantity::CmScale
+        )
+    }
+
     /// The canonical name (the first spelling in the table, in the model's unit or degrees).
     pub fn canonical(self) -> &'static str {
         SPELLINGS
@@ -286,93 +300,166 @@ impl Param {
 /// Apply `values` (each in its name's unit) to a copy of `base`. Conditions are checked with
 /// the model's rules and the vehicle is validated again; errors name the input and the rule.
 pub fn apply<P: Borrow<Param>>(base: &Case, values: &[(P, f64)]) -> Result<Case, AnalysisError> {
-    let mut case = base.clone();
-    let mut data = None;
-    // How far the body points moved along x1, and by how many CG moves (after one, the cap
-    // outline is moved; after more it is built again).
-    let mut shift_x1_m = None;
-    let mut cg_moves = 0;
-    // The altitude first, so that a density or gravity given beside it wins (as in case files).
-    let altitude = |p: &P| p.borrow().quantity == Quantity::Altitude;
-    let ordered = values
-        .iter()
-        .filter(|(p, _)| altitude(p))
-        .chain(values.iter().filter(|(p, _)| !altitude(p)));
-    for (param, value) in ordered {
-        let param: &Param = param.borrow();
-        let value = *value;
-        if !value.is_finite() {
-            return Err(AnalysisError::input(format!(
-                "{} = {value}: must be a finite number",
-                param.name
-            )));
+    let mut applier = Applier::new(base);
+    applier.apply(values)?;
+    Ok(applier.into_case())
+}
+
+/// Values applied to one base case again and again (a campaign's runs on one thread), each
+/// time as [`apply`] applies them, without building a case: the case is this applier's, made
+/// `base`'s again before each application, and its vehicle, when the values change it, is one
+/// vehicle of this applier's own whose numbers are written in place and whose outlines are moved
+/// in place ([`Vehicle::redisperse`]): once made, an application allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Applier {
+    base: Case,
+    case: Case,
+    /// The vehicle the vehicle inputs are written into (made on first need; between
+    /// applications only this applier and the last case hold it).
+    vehicle: Option<Arc<Vehicle>>,
+}
+
+impl Applier {
+    pub fn new(base: &Case) -> Self {
+        Self {
+            base: base.clone(),
+            case: base.clone(),
+            vehicle: None,
         }
-        let v = param.to_model(value);
-        let c = &mut case.conditions;
-        let vehicle = || base.vehicle.data.clone();
-        match param.quantity {
-            Quantity::AngleOfAttack => c.angle_of_attack_rad = v,
-            Quantity::DynamicPressure => c.dynamic_pressure_pa = v,
-            Quantity::FlightPathAngle => c.flight_path_angle_rad = v,
-            Quantity::PitchRate => c.pitch_rate_rad_s = v,
-            Quantity::DeltaV => c.delta_v_mps = v,
-            Quantity::Altitude => {
-                let (rho, g) = resolve_atmosphere(Some(v), None, None)
-                    .map_err(|e| AnalysisError::input(format!("{} = {value}: {e}", param.name)))?;
-                c.air_density_kg_m3 = rho;
-                c.gravity_mps2 = g;
+    }
+
+    /// The base case.
+    pub fn base(&self) -> &Case {
+        &self.base
+    }
+
+    /// The case of the last application (`base` before the first).
+    pub fn case(&self) -> &Case {
+        &self.case
+    }
+
+    /// Apply `values` to the base case, as [`apply`] does: the case returned is the one
+    /// [`apply`] returns, until the next application.
+    pub fn apply<P: Borrow<Param>>(
+        &mut self,
+        values: &[(P, f64)],
+    ) -> Result<&mut Case, AnalysisError> {
+        let base = &self.base;
+        let case = &mut self.case;
+        case.name.clone_from(&base.name);
+        case.vehicle = base.vehicle.clone();
+        case.pressure = base.pressure.clone();
+        case.conditions = base.conditions;
+        case.options = base.options;
+        let mut vehicle = values
+            .iter()
+            .any(|(p, _)| p.borrow().quantity.is_vehicle())
+            .then(|| own_vehicle(&mut self.vehicle, base));
+        // How far the body points moved along x1, and by how many CG moves (after one, the
+        // outlines are moved; after more the vehicle is built again).
+        let mut shift_x1_m = None;
+        let mut cg_moves = 0;
+        // The altitude first, so that a density or gravity given beside it wins (as in case
+        // files).
+        let altitude = |p: &P| p.borrow().quantity == Quantity::Altitude;
+        let ordered = values
+            .iter()
+            .filter(|(p, _)| altitude(p))
+            .chain(values.iter().filter(|(p, _)| !altitude(p)));
+        for (param, value) in ordered {
+            let param: &Param = param.borrow();
+            let value = *value;
+            if !value.is_finite() {
+                return Err(AnalysisError::input(format!(
+                    "{} = {value}: must be a finite number",
+                    param.name
+                )));
             }
-            Quantity::AirDensity => c.air_density_kg_m3 = v,
-            Quantity::Gravity => c.gravity_mps2 = v,
-            Quantity::FreeFlight => {
-                case.options.aero_mode = if value == 1.0 {
-                    AeroMode::FreeFlight
-                } else if value == 0.0 {
-                    AeroMode::Proximity
-                } else {
-                    return Err(AnalysisError::input(format!(
-                        "{} = {value}: must be 0 (afterbody present) or 1 (free flight)",
-                        param.name
-                    )));
+            let v = param.to_model(value);
+            let c = &mut case.conditions;
+            match param.quantity {
+                Quantity::AngleOfAttack => c.angle_of_attack_rad = v,
+                Quantity::DynamicPressure => c.dynamic_pressure_pa = v,
+                Quantity::FlightPathAngle => c.flight_path_angle_rad = v,
+                Quantity::PitchRate => c.pitch_rate_rad_s = v,
+                Quantity::DeltaV => c.delta_v_mps = v,
+                Quantity::Altitude => {
+                    let (rho, g) = resolve_atmosphere(Some(v), None, None).map_err(|e| {
+                        AnalysisError::input(format!("{} = {value}: {e}", param.name))
+                    })?;
+                    c.air_density_kg_m3 = rho;
+                    c.gravity_mps2 = g;
+                }
+                Quantity::AirDensity => c.air_density_kg_m3 = v,
+                Quantity::Gravity => c.gravity_mps2 = v,
+                Quantity::FreeFlight => {
+                    case.options.aero_mode = if value == 1.0 {
+                        AeroMode::FreeFlight
+                    } else if value == 0.0 {
+                        AeroMode::Proximity
+                    } else {
+                        return Err(AnalysisError::input(format!(
+                            "{} = {value}: must be 0 (afterbody present) or 1 (free flight)",
+                            param.name
+                        )));
+                    }
+                }
+                q => {
+                    if let Some(vehicle) = vehicle.as_deref_mut() {
+                        let d = &mut vehicle.data;
+                        match q {
+                            Quantity::Mass => d.mass_properties.mass_kg = v,
+                            Quantity::PitchInertia => d.mass_properties.pitch_inertia_kg_m2 = v,
+                            Quantity::CgFraction => {
+                                shift_x1_m = Some(d.move_cg(v));
+                                cg_moves += 1;
+                            }
+                            Quantity::CpFraction => d.geometry.cp_fraction_from_nose = v,
+                            Quantity::CnScale => d.aero_scale.cn *= v,
+                            Quantity::CaScale => d.aero_scale.ca *= v,
+                            Quantity::CmScale => d.aero_scale.cm *= v,
+                            _ => {}
+                        }
+                    }
                 }
             }
-            Quantity::Mass => data.get_or_insert_with(vehicle).mass_properties.mass_kg = v,
-            Quantity::PitchInertia => {
-                data.get_or_insert_with(vehicle)
-                    .mass_properties
-                    .pitch_inertia_kg_m2 = v
-            }
-            Quantity::CgFraction => {
-                shift_x1_m = Some(data.get_or_insert_with(vehicle).move_cg(v));
-                cg_moves += 1;
-            }
-            Quantity::CpFraction => {
-                data.get_or_insert_with(vehicle)
-                    .geometry
-                    .cp_fraction_from_nose = v
-            }
-            Quantity::CnScale => data.get_or_insert_with(vehicle).aero_scale.cn *= v,
-            Quantity::CaScale => data.get_or_insert_with(vehicle).aero_scale.ca *= v,
-            Quantity::CmScale => data.get_or_insert_with(vehicle).aero_scale.cm *= v,
         }
-    }
-    let vehicle_error =
-        |e: ModelError| AnalysisError::input(format!("{}: vehicle data: {e}", describe(values)));
-    if let Some(d) = data {
-        // The tables are the base vehicle's, shared: only the changed scalars are new, and the
-        // outlines moved with the CG.
-        let vehicle = if cg_moves <= 1 {
-            base.vehicle.dispersed(d, shift_x1_m)
-        } else {
-            Vehicle::with_tables(d, base.vehicle.aero.clone())
+        let vehicle_error = |e: ModelError| {
+            AnalysisError::input(format!("{}: vehicle data: {e}", describe(values)))
+        };
+        if let Some(vehicle) = vehicle {
+            // The tables are the base vehicle's, shared: only the changed scalars are new, and
+            // the outlines moved with the CG.
+            if cg_moves <= 1 {
+                vehicle
+                    .redisperse(&base.vehicle, shift_x1_m)
+                    .map_err(vehicle_error)?;
+            } else {
+                *vehicle = Vehicle::with_tables(vehicle.data.clone(), base.vehicle.aero.clone())
+                    .map_err(vehicle_error)?;
+            }
+            if let Some(v) = &self.vehicle {
+                case.vehicle = v.clone();
+            }
         }
-        .map_err(vehicle_error)?;
-        case.vehicle = Arc::new(vehicle);
+        case.conditions
+            .validate()
+            .map_err(|e| AnalysisError::input(format!("{}: {e}", describe(values))))?;
+        Ok(case)
     }
-    case.conditions
-        .validate()
-        .map_err(|e| AnalysisError::input(format!("{}: {e}", describe(values))))?;
-    Ok(case)
+
+    /// The case of the last application.
+    pub fn into_case(self) -> Case {
+        self.case
+    }
+}
+
+/// The applier's own vehicle, held by no one else, its numbers `base`'s (made a copy of
+/// `base`'s vehicle on first need, or when something still holds it).
+fn own_vehicle<'a>(slot: &'a mut Option<Arc<Vehicle>>, base: &Case) -> &'a mut Vehicle {
+    let v = Arc::make_mut(slot.get_or_insert_with(|| Arc::new((*base.vehicle).clone())));
+    v.data.copy_numbers_from(&base.vehicle.data);
+    v
 }
 
 /// `name = value, ...` for messages.
@@ -433,6 +520,35 @@ mod tests {
         // The CG moved 0.01 L forward: the base plane is 0.01 L further aft of it.
         let g = &case.vehicle.data.geometry;
         assert!((g.base_offset_m - (0.6477 + 0.01 * 1.905)).abs() < 1e-12);
+    }
+
+    /// One applier used again and again gives what a fresh copy of the base gives each time,
+    /// bit for bit: vehicle inputs or none, the CG moved once or twice, an error between.
+    #[test]
+    fn an_applier_reused_applies_as_a_fresh_copy() {
+        for name in ["run0464_proximity", "run0464_sled"] {
+            let base = builtin_case(name).unwrap();
+            let mut applier = Applier::new(&base);
+            let sets: Vec<Vec<(Param, f64)>> = vec![
+                vec![(p("mass_kg"), 140.0), (p("cg_fraction"), 0.655)],
+                vec![(p("alpha_deg"), 75.0), (p("delta_v_mps"), 22.0)],
+                vec![(p("mass_kg"), -1.0)],
+                vec![(p("cn_scale"), 1.1), (p("cm_scale"), 0.8), (p("cgp"), 0.64)],
+                vec![(p("cg_fraction"), 0.66), (p("cgp"), 0.645)],
+                vec![(p("altitude_m"), 3000.0), (p("cpp"), 0.4)],
+                vec![(p("cg_fraction"), 0.652), (p("ca_scale"), 1.2)],
+                vec![],
+            ];
+            for (i, values) in sets.iter().cycle().take(3 * sets.len()).enumerate() {
+                let fresh = apply(&base, values).map(|c| format!("{c:?}"));
+                let reused = applier.apply(values).map(|c| format!("{c:?}"));
+                match (fresh, reused) {
+                    (Ok(a), Ok(b)) => assert_eq!(a, b, "set {i}"),
+                    (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "set {i}"),
+                    (a, b) => panic!("set {i}: {a:?} against {b:?}"),
+                }
+            }
+        }
     }
 
     #[test]

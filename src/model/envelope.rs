@@ -49,24 +49,31 @@ impl EnvelopeData {
     /// `side_length_m` at `side_angle_rad` from the base corners at `+-base_corner_z1_m`, and
     /// the flat top; mated body frame, counter-clockwise in (x1, z1).
     pub fn trapezoid(&self) -> Vec<OutlinePoint> {
-        let (s, c) = self.side_angle_rad.sin_cos();
-        let base = Vector2::new(self.base_corner_x1_m, self.base_corner_z1_m);
-        let top = base + Vector2::new(c, -s) * self.side_length_m;
         let point = |name: &str, p: Vector2<f64>, edge: &str| OutlinePoint {
             name: name.into(),
             x1_m: p.x,
             z1_m: p.y,
             edge: Some(edge.into()),
         };
+        let [base_minus, top_minus, top_plus, base_plus] = self.trapezoid_vertices();
         vec![
-            point(
-                "base_corner_minus_z1",
-                Vector2::new(base.x, -base.y),
-                "side_minus_z1",
-            ),
-            point("top_corner_minus_z1", Vector2::new(top.x, -top.y), "top"),
-            point("top_corner_plus_z1", top, "side_plus_z1"),
-            point("base_corner_plus_z1", base, "base"),
+            point("base_corner_minus_z1", base_minus, "side_minus_z1"),
+            point("top_corner_minus_z1", top_minus, "top"),
+            point("top_corner_plus_z1", top_plus, "side_plus_z1"),
+            point("base_corner_plus_z1", base_plus, "base"),
+        ]
+    }
+
+    /// The vertices of [`Self::trapezoid`], in its order.
+    fn trapezoid_vertices(&self) -> [Vector2<f64>; 4] {
+        let (s, c) = self.side_angle_rad.sin_cos();
+        let base = Vector2::new(self.base_corner_x1_m, self.base_corner_z1_m);
+        let top = base + Vector2::new(c, -s) * self.side_length_m;
+        [
+            Vector2::new(base.x, -base.y),
+            Vector2::new(top.x, -top.y),
+            top,
+            base,
         ]
     }
 }
@@ -106,6 +113,38 @@ impl Envelope {
             side_length_m: e.side_length_m,
             check_after_s: e.check_after_s,
         })
+    }
+
+    /// Make this envelope the one [`Self::new`] builds from `e` and `outline`, where they are
+    /// `template`'s data with the pack moved along x1 (a dispersed CG), reusing this envelope's
+    /// buffers: the pack outline's vertices are computed from `e` or `outline` as [`Self::new`]
+    /// computes them and moved into `template`'s outline by [`Outline::assign_moved`] (the same
+    /// parts, no new split), so nothing is allocated once this envelope has `template`'s shape.
+    pub fn assign_moved(
+        &mut self,
+        template: &Envelope,
+        e: &EnvelopeData,
+        outline: Option<&[OutlinePoint]>,
+    ) -> Result<(), ModelError> {
+        let (s, c) = e.side_angle_rad.sin_cos();
+        match outline {
+            Some(points) => self.outline.assign_moved(
+                "pack_outline",
+                &template.outline,
+                points.iter().map(|p| Vector2::new(p.x1_m, p.z1_m)),
+            )?,
+            None => self.outline.assign_moved(
+                "envelope (pack trapezoid)",
+                &template.outline,
+                e.trapezoid_vertices(),
+            )?,
+        }
+        self.base = Vector2::new(e.base_corner_x1_m, e.base_corner_z1_m);
+        self.side_dir = Vector2::new(c, -s);
+        self.normal_out = Vector2::new(s, c);
+        self.side_length_m = e.side_length_m;
+        self.check_after_s = e.check_after_s;
+        Ok(())
     }
 
     /// The pack outline, mated body frame (x1, z1), m.

@@ -163,29 +163,59 @@ impl Outline {
         })
     }
 
-    /// This outline moved by `dx_m` along x1: the outline [`Self::new`] builds from the same
-    /// points with `dx_m` added to each `x1_m` (as a dispersed CG moves every body point),
-    /// without validating it again or splitting it again into convex parts. The parts are this
-    /// outline's (the split does not depend on where the polygon lies); their lines and the
-    /// edges are computed from the moved vertices as [`Self::new`] computes them.
-    pub fn shifted_x1(&self, dx_m: f64) -> Self {
-        let vertices: Vec<Vector2<f64>> = self
-            .vertices
-            .iter()
-            .map(|v| Vector2::new(v.x + dx_m, v.y))
-            .collect();
-        Self {
-            edges: if self.is_region() {
-                edges_of(&vertices)
-            } else {
-                Vec::new()
-            },
-            parts: parts_of(&vertices, &self.part_vertices),
-            vertex_names: self.vertex_names.clone(),
-            edge_names: self.edge_names.clone(),
-            part_vertices: self.part_vertices.clone(),
-            vertices,
+    /// Make this outline the one [`Self::new`] builds from `template`'s points moved to
+    /// `vertices` (as many, in order) by a translation, as a dispersed CG moves the body points:
+    /// the coordinates are checked as [`Self::new`] checks them (finite, within 1000 m; `what`
+    /// names the outline in errors), and the edges and the parts' lines are computed from the
+    /// vertices as [`Self::new`] computes them; the polygon is not checked again for crossing
+    /// edges nor split again into convex parts (a translation changes neither: the parts are
+    /// `template`'s). This outline's buffers are reused: once it has `template`'s shape, nothing
+    /// is allocated. Not for a different number of vertices (an error).
+    pub fn assign_moved(
+        &mut self,
+        what: &str,
+        template: &Outline,
+        vertices: impl IntoIterator<Item = Vector2<f64>>,
+    ) -> Result<(), ModelError> {
+        self.vertices.clear();
+        self.vertices.extend(vertices);
+        if self.vertices.len() != template.vertices.len() {
+            return Err(ModelError::InvalidTable {
+                table: what.to_string(),
+                rule: format!(
+                    "has {} points where the outline it moves has {}",
+                    self.vertices.len(),
+                    template.vertices.len()
+                ),
+            });
         }
+        for (i, v) in self.vertices.iter().enumerate() {
+            for (axis, value) in [("x1_m", v.x), ("z1_m", v.y)] {
+                if !value.is_finite() || value.abs() > 1e3 {
+                    return Err(ModelError::InvalidValue {
+                        field: format!("{what}[{i}].{axis}"),
+                        value,
+                        rule: "must be a finite length within 1000 m",
+                    });
+                }
+            }
+        }
+        if !Arc::ptr_eq(&self.vertex_names, &template.vertex_names) {
+            self.vertex_names = template.vertex_names.clone();
+        }
+        if !Arc::ptr_eq(&self.edge_names, &template.edge_names) {
+            self.edge_names = template.edge_names.clone();
+        }
+        if !Arc::ptr_eq(&self.part_vertices, &template.part_vertices) {
+            self.part_vertices = template.part_vertices.clone();
+        }
+        if template.is_region() {
+            edges_into(&self.vertices, &mut self.edges);
+        } else {
+            self.edges.clear();
+        }
+        parts_into(&self.vertices, &self.part_vertices, &mut self.parts);
+        Ok(())
     }
 
     /// The vertices, in order.
@@ -474,29 +504,39 @@ impl Outline {
 /// Edge `i` of a closed polygon (three or more vertices; none otherwise): the vector from vertex
 /// `i` to the next and 1 / its squared length.
 fn edges_of(vertices: &[Vector2<f64>]) -> Vec<(Vector2<f64>, f64)> {
+    let mut edges = Vec::new();
+    edges_into(vertices, &mut edges);
+    edges
+}
+
+/// [`edges_of`] into `edges` (its allocation reused).
+fn edges_into(vertices: &[Vector2<f64>], edges: &mut Vec<(Vector2<f64>, f64)>) {
+    edges.clear();
     let n = vertices.len();
     if n < 3 {
-        return Vec::new();
+        return;
     }
-    (0..n)
-        .map(|i| {
-            let ab = vertices[(i + 1) % n] - vertices[i];
-            (ab, 1.0 / ab.norm_squared())
-        })
-        .collect()
+    edges.extend((0..n).map(|i| {
+        let ab = vertices[(i + 1) % n] - vertices[i];
+        (ab, 1.0 / ab.norm_squared())
+    }));
 }
 
 /// The supporting lines of each convex part, given by vertex indices.
 fn parts_of(vertices: &[Vector2<f64>], parts: &[Vec<usize>]) -> Vec<Vec<Line>> {
-    let mut corners = Vec::new();
-    parts
-        .iter()
-        .map(|part| {
-            corners.clear();
-            corners.extend(part.iter().map(|&i| vertices[i]));
-            supporting_lines(&corners)
-        })
-        .collect()
+    let mut lines = Vec::new();
+    parts_into(vertices, parts, &mut lines);
+    lines
+}
+
+/// [`parts_of`] into `lines` (its allocations reused when it has as many parts).
+fn parts_into(vertices: &[Vector2<f64>], parts: &[Vec<usize>], lines: &mut Vec<Vec<Line>>) {
+    lines.resize_with(parts.len(), Vec::new);
+    for (part, lines) in parts.iter().zip(lines.iter_mut()) {
+        lines.clear();
+        let v = |k: usize| vertices[part[k % part.len()]];
+        lines.extend((0..part.len()).map(|k| supporting_line(v(k), v(k + 1))));
+    }
 }
 
 /// Whether the edge between `a` and `b` crosses the ray from `p` along +x (one step of the
@@ -618,18 +658,16 @@ fn merge_convex(mut parts: Vec<Vec<Vector2<f64>>>) -> Vec<Vec<Vector2<f64>>> {
     }
 }
 
-/// The supporting lines of a counter-clockwise convex polygon, outward normals.
-fn supporting_lines(v: &[Vector2<f64>]) -> Vec<Line> {
-    (0..v.len())
-        .map(|i| {
-            let ab = v[(i + 1) % v.len()] - v[i];
-            let normal = Vector2::new(ab.y, -ab.x).normalize();
-            Line {
-                normal,
-                offset: normal.dot(&v[i]),
-            }
-        })
-        .collect()
+/// The supporting line (outward normal) of the edge from `a` to `b` of a counter-clockwise
+/// convex polygon.
+#[inline]
+fn supporting_line(a: Vector2<f64>, b: Vector2<f64>) -> Line {
+    let ab = b - a;
+    let normal = Vector2::new(ab.y, -ab.x).normalize();
+    Line {
+        normal,
+        offset: normal.dot(&a),
+    }
 }
 
 #[cfg(test)]

@@ -119,6 +119,34 @@ pub struct VehicleData {
 }
 
 impl VehicleData {
+    /// Set every number of this data to `base`'s (mass properties, geometry, coordinates of the
+    /// points and outlines, the envelope, the coefficient factors) and share its tables, without
+    /// allocating: for a copy of `base` whose numbers a dispersion's run has changed (the names
+    /// are left as they are; a copy of another shape is made `base`'s copy again).
+    pub fn copy_numbers_from(&mut self, base: &VehicleData) {
+        if self.tracked_points.len() != base.tracked_points.len()
+            || self.cap_outline.len() != base.cap_outline.len()
+            || self.pack_outline.len() != base.pack_outline.len()
+        {
+            *self = base.clone();
+            return;
+        }
+        self.mass_properties = base.mass_properties.clone();
+        self.geometry = base.geometry.clone();
+        for (p, b) in self.tracked_points.iter_mut().zip(&base.tracked_points) {
+            (p.x1_m, p.z1_m) = (b.x1_m, b.z1_m);
+        }
+        let outlines = self.cap_outline.iter_mut().chain(&mut self.pack_outline);
+        for (p, b) in outlines.zip(base.cap_outline.iter().chain(&base.pack_outline)) {
+            (p.x1_m, p.z1_m) = (b.x1_m, b.z1_m);
+        }
+        self.envelope = base.envelope.clone();
+        if !Arc::ptr_eq(&self.aero, &base.aero) {
+            self.aero = base.aero.clone();
+        }
+        self.aero_scale = base.aero_scale;
+    }
+
     /// Move the CG to `fraction` of the body length aft of the nose, keeping every body point
     /// and the pack where they physically are: their coordinates from the CG (the base plane,
     /// the tracked points, the outlines, the pack's base corner) shift by the same amount.
@@ -196,32 +224,60 @@ impl Vehicle {
     /// A dispersed copy of this vehicle: `data` is this vehicle's data with changed scalars
     /// (mass properties, CP, coefficient factors) and, when `shift_x1_m` is given, its body
     /// points moved by it along x1 by one [`VehicleData::move_cg`]. Validated as
-    /// [`Self::with_tables`], sharing this vehicle's tables; the cap outline is this one's
-    /// moved ([`Outline::shifted_x1`]: the same outline, without splitting it into convex
-    /// parts again); the pack is built again from `data`.
+    /// [`Self::with_tables`], sharing this vehicle's tables; the outlines are this vehicle's
+    /// moved ([`Outline::assign_moved`]: the same outlines, without splitting them into convex
+    /// parts again). [`Self::redisperse`] does the same in place.
     pub fn dispersed(
         &self,
-        mut data: VehicleData,
+        data: VehicleData,
         shift_x1_m: Option<f64>,
     ) -> Result<Self, ModelError> {
-        validate_scalars(&data)?;
-        if !Arc::ptr_eq(&data.aero, self.aero.shared_data()) {
-            data.aero = self.aero.shared_data().clone();
+        let mut v = Self {
+            data,
+            aero: self.aero.clone(),
+            envelope: self.envelope.clone(),
+            cap: self.cap.clone(),
+        };
+        v.redisperse(self, shift_x1_m)?;
+        Ok(v)
+    }
+
+    /// [`Self::dispersed`] in place: this vehicle, whose `data` has been made `base`'s data with
+    /// changed scalars and (by `shift_x1_m`) moved body points, becomes
+    /// `base.dispersed(data, shift_x1_m)`, reusing its outlines' buffers (a dispersion's runs
+    /// on one thread write each run's inputs into one vehicle: see
+    /// [`VehicleData::copy_numbers_from`]). On an error the vehicle is left part-way: its data
+    /// is to be set again before it is used.
+    pub fn redisperse(
+        &mut self,
+        base: &Vehicle,
+        shift_x1_m: Option<f64>,
+    ) -> Result<(), ModelError> {
+        validate_scalars(&self.data)?;
+        if !Arc::ptr_eq(&self.data.aero, base.aero.shared_data()) {
+            self.data.aero = base.aero.shared_data().clone();
         }
-        let envelope = Envelope::new(
+        if !Arc::ptr_eq(&self.aero, &base.aero) {
+            self.aero = base.aero.clone();
+        }
+        let data = &self.data;
+        self.envelope.assign_moved(
+            &base.envelope,
             &data.envelope,
             (!data.pack_outline.is_empty()).then_some(&data.pack_outline[..]),
         )?;
-        let cap = match shift_x1_m {
-            Some(dx) => self.cap.shifted_x1(dx),
-            None => self.cap.clone(),
-        };
-        Ok(Self {
-            data,
-            aero: self.aero.clone(),
-            envelope,
-            cap,
-        })
+        let dx = shift_x1_m.unwrap_or(0.0);
+        let cap = base.cap.vertices().iter();
+        match shift_x1_m {
+            Some(_) => self.cap.assign_moved(
+                "cap_outline",
+                &base.cap,
+                cap.map(|v| nalgebra::Vector2::new(v.x + dx, v.y)),
+            ),
+            None => self
+                .cap
+                .assign_moved("cap_outline", &base.cap, cap.copied()),
+        }
     }
 
     /// The built-in SRB nose cap.
@@ -376,13 +432,18 @@ mod tests {
         for text in [BUILTIN_SRB_NOSE_CAP, dist] {
             let base = Vehicle::new(toml::from_str(text).unwrap()).unwrap();
             let cg = base.data.geometry.cg_fraction_from_nose;
+            let mut reused = base.clone();
             for k in 0..=400 {
                 let mut d = base.data.clone();
                 d.mass_properties.mass_kg *= 1.0 + 1e-4 * k as f64;
                 let shift = (k % 3 != 0).then(|| d.move_cg(cg + (k as f64 - 200.0) * 1.37e-4));
                 let fast = base.dispersed(d.clone(), shift).unwrap();
+                // One vehicle dispersed again and again in place.
+                reused.data.copy_numbers_from(&d);
+                reused.redisperse(&base, shift).unwrap();
                 let full = Vehicle::with_tables(d, base.aero.clone()).unwrap();
                 assert_eq!(fast, full, "step {k}");
+                assert_eq!(reused, full, "step {k}");
                 let bits = |o: &Outline| -> Vec<u64> {
                     o.vertices()
                         .iter()
@@ -397,6 +458,10 @@ mod tests {
                         .collect()
                 };
                 assert_eq!(bits(&fast.cap), bits(&full.cap), "step {k}");
+                assert_eq!(bits(&reused.cap), bits(&full.cap), "step {k}");
+                let pack = |v: &Vehicle| bits(v.envelope.outline());
+                assert_eq!(pack(&fast), pack(&full), "step {k}");
+                assert_eq!(pack(&reused), pack(&full), "step {k}");
             }
             let mut d = base.data.clone();
             d.mass_properties.mass_kg = -1.0;
