@@ -7,8 +7,11 @@
 //!   counter-based generator, the dispersed vehicle sharing the base's tables and moving its
 //!   cap outline with the CG, the applied values read back, the run, the tally) on 1 thread and
 //!   on every core: per run against `trajectory/run0464_sled`, and the scaling.
+//! - `analysis/dispersion_nominal_20000/threads=1`: the same campaign with every spread 0 (each
+//!   run the nominal case through the whole campaign): what the campaign adds, apart from what
+//!   varied inputs change in the trajectory, against `trajectory/run0464_sled`.
 //! - `analysis/dispersion_draw_and_build`: what a campaign adds to each trajectory (the draws,
-//!   the dispersed case, the applied values read back).
+//!   the dispersed case written into the thread's runner, the applied values read back).
 //! - `analysis/reliability_grid/threads=N`: the grid phase of `nosecap reliability` on the sled
 //!   (0.999 at 90 %: 2,302 runs at each of DV 22.16, 23.16 and 24.16 m/s, around the case's
 //!   23.16 m/s where the dispersion runs), on every core: per run against
@@ -19,7 +22,7 @@
 //! (`benches/fortran_baseline.sh` runs the dispersion and trajectory lines beside the Fortran).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use nosecap::analysis::dispersion::{Campaign, Spec};
+use nosecap::analysis::dispersion::{Campaign, Distribution, Spec};
 use nosecap::analysis::reliability::{self, Definition, Requirement, Study};
 use nosecap::analysis::search::{self, SearchOptions};
 use nosecap::config::builtin_case;
@@ -68,16 +71,43 @@ fn analysis(c: &mut Criterion) {
             })
         });
     }
+    // The same campaign with every spread 0: each run is the nominal case itself, through the
+    // whole campaign (draws, case, read-back, record, tally), so that what the campaign adds is
+    // timed apart from what varying inputs change in the trajectory (its branches, its
+    // searches), against `trajectory/run0464_sled`.
+    let mut nominal_spec = Spec::builtin();
+    for (_, d) in &mut nominal_spec.parameters {
+        match d {
+            Distribution::Normal { sigma, .. } => *sigma = 0.0,
+            Distribution::Uniform { half_width, .. } => *half_width = 0.0,
+        }
+    }
+    let nominal = Campaign::new(
+        &builtin_case("run0464_sled").expect("built-in case"),
+        nominal_spec,
+        1,
+        runs,
+    )
+    .expect("campaign");
+    let p = pool(1);
+    g.throughput(Throughput::Elements(runs));
+    g.bench_function(format!("dispersion_nominal_{runs}/threads=1"), |b| {
+        b.iter(|| {
+            let recs = p.install(|| nominal.run_range(0..runs, &|| {}).expect("runs"));
+            black_box(nominal.tally(&recs, None))
+        })
+    });
     // The per-run cost a campaign adds to the trajectory: the draws, the dispersed case, the
     // applied values read back and checked.
     g.throughput(Throughput::Elements(1));
     g.sample_size(50);
     g.measurement_time(Duration::from_secs(4));
     let mut run = 0u64;
+    let mut runner = campaign.runner();
     g.bench_function("dispersion_draw_and_build", |b| {
         b.iter(|| {
             run = (run + 1) % runs;
-            black_box(campaign.case_for(run).expect("builds"))
+            black_box(runner.case(run).expect("builds").conditions)
         })
     });
     // The grid phase of a reliability campaign, on every core.

@@ -394,7 +394,7 @@ impl Campaign {
     /// values are checked against the drawn ones.
     pub fn case_for(&self, run: u64) -> Result<(Case, Vec<f64>, Vec<f64>), AnalysisError> {
         let mut runner = self.runner();
-        let mut case = runner.build(run)?.clone();
+        let mut case = runner.case(run)?.clone();
         case.name = format!("{} dispersion seed {} run {run}", self.base.name, self.seed);
         Ok((case, runner.drawn().collect(), runner.applied.clone()))
     }
@@ -600,7 +600,7 @@ impl Runner<'_> {
     }
 
     fn summary(&mut self, run: u64) -> Result<RunSummary, AnalysisError> {
-        self.build(run)?
+        self.case(run)?
             .run()
             .map_err(|source| AnalysisError::Model {
                 context: format!(
@@ -612,13 +612,18 @@ impl Runner<'_> {
     }
 
     /// The last run's drawn values, in spec order.
-    fn drawn(&self) -> impl Iterator<Item = f64> + '_ {
+    pub fn drawn(&self) -> impl Iterator<Item = f64> + '_ {
         self.values.iter().map(|(_, v)| *v)
+    }
+
+    /// The last run's applied values (read back from its case), in spec order.
+    pub fn applied(&self) -> &[f64] {
+        &self.applied
     }
 
     /// The case of run `run` (named as the base case), its drawn and applied values in this
     /// runner's buffers; the applied values are checked against the drawn ones.
-    fn build(&mut self, run: u64) -> Result<&Case, AnalysisError> {
+    pub fn case(&mut self, run: u64) -> Result<&Case, AnalysisError> {
         let c = self.campaign;
         for (((p, d), (nominal, id)), (_, v)) in c
             .spec
