@@ -11,6 +11,11 @@
 //! quantities that merge exactly (counts, run lists, extremes with their run index), so merged
 //! shards equal the unsharded campaign field for field.
 //!
+//! Cost: a run builds no case. Each thread of a campaign keeps one [`Runner`], whose case the
+//! run's draws are written into ([`Applier`]: the vehicle's numbers in place, its outlines moved
+//! in place, the tables shared), so a run costs its trajectory, its draws and a few thousand
+//! instructions more, and allocates only its record.
+//!
 //! Every run's applied inputs are read back from the case actually run
 //! ([`Param::applied`]) and checked against the drawn values; a run that fails is written out
 //! as a case file (and its vehicle file) that `nosecap simulate --case FILE` re-runs alone with

@@ -3,10 +3,11 @@
 //!
 //! Every name carries its unit: SI, with angles in degrees where the name says `_deg` (and in
 //! radians where it says `_rad`). An angle without a unit in its name is refused, so that no one
-//! has to guess. Vehicle parameters are applied to a copy of the case's vehicle data that shares
-//! its aerodynamic tables (built and validated once; the coefficient factors are applied where
-//! the model forms the forces) and moves its cap outline with the CG, its scalars checked again
-//! by [`Vehicle::dispersed`]; nothing here knows an equation of motion or the geometry.
+//! has to guess. Vehicle parameters are applied to a copy of the case's vehicle that shares its
+//! aerodynamic tables (built and validated once; the coefficient factors are applied where the
+//! model forms the forces) and moves its outlines with the CG, its scalars checked again by
+//! [`Vehicle::redisperse`]; an [`Applier`] keeps one such copy and writes every application into
+//! it in place. Nothing here knows an equation of motion or the geometry.
 
 use super::AnalysisError;
 use crate::config::case::resolve_atmosphere;
