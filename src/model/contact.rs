@@ -190,6 +190,8 @@ pub struct ContactCheck {
     witness: Vec<(usize, f64)>,
     /// How far the cap's vertices could have moved since the check started.
     travel: Travel,
+    /// The largest distance of a cap vertex from the CG, m.
+    cap_radius_m: f64,
     /// The running bounds are used (off only to check that they change nothing).
     running_bounds: bool,
     started: bool,
@@ -211,7 +213,7 @@ pub struct ContactCheck {
 /// step. Both forms take at each step the larger of the speed bound and the line bound; the
 /// key's is the larger of the two over the whole interval, at most the step-by-step value
 /// (the line bound falls no faster than the speed bound, `fall <= h speed`), and still a lower
-/// bound: each of its two terms is one. [`KEY_MARGIN_M`] covers the sums' rounding.
+/// bound: each of its two terms is one. `slack_m` covers the rounding of the sums and keys.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Travel {
     /// Sum of `h speed`, m.
@@ -220,6 +222,12 @@ struct Travel {
     turn_rad: f64,
     /// Per witness line, sum of its falls, m (the last entry, no line's, stays 0).
     falls_m: [f64; MAX_WITNESS_LINES + 1],
+    /// What the bounds from the keys are lowered by, m: [`KEY_MARGIN_M`] plus 8 ulps of the
+    /// largest sum a key holds (`speed_m + turn_rad` times the largest cap radius; a line's
+    /// falls are no larger than `speed_m`). The bounds that decide anything are near their
+    /// target, a clearance of the outlines' size (coordinates are within 1000 m, where
+    /// [`KEY_MARGIN_M`] is some 4,000 ulps), so a key's own rounding is within that.
+    slack_m: f64,
 }
 
 impl Travel {
@@ -227,7 +235,16 @@ impl Travel {
         speed_m: 0.0,
         turn_rad: 0.0,
         falls_m: [0.0; MAX_WITNESS_LINES + 1],
+        slack_m: KEY_MARGIN_M,
     };
+
+    /// The slack after a step's `h speed`, `h rate` and line falls were added to the sums;
+    /// `radius_m` is the largest cap radius.
+    #[inline(always)]
+    fn settle(&mut self, radius_m: f64) {
+        self.slack_m =
+            KEY_MARGIN_M + 8.0 * f64::EPSILON * (self.speed_m + self.turn_rad * radius_m);
+    }
 
     /// The key of a bound `value` of a vertex at `radius_m` from the CG (the speed bound's).
     #[inline(always)]
@@ -248,13 +265,12 @@ impl Travel {
         let by_speed = key - (self.speed_m + spin);
         // A vertex without a witness line: -inf - (0 + spin) = -inf.
         let by_line = line_key - (self.falls_m[line] + spin);
-        by_speed.max(by_line) - KEY_MARGIN_M
+        by_speed.max(by_line) - self.slack_m
     }
 }
 
-/// A margin on the running bounds' keys, m: far above the rounding of the sums (sums of a few
-/// metres, each term rounded to 1e-16 of them: about 1e-14 m over a run of thousands of
-/// steps).
+/// A margin on the running bounds' keys, m: far above the rounding of a run's sums (a few
+/// metres over run 0464, each addition rounded to 1e-16 of them: about 1e-14 m).
 const KEY_MARGIN_M: f64 = 1e-12;
 
 /// The step being checked.
@@ -284,11 +300,13 @@ impl ContactCheck {
                 Mover::Pack(_) => (m, 0.0),
             })
             .collect();
+        let cap_radius_m = slots.iter().map(|s| s.1).fold(0.0, f64::max);
         Self {
             lower: vec![f64::INFINITY; slots.len()],
             witness: vec![NO_WITNESS; slots.len()],
             slots,
             travel: Travel::ZERO,
+            cap_radius_m,
             running_bounds: true,
             started: false,
             min_clearance_m: f64::INFINITY,
@@ -414,6 +432,7 @@ impl ContactCheck {
         // The cap vertices' bounds over this step come from the sums to its end.
         self.travel.speed_m += h_speed;
         self.travel.turn_rad += h_rate;
+        self.travel.settle(self.cap_radius_m);
         let mut candidate: Option<(f64, f64, Mover)> = None;
         let mut searched = false;
         // Before the contact a point is searched where it may cross zero or go below the run's
