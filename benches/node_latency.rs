@@ -410,6 +410,21 @@ async fn main() {
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
     let mut first_pose = Vec::new();
+    // Each command's send time (ms from the first) beside its two figures, for a look at when
+    // the slow ones happen (`NODE_BENCH_SAMPLES=<file>`).
+    let mut sent_at = Vec::new();
+    let bench_t0 = Instant::now();
+    // The same moment on CLOCK_MONOTONIC (what `Instant` reads on Linux), s: lines the
+    // samples up with a trace taken with that clock (`perf record -k mono`).
+    let bench_t0_mono = {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime writes into the timespec it is given.
+        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    };
     let mut full_run = Vec::new();
     let mut echo = Vec::new();
     let mut relay_switches = 0u64;
@@ -423,6 +438,7 @@ async fn main() {
         {}
         for id in 1..=runs {
             let t = Instant::now();
+            sent_at.push(t.duration_since(bench_t0).as_secs_f64() * 1e3);
             cmd_pub.publish(command(id)).unwrap();
             let _ = tokio::time::timeout(Duration::from_secs(5), poses.next())
                 .await
@@ -459,6 +475,15 @@ async fn main() {
         }
     }
     stop(&mut relay_child);
+    if let Ok(path) = std::env::var("NODE_BENCH_SAMPLES") {
+        let rows: String = sent_at
+            .iter()
+            .zip(first_pose.iter().zip(&echo))
+            .map(|(t, (p, e))| format!("{t:.3} {p:.1} {e:.1}\n"))
+            .collect();
+        std::fs::write(&path, format!("# sent_ms first_cap_pose_us echo_us (sent_ms from CLOCK_MONOTONIC {bench_t0_mono:.6} s)\n{rows}"))
+            .expect("write NODE_BENCH_SAMPLES");
+    }
     let echo_p50 = pct(&mut echo.clone(), 0.5);
     let pose_p50 = pct(&mut first_pose.clone(), 0.5);
     let floor = ddsperf(10);

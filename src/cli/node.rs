@@ -104,6 +104,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     for note in &env.notes {
         eprintln!("[WARN] {note}");
     }
+    no_fastbins(|k| std::env::var(k).ok());
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -124,6 +125,27 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         anyhow::Ok(())
     })?;
     Ok(0)
+}
+
+/// Turn off glibc malloc's fastbins for this process (`mallopt(M_MXFAST, 0)`), unless
+/// `GLIBC_TUNABLES` sets `glibc.malloc.mxfast` itself (then the user's value holds).
+///
+/// With fastbins, the small blocks every DDS sample allocates and frees pile up unmerged until a
+/// large free or allocation consolidates them all at once (`malloc_consolidate`). In the node
+/// that came as one 2.2 ms stall of its main thread a few seconds into a stream of commands
+/// (profiled, see the README's node-latency section), right between taking a command and
+/// writing its first `cap_pose`. Without fastbins a freed block is merged when freed; the
+/// per-thread cache (tcache) still serves the hot small sizes.
+fn no_fastbins(get: impl Fn(&str) -> Option<String>) {
+    if get("GLIBC_TUNABLES").is_some_and(|t| t.contains("glibc.malloc.mxfast")) {
+        return;
+    }
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt takes no pointers and only changes an allocator setting (glibc makes it
+    // thread-safe); it runs before the runtime and the DDS threads start.
+    unsafe {
+        libc::mallopt(libc::M_MXFAST, 0);
+    }
 }
 
 /// DDS Security as rcl reads it: `ROS_SECURITY_ENABLE=true` turns it on; the enclave is
