@@ -410,10 +410,12 @@ impl Campaign {
     }
 
     /// `f` on every run of `range` on the current rayon pool, in run order, each with the
-    /// runner of the thread it runs on (one per thread, made on its first run).
+    /// runner of the thread it runs on (one per thread, made on its first run); `on_run` after
+    /// each.
     fn each_run<T: Send>(
         &self,
         range: Range<u64>,
+        on_run: &(dyn Fn() + Sync),
         f: impl Fn(&mut Runner<'_>, u64) -> Result<T, AnalysisError> + Sync,
     ) -> Result<Vec<T>, AnalysisError> {
         self.check_range(&range)?;
@@ -426,7 +428,9 @@ impl Campaign {
                 let mut slot = runners[thread]
                     .lock()
                     .unwrap_or_else(PoisonError::into_inner);
-                f(slot.get_or_insert_with(|| self.runner()), r)
+                let result = f(slot.get_or_insert_with(|| self.runner()), r);
+                on_run();
+                result
             })
             .collect()
     }
@@ -437,11 +441,7 @@ impl Campaign {
         range: Range<u64>,
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Vec<RunRecord>, AnalysisError> {
-        self.each_run(range, |runner, r| {
-            let rec = runner.run(r);
-            on_run();
-            rec
-        })
+        self.each_run(range, on_run, |runner, r| runner.run(r))
     }
 
     fn check_range(&self, range: &Range<u64>) -> Result<(), AnalysisError> {
@@ -532,11 +532,7 @@ impl Campaign {
         range: Range<u64>,
         on_run: &(dyn Fn() + Sync),
     ) -> Result<Vec<RunOutcome>, AnalysisError> {
-        self.each_run(range, |runner, r| {
-            let outcome = runner.outcome(r);
-            on_run();
-            outcome
-        })
+        self.each_run(range, on_run, |runner, r| runner.outcome(r))
     }
 
     fn tally_of(&self, outcomes: &[RunOutcome], shard: Option<Shard>) -> Tally {

@@ -60,6 +60,21 @@ impl Line {
     }
 }
 
+/// Point `i` of outline `what`: both coordinates finite lengths within 1000 m (the rule of
+/// [`Outline::new`] and [`Outline::assign_moved`]).
+fn check_coordinates(what: &str, i: usize, x1_m: f64, z1_m: f64) -> Result<(), ModelError> {
+    for (axis, value) in [("x1_m", x1_m), ("z1_m", z1_m)] {
+        if !value.is_finite() || value.abs() > 1e3 {
+            return Err(ModelError::InvalidValue {
+                field: format!("{what}[{i}].{axis}"),
+                value,
+                rule: "must be a finite length within 1000 m",
+            });
+        }
+    }
+    Ok(())
+}
+
 /// A validated outline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outline {
@@ -88,15 +103,7 @@ impl Outline {
             return Err(table("needs at least one point".into()));
         }
         for (i, p) in points.iter().enumerate() {
-            for (axis, value) in [("x1_m", p.x1_m), ("z1_m", p.z1_m)] {
-                if !value.is_finite() || value.abs() > 1e3 {
-                    return Err(ModelError::InvalidValue {
-                        field: format!("{what}[{i}].{axis}"),
-                        value,
-                        rule: "must be a finite length within 1000 m",
-                    });
-                }
-            }
+            check_coordinates(what, i, p.x1_m, p.z1_m)?;
             if points[..i].iter().any(|q| q.name == p.name) {
                 return Err(table(format!("point name {:?} is used twice", p.name)));
             }
@@ -190,15 +197,7 @@ impl Outline {
             });
         }
         for (i, v) in self.vertices.iter().enumerate() {
-            for (axis, value) in [("x1_m", v.x), ("z1_m", v.y)] {
-                if !value.is_finite() || value.abs() > 1e3 {
-                    return Err(ModelError::InvalidValue {
-                        field: format!("{what}[{i}].{axis}"),
-                        value,
-                        rule: "must be a finite length within 1000 m",
-                    });
-                }
-            }
+            check_coordinates(what, i, v.x, v.y)?;
         }
         if !Arc::ptr_eq(&self.vertex_names, &template.vertex_names) {
             self.vertex_names = template.vertex_names.clone();
