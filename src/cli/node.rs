@@ -104,7 +104,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     for note in &env.notes {
         eprintln!("[WARN] {note}");
     }
-    no_fastbins(|k| std::env::var(k).ok());
+    no_fastbins();
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -136,8 +136,8 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
 /// (profiled, see the README's node-latency section), right between taking a command and
 /// writing its first `cap_pose`. Without fastbins a freed block is merged when freed; the
 /// per-thread cache (tcache) still serves the hot small sizes.
-fn no_fastbins(get: impl Fn(&str) -> Option<String>) {
-    if get("GLIBC_TUNABLES").is_some_and(|t| t.contains("glibc.malloc.mxfast")) {
+fn no_fastbins() {
+    if std::env::var("GLIBC_TUNABLES").is_ok_and(|t| t.contains("glibc.malloc.mxfast")) {
         return;
     }
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
