@@ -98,10 +98,10 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(96))]
 
     /// The contact check's running bounds (the speed and witness-line bounds of each point,
-    /// kept as keys against the summed travel, and the cap parts' bounding circles) only pass
-    /// over points and parts that cannot change what the check finds: with them off, every
-    /// point bounded on its step's lines and searched at every step, the summary is the same,
-    /// bit for bit (the contact, its instant and features, the minimum clearance and when).
+    /// kept as keys against the summed travel) only pass over points that cannot change what
+    /// the check finds: with them off, every point bounded on its step's lines and searched at
+    /// every step, the summary is the same, bit for bit (the contact, its instant and features,
+    /// the minimum clearance and when).
     #[test]
     fn the_running_bounds_change_no_contact_and_no_minimum(
         dv in 0.0..45.0f64,
