@@ -7,21 +7,38 @@
 //! - [`model`]: the physics, pure and deterministic (no I/O, no async, no ROS types): vehicle
 //!   data, aerodynamic tables, atmosphere, equations of motion, integrators, the drogue-pack
 //!   envelope, and the one [`model::Separation`] stepper that every front end drives.
-//! - [`config`]: reading and validating vehicle, case, DCAP and scenario files; NOSECAP's
-//!   printout.
 //! - [`msgs`]: the `nosecap_msgs` and standard ROS 2 message types, CDR, type hashes, and the
 //!   mapping of the stepper's samples to the node's messages.
+//! - [`config`]: reading and validating vehicle, case and DCAP files; NOSECAP's printout.
 //! - [`engine`]: booster state and commands in, the node's messages out, in one order, with the
 //!   node's topic table as data and the step schedule; no DDS, no clock, no I/O. The node,
 //!   replay, the demo and `bag make` drive it.
+//! - [`bag`]: the rosbag2 container (MCAP, sqlite3, metadata, recovery); it knows no node.
 //! - [`ros`]: the ROS 2 node, a thin shell around the engine: DDS wiring, `--ros-args`,
 //!   parameters, clocks, pacing, recording.
-//! - [`bag`]: the rosbag2 container (MCAP, sqlite3, metadata, recovery); it knows no node.
 //! - [`analysis`]: sweeps, dispersions, reliability campaigns and plots.
-//! - [`cli`]: one file per subcommand.
+//! - [`pipeline`]: from file to file over the engine and the bag container: scenario files,
+//!   `bag make`, replay.
+//! - [`cli`]: one file per subcommand: arguments in, the library's results printed.
 //!
-//! Data flows one way: inputs -> validated config -> stepper -> engine -> DDS/bag/plot; no
-//! module depends on one above it (`.ci/module_cycles.py` checks the `use crate::` lines).
+//! ## Layers
+//! Data flows one way: inputs -> validated config -> stepper -> engine -> DDS/bag/plot. Each
+//! module imports (`crate::<module>`) only the modules its line names; `.ci/module_cycles.py`
+//! reads this graph and fails on any import outside it, and on a cycle.
+//!
+//! ```text
+//! model    -> (nothing)
+//! msgs     -> model
+//! config   -> model, msgs
+//! engine   -> model, msgs, config
+//! bag      -> msgs
+//! ros      -> engine, bag, msgs, config, model
+//! analysis -> model, config, msgs, engine
+//! pipeline -> engine, bag, config, msgs, model, ros
+//!     # TODO(issue 22): pipeline -> ros only for ros::qos::of (the DDS QoS of the topic
+//!     # table, which the bags record); that mapping belongs below ros, then the edge goes.
+//! cli      -> any
+//! ```
 
 pub mod analysis;
 pub mod bag;
@@ -30,4 +47,5 @@ pub mod config;
 pub mod engine;
 pub mod model;
 pub mod msgs;
+pub mod pipeline;
 pub mod ros;

@@ -4,15 +4,13 @@
 
 use super::InputError;
 use crate::bag::compression::CompressionMode;
-use crate::bag::qos::from_dds;
-use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
-use crate::bag::{recover, reindex, BagError, BagReader, QosProfile, TopicSpec};
-use crate::config::scenario::{InputMessage, Scenario};
-use crate::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
-use crate::msgs::rosgraph_msgs::Clock;
-use crate::msgs::{self, dynamic, RosMessage};
+use crate::bag::writer::WriterOptions;
+use crate::bag::{recover, reindex, BagError, BagReader};
+use crate::msgs::{self, dynamic};
+use crate::pipeline::make::{default_output, make, MakeStorage};
+use crate::pipeline::scenario::Scenario;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `nosecap bag`.
 #[derive(Debug, clap::Args)]
@@ -446,94 +444,6 @@ fn make_cmd(
             .map_err(|err| InputError(format!("{}: {err}", e.display())))?;
     }
     Ok(0)
-}
-
-/// Storage of a made bag.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MakeStorage {
-    /// Jazzy: metadata.yaml v9 and MCAP.
-    Mcap,
-    /// Humble: metadata.yaml v5 and a sqlite3 `.db3` with Humble's schema.
-    HumbleSqlite3,
-}
-
-/// The topics of a scenario's bag, with the QoS an upstream node would offer them with (the
-/// node's own reader QoS; `/clock` as `ros2 bag play --clock` offers it).
-fn topic_specs(s: &Scenario) -> [TopicSpec; 3] {
-    use crate::engine::topics as t;
-    [
-        TopicSpec::of::<BoosterState>(
-            &s.topics.booster_state,
-            from_dds(&crate::ros::qos::of(&t::BOOSTER_STATE)),
-        ),
-        TopicSpec::of::<SeparationCommand>(
-            &s.topics.separation_command,
-            from_dds(&crate::ros::qos::of(&t::SEPARATION_COMMAND)),
-        ),
-        TopicSpec::of::<Clock>(&s.topics.clock, QosProfile::clock()),
-    ]
-}
-
-fn encode<M: RosMessage>(m: &M, out: &Path) -> Result<Vec<u8>, BagError> {
-    msgs::try_encode(m)
-        .map_err(|e| BagError::invalid(out, format!("encoding {}: {e}", M::TYPE_NAME)))
-}
-
-/// Write the input bag of `scenario` into new bag directory `out`.
-pub fn make(
-    scenario: &Scenario,
-    out: &Path,
-    storage: MakeStorage,
-    options: WriterOptions,
-) -> Result<BagSummary, BagError> {
-    let specs = topic_specs(scenario);
-    match storage {
-        MakeStorage::Mcap => {
-            let mut w = BagWriter::create(out, options)?;
-            let mut ids: Vec<TopicId> = Vec::new();
-            for (i, s) in specs.into_iter().enumerate() {
-                if i == 2 && scenario.clock_hz == 0.0 {
-                    continue;
-                }
-                ids.push(w.add_topic(s)?);
-            }
-            scenario.for_each_message(|t, m| match m {
-                InputMessage::Booster(b) => {
-                    let d = encode(&b, out)?;
-                    w.write(ids[0], t, t, &d)
-                }
-                InputMessage::Command(c) => {
-                    let d = encode(&c, out)?;
-                    w.write(ids[1], t, t, &d)
-                }
-                InputMessage::Clock(c) => {
-                    let d = encode(&c, out)?;
-                    w.write(ids[2], t, t, &d)
-                }
-            })?;
-            w.finish()
-        }
-        MakeStorage::HumbleSqlite3 => {
-            let topics: Vec<TopicSpec> = specs
-                .into_iter()
-                .enumerate()
-                .filter(|(i, _)| *i != 2 || scenario.clock_hz > 0.0)
-                .map(|(_, s)| s)
-                .collect();
-            let mut w = crate::bag::humble::HumbleWriter::create(out, &topics)?;
-            scenario.for_each_message(|t, m| match m {
-                InputMessage::Booster(b) => w.write(0, t, &encode(&b, out)?),
-                InputMessage::Command(c) => w.write(1, t, &encode(&c, out)?),
-                InputMessage::Clock(c) => w.write(2, t, &encode(&c, out)?),
-            })?;
-            w.finish()
-        }
-    }
-}
-
-/// The path of a scenario's default output bag: its name in the current directory.
-pub fn default_output(s: &Scenario) -> PathBuf {
-    PathBuf::from(s.name.replace(['/', ' '], "_"))
 }
 
 /// Run `nosecap bag`.

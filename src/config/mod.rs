@@ -1,16 +1,14 @@
-//! Reading and validating vehicle files, case files, NOSECAP's DCAP decks and scenario files,
-//! and NOSECAP's printout. Every error names the file, the line or field, the value and the rule
-//! broken.
+//! Reading and validating vehicle files, case files and NOSECAP's DCAP decks, and NOSECAP's
+//! printout. Every error names the file, the line or field, the value and the rule broken.
+//! (Scenario files, which speak of the node's topics, are [`crate::pipeline::scenario`].)
 //!
 //! - [`case`]: the project's case files (TOML, SI) and the built-in run 0464 cases.
 //! - [`dcap`]: NOSECAP's DCAP deck (Table 1 format, British units).
 //! - [`report`]: NOSECAP's printout (Table 3 mnemonics, British units).
-//! - [`scenario`]: booster-state histories and commands that `nosecap bag make` turns into bags.
 
 pub mod case;
 pub mod dcap;
 pub mod report;
-pub mod scenario;
 
 use crate::model::vehicle::VehicleData;
 use crate::model::{ModelError, Vehicle};

@@ -1,7 +1,8 @@
 //! Replay in bag time, without I/O: inputs (`booster_state`, `separation_command`, `/clock`) at
 //! their bag times go through the [`Engine`] and every output the node would publish comes out
 //! with the bag time it is due at, in the order of [`super::output`]. `nosecap replay`
-//! (`crate::cli::replay`) feeds it from an input bag and writes what comes out to a new one.
+//! ([`crate::pipeline::replay()`]) feeds it from an input bag and writes what comes out to a
+//! new one.
 //!
 //! A separation accepted at bag time `t0` has its step `k` due at `t0 + k * step`
 //! ([`super::schedule::due_ns`]); before each input is handled every step already due is taken

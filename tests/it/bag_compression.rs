@@ -313,10 +313,10 @@ fn bags_rosbags_writes_compressed_read_as_their_uncompressed_twin() {
         all.push(msgs);
         // The node's replay takes it as input, as it takes the uncompressed one.
         let out = tmp.path().join(format!("out_{}", mode.unwrap_or("plain")));
-        let report = nosecap::cli::replay::replay(
+        let report = nosecap::pipeline::replay::replay(
             &bag,
             &out,
-            &nosecap::cli::replay::ReplayOptions::default(),
+            &nosecap::pipeline::replay::ReplayOptions::default(),
             &mut |_, _| {},
         )
         .unwrap();

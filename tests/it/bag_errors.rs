@@ -6,10 +6,10 @@ use crate::support::bags::{cdr_string, rosbags_read, rosbags_try_read, string_sp
 use nosecap::bag::{
     BagError, BagMessage, BagReader, BagWriter, QosProfile, TopicSpec, WriterOptions,
 };
-use nosecap::cli::bag::MakeStorage;
-use nosecap::cli::replay::{self, ReplayError, ReplayOptions};
-use nosecap::config::scenario::Scenario;
 use nosecap::msgs;
+use nosecap::pipeline::replay::{self, ReplayError, ReplayOptions};
+use nosecap::pipeline::scenario::Scenario;
+use nosecap::pipeline::MakeStorage;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -33,7 +33,7 @@ fn chunky(dir: &Path) -> PathBuf {
         chunk_size_bytes: 4096,
         ..Default::default()
     };
-    nosecap::cli::bag::make(&s, dir, MakeStorage::Mcap, opts).unwrap();
+    nosecap::pipeline::make(&s, dir, MakeStorage::Mcap, opts).unwrap();
     dir.join(format!(
         "{}_0.mcap",
         dir.file_name().unwrap().to_string_lossy()
@@ -315,12 +315,14 @@ fn unknown_topics_are_ignored_with_a_warning_and_echo_names_the_topics() {
     w.write(bs, 1_699_999_999_000_000_000, 0, &[0, 1, 0, 0, 1])
         .unwrap();
     s.for_each_message(|t, m| match m {
-        nosecap::config::scenario::InputMessage::Booster(b) => w.write(bs, t, t, &msgs::encode(&b)),
-        nosecap::config::scenario::InputMessage::Command(c) => {
+        nosecap::pipeline::scenario::InputMessage::Booster(b) => {
+            w.write(bs, t, t, &msgs::encode(&b))
+        }
+        nosecap::pipeline::scenario::InputMessage::Command(c) => {
             w.write(ch, t, t, &cdr_string("go"))?;
             w.write(sc, t, t, &msgs::encode(&c))
         }
-        nosecap::config::scenario::InputMessage::Clock(_) => Ok(()),
+        nosecap::pipeline::scenario::InputMessage::Clock(_) => Ok(()),
     })
     .unwrap();
     w.finish().unwrap();
@@ -453,9 +455,9 @@ fn killed_writer_leaves_whole_chunks_that_recover_restores() {
     s.for_each_message(|t, m| {
         if k < got.len() {
             let data = match m {
-                nosecap::config::scenario::InputMessage::Booster(b) => msgs::encode(&b),
-                nosecap::config::scenario::InputMessage::Command(c) => msgs::encode(&c),
-                nosecap::config::scenario::InputMessage::Clock(c) => msgs::encode(&c),
+                nosecap::pipeline::scenario::InputMessage::Booster(b) => msgs::encode(&b),
+                nosecap::pipeline::scenario::InputMessage::Command(c) => msgs::encode(&c),
+                nosecap::pipeline::scenario::InputMessage::Clock(c) => msgs::encode(&c),
             };
             assert_eq!(
                 (got[k].log_time_ns, &got[k].data),

@@ -9,9 +9,9 @@
 
 use crate::support::bags::{rosbags_read, MSG_DIR};
 use nosecap::bag::{BagReader, WriterOptions};
-use nosecap::cli::bag::MakeStorage;
-use nosecap::cli::replay::{self, ReplayOptions, ReplayReport};
-use nosecap::config::scenario::Scenario;
+use nosecap::pipeline::replay::{self, ReplayOptions, ReplayReport};
+use nosecap::pipeline::scenario::Scenario;
+use nosecap::pipeline::MakeStorage;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -290,7 +290,7 @@ fn committed_bags_are_what_the_scenarios_make() {
     ] {
         let s = Scenario::load(&data().join("scenarios").join(format!("{scenario}.toml"))).unwrap();
         let out = tmp.path().join(name);
-        nosecap::cli::bag::make(&s, &out, storage, WriterOptions::default()).unwrap();
+        nosecap::pipeline::make(&s, &out, storage, WriterOptions::default()).unwrap();
         let mut a = BagReader::open(&data().join(name)).unwrap();
         let mut b = BagReader::open(&out).unwrap();
         let ta: Vec<String> = a.topics().iter().map(|t| t.name.clone()).collect();
@@ -333,7 +333,7 @@ fn remapped_topics_and_params_file() {
     s.topics.booster_state = "/sim/state".into();
     s.topics.separation_command = "/sim/go".into();
     let bag = tmp.path().join("remapped");
-    nosecap::cli::bag::make(&s, &bag, MakeStorage::Mcap, WriterOptions::default()).unwrap();
+    nosecap::pipeline::make(&s, &bag, MakeStorage::Mcap, WriterOptions::default()).unwrap();
     let params = tmp.path().join("p.yaml");
     std::fs::write(
         &params,

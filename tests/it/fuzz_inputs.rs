@@ -17,13 +17,13 @@
 
 use crate::support::mutate::*;
 use nosecap::bag::BagReader;
-use nosecap::cli::replay::{self, ReplayOptions};
 use nosecap::config;
 use nosecap::model::Case;
 use nosecap::msgs::dynamic::{self, Value};
 use nosecap::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
 use nosecap::msgs::rosgraph_msgs::Clock;
 use nosecap::msgs::{self, RosMessage};
+use nosecap::pipeline::replay::{self, ReplayOptions};
 use nosecap::ros::params::NodeParams;
 use nosecap::ros::{args, params_file, NodeSetup};
 use proptest::prelude::*;

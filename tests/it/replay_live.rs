@@ -87,10 +87,10 @@ async fn a_replayed_recording_matches_the_live_run_message_for_message() {
     node.stop().await;
 
     let replayed = tmp.path().join("replayed");
-    let report = nosecap::cli::replay::replay(
+    let report = nosecap::pipeline::replay::replay(
         &live,
         &replayed,
-        &nosecap::cli::replay::ReplayOptions::default(),
+        &nosecap::pipeline::replay::ReplayOptions::default(),
         &mut |_, _| {},
     )
     .unwrap();

@@ -1,5 +1,5 @@
 //! Scenario files: a booster-state history and separation commands, from which `nosecap bag
-//! make` (`crate::cli::bag::make`) writes an input bag (for tests, and for users with no
+//! make` ([`super::make()`]) writes an input bag (for tests, and for users with no
 //! upstream simulation yet). TOML or YAML by extension; the commented example is
 //! `config/scenarios/example.toml`.
 //!
@@ -12,7 +12,7 @@
 //! the case built by the engine's [`crate::engine::Engine::case_for`]), with the node's rule
 //! that a command arriving while a separation runs is refused.
 
-use super::ConfigError;
+use crate::config::ConfigError;
 use crate::engine::schedule::due_ns;
 use crate::engine::{topics, EngineConfig};
 use crate::msgs::builtin_interfaces::Time;
@@ -193,7 +193,7 @@ struct Resolved {
 impl Scenario {
     /// Load and check a scenario file (`.toml`, `.yaml` or `.yml`).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = super::read_text(path)?;
+        let text = crate::config::read_text(path)?;
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
         let s: Scenario = match ext {
             "toml" => toml::from_str(&text)

@@ -1,0 +1,28 @@
+//! The pipelines from file to file, above the [`crate::engine`] and the [`crate::bag`]
+//! container: what `nosecap replay` and `nosecap bag make` do, as library code (the CLI only
+//! parses arguments and prints).
+//!
+//! - [`scenario`]: scenario files (a booster-state history and separation commands) and what a
+//!   replay of their bag must give.
+//! - [`make`]: a scenario's input bag.
+//! - [`replay`]: a recorded bag through the node's engine, in bag time, into a new bag.
+
+pub mod make;
+pub mod replay;
+pub mod scenario;
+
+pub use make::{default_output, make, MakeStorage};
+pub use replay::{replay, ReplayError, ReplayOptions, ReplayReport, ReplayTopics};
+pub use scenario::{InputMessage, Scenario};
+
+use crate::bag::qos::from_dds;
+use crate::bag::QosProfile;
+use crate::engine::topics::Topic;
+
+/// The rosbag2 QoS a topic of the node's table is recorded with: the profile the node offers
+/// (or reads) it with over DDS.
+fn recorded_qos(t: &Topic) -> QosProfile {
+    // TODO(issue 22): the DDS form of the table's QoS lives in ros/qos.rs; below ros it would
+    // drop this module's one import of ros.
+    from_dds(&crate::ros::qos::of(t))
+}
