@@ -24,7 +24,7 @@
 use super::params::{Applier, Param, Quantity};
 use super::rng::{self, Draws};
 use super::stats;
-use super::AnalysisError;
+use super::{hex, AnalysisError};
 use crate::config::case::{AtmosphereFile, CaseFile, ConditionsFile, PressureFile, RunFile};
 use crate::model::{Case, Outcome, RunSummary};
 use rand::Rng;
@@ -104,18 +104,8 @@ pub struct Spec {
 impl Spec {
     /// Parse a spec; `path` names it in errors.
     pub fn parse(path: &str, text: &str) -> Result<Self, AnalysisError> {
-        let file: SpecFile = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| {
-                    format!(
-                        "line {}: ",
-                        text[..s.start.min(text.len())].lines().count().max(1)
-                    )
-                })
-                .unwrap_or_default();
-            AnalysisError::input(format!("{path}: {line}{}", e.message()))
-        })?;
+        let file: SpecFile = crate::config::parse_toml(path, text)
+            .map_err(|e| AnalysisError::input(e.to_string()))?;
         let bad = |msg: String| AnalysisError::input(format!("{path}: {msg}"));
         for (key, v) in [
             ("confidence", file.confidence),
@@ -734,10 +724,6 @@ fn relative_difference(drawn: f64, applied: f64) -> f64 {
     (applied - drawn).abs() / drawn.abs().max(1.0)
 }
 
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// One shard of a campaign: `index` of `count`, 1-based.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
@@ -819,7 +805,7 @@ impl Shard {
                 (Some(a), _) | (None, Some(a)) => a,
                 (None, None) => {
                     return Err(AnalysisError::input(
-                        "--shard auto: SLURM_ARRAY_TASK_ID is set but neither                          SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX (give --shard-count)",
+                        "--shard auto: SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX (give --shard-count)",
                     ))
                 }
             };
@@ -832,13 +818,13 @@ impl Shard {
         } else if let Some(i) = num("JOB_COMPLETION_INDEX")? {
             let n = count.ok_or_else(|| {
                 AnalysisError::input(
-                    "--shard auto: JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job): give                      the Job's completions as --shard-count",
+                    "--shard auto: JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job): give the Job's completions as --shard-count",
                 )
             })?;
             (i + 1, n)
         } else {
             return Err(AnalysisError::input(
-                "--shard auto: neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor                  JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set",
+                "--shard auto: neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set",
             ));
         };
         Self::parse(&format!("{index}/{n}"), runs)
@@ -855,6 +841,40 @@ impl Shard {
 
     pub fn range(&self) -> Range<u64> {
         self.first_run..self.end_run
+    }
+
+    /// Sort `parts` (named, each with its shard or `None` for a whole campaign) by their runs
+    /// and check that they cover runs `0..runs` exactly once; `misfit` says what is wrong with
+    /// a part whose own counts do not fit its shard's number of runs.
+    pub fn check_cover<T>(
+        parts: &mut [&(String, T)],
+        runs: u64,
+        shard: impl Fn(&T) -> Option<Shard>,
+        misfit: impl Fn(&str, &T, u64) -> Option<String>,
+    ) -> Result<(), AnalysisError> {
+        let range = |t: &T| shard(t).map_or((0, runs), |s| (s.first_run, s.end_run));
+        parts.sort_by_key(|(_, t)| range(t));
+        let mut next = 0;
+        for (name, t) in parts.iter() {
+            let (a, b) = range(t);
+            if a != next {
+                return Err(AnalysisError::input(if a < next {
+                    format!("{name} overlaps another part (runs {a}..{b})")
+                } else {
+                    format!("runs {next}..{a} are missing from the parts")
+                }));
+            }
+            if let Some(why) = misfit(name, t, b - a) {
+                return Err(AnalysisError::input(why));
+            }
+            next = b;
+        }
+        if next != runs {
+            return Err(AnalysisError::input(format!(
+                "runs {next}..{runs} are missing from the parts"
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -957,37 +977,15 @@ impl Tally {
                 }
             }
         }
-        let range = |t: &Tally| {
-            t.shard
-                .map(|s| (s.first_run, s.end_run))
-                .unwrap_or((0, t.campaign_runs))
-        };
-        sorted.sort_by_key(|(_, t)| range(t));
-        let mut next = 0;
-        for (name, t) in &sorted {
-            let (a, b) = range(t);
-            if a != next {
-                return Err(AnalysisError::input(if a < next {
-                    format!("{name} overlaps another part (runs {a}..{b})")
-                } else {
-                    format!("runs {next}..{a} are missing from the parts")
-                }));
-            }
-            if t.runs != b - a {
-                return Err(AnalysisError::input(format!(
-                    "{name}: tallies {} runs but its shard holds {}",
-                    t.runs,
-                    b - a
-                )));
-            }
-            next = b;
-        }
-        if next != first.campaign_runs {
-            return Err(AnalysisError::input(format!(
-                "runs {next}..{} are missing from the parts",
-                first.campaign_runs
-            )));
-        }
+        Shard::check_cover(
+            &mut sorted,
+            first.campaign_runs,
+            |t| t.shard,
+            |name, t, runs| {
+                (t.runs != runs)
+                    .then(|| format!("{name}: tallies {} runs but its shard holds {runs}", t.runs))
+            },
+        )?;
         let mut m = Tally {
             shard: None,
             runs: 0,

@@ -11,6 +11,7 @@
 
 use super::AnalysisError;
 use crate::config::case::resolve_atmosphere;
+use crate::model::units::PA_PER_PSF;
 use crate::model::vehicle::AeroScale;
 use crate::model::{AeroMode, Case, ModelError, Vehicle};
 use std::borrow::Borrow;
@@ -81,8 +82,8 @@ impl Quantity {
     }
 }
 
-/// One accepted spelling of a quantity: its name and the factor from the name's unit to the
-/// model's unit (rad, Pa, m, kg, ...). `DEG` marks a degree-to-radian conversion.
+/// One accepted spelling of a quantity: its name, the quantity, and the unit the name is in
+/// (`Unit`: the model's own (rad, Pa, m, kg, ...), degrees, or a factor to the model's).
 struct Spelling {
     name: &'static str,
     quantity: Quantity,
@@ -98,8 +99,6 @@ enum Unit {
     /// A factor from the name's unit to the model's.
     Factor(f64),
 }
-
-const PA_PER_PSF: f64 = 47.880_258_980_335_84;
 
 const SPELLINGS: &[Spelling] = &[
     sp(

@@ -22,7 +22,7 @@ use super::dispersion::{Campaign, Distribution, Extreme, Shard, Spec};
 use super::params::{self, Param};
 use super::stats;
 use super::sweep::{self, Axis};
-use super::AnalysisError;
+use super::{hex, AnalysisError};
 use crate::model::Case;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
@@ -276,10 +276,6 @@ pub fn conditions(base: &Case, axes: &[Axis]) -> Result<Vec<Condition>, Analysis
             Ok((named, case))
         })
         .collect()
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// A reliability campaign ready to run: its definition and conditions.
@@ -640,41 +636,21 @@ impl Reliability {
                 )));
             }
         }
-        let range = |p: &Reliability| {
-            p.shard
-                .map(|s| (s.first_run, s.end_run))
-                .unwrap_or((0, p.runs_per_point))
-        };
         let mut sorted: Vec<&(String, Reliability)> = parts.iter().collect();
-        sorted.sort_by_key(|(_, p)| range(p));
-        let mut next = 0;
-        for (name, p) in &sorted {
-            let (a, b) = range(p);
-            if a != next {
-                return Err(AnalysisError::input(if a < next {
-                    format!("{name} overlaps another part (runs {a}..{b})")
-                } else {
-                    format!("runs {next}..{a} are missing from the parts")
-                }));
-            }
-            if p.rows
-                .iter()
-                .flat_map(|r| &r.points)
-                .any(|q| q.runs != b - a)
-            {
-                return Err(AnalysisError::input(format!(
-                    "{name}: a point tallies other than the {} runs of its shard",
-                    b - a
-                )));
-            }
-            next = b;
-        }
-        if next != first.runs_per_point {
-            return Err(AnalysisError::input(format!(
-                "runs {next}..{} are missing from the parts",
-                first.runs_per_point
-            )));
-        }
+        Shard::check_cover(
+            &mut sorted,
+            first.runs_per_point,
+            |p| p.shard,
+            |name, p, runs| {
+                p.rows
+                    .iter()
+                    .flat_map(|r| &r.points)
+                    .any(|q| q.runs != runs)
+                    .then(|| {
+                        format!("{name}: a point tallies other than the {runs} runs of its shard")
+                    })
+            },
+        )?;
         let mut merged = Reliability {
             shard: None,
             ..first.clone()

@@ -1,4 +1,5 @@
-//! The case options every model command shares (`simulate`, `sweep`, `dispersion`).
+//! The case options every model command shares (`simulate`, `sweep`, `dispersion`,
+//! `reliability`).
 
 use crate::config;
 use crate::model::{AeroMode, Case, Integrator};

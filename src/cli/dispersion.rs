@@ -1,6 +1,7 @@
 //! `nosecap dispersion`: Monte Carlo over stated input uncertainties (see
 //! `nosecap::analysis::dispersion`), with shards that merge into the unsharded answer.
 
+use super::campaign_args::{read_parts, OutputArgs, ShardArgs};
 use super::case_args::CaseArgs;
 use super::output::{emit, pool, pretty, progress, warn_if_no_font};
 use super::{cli_error, InputError};
@@ -12,9 +13,10 @@ use std::io::Write;
 use std::path::PathBuf;
 
 /// Output format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
-    /// One object: runs, contacts, p_contact, p_contact_interval, success, ...
+    /// The default: one object: runs, contacts, p_contact, p_contact_interval, success, ...
+    #[default]
     Json,
     /// A few lines for a person.
     Text,
@@ -22,6 +24,7 @@ pub enum Format {
 
 /// Arguments of `nosecap dispersion`.
 #[derive(Debug, clap::Args)]
+#[command(group = clap::ArgGroup::new("per_run").args(["log", "plot", "failed_dir"]).multiple(true).conflicts_with("merge"))]
 #[command(after_long_help = "\
 Every draw comes from a counter-based generator (Philox4x32-10 keyed by the seed, the counter \
 naming the run, the parameter and the draw), so a run's inputs depend on (seed, parameter, run) \
@@ -29,6 +32,11 @@ alone and a campaign gives the same answer on any number of threads and in any s
 spec's confidence (default 95 %); success is the one-sided order-statistics statement at \
 success_confidence (default 90 %): with no contact in N runs, (1 - C)^(1/N), e.g. 1,705 runs \
 show 99.865 % success at 90 % confidence.
+
+The log (--log): every run's drawn and applied inputs and its outcome, one JSON object a line. \
+The figure (--plot): the scatter of minimum clearance against a drawn input (--plot-x), \
+contacts marked. A merge (--merge) runs nothing, so it takes neither --log, --plot nor \
+--failed-dir.
 
 Sharded campaign (any scheduler), then the merge:
   nosecap dispersion --runs 10000 --seed 7 --shard 1/2 -o part1.json
@@ -50,41 +58,18 @@ pub struct Args {
     /// Seed of the random streams.
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
-    /// Worker threads (default: all cores). The results do not depend on it.
-    #[arg(long, value_name = "N")]
-    pub threads: Option<usize>,
-    /// Output format.
-    #[arg(long, value_enum, default_value = "json")]
-    pub format: Format,
-    /// Log every run's drawn and applied inputs and its outcome, one JSON object a line.
-    #[arg(long, value_name = "FILE")]
-    pub log: Option<PathBuf>,
+    #[command(flatten)]
+    pub out: OutputArgs<Format>,
+    #[command(flatten)]
+    pub shards: ShardArgs,
     /// Write each run with contact as a case file DIR/run-NNNNNN.toml (plus its vehicle file)
     /// that `nosecap simulate --case` re-runs alone.
     #[arg(long, value_name = "DIR")]
     pub failed_dir: Option<PathBuf>,
-    /// Run shard i of n only (1 <= i <= n): runs [(i-1) N/n, i N/n); or `auto`: the index and
-    /// count from the scheduler's environment (a Slurm job array's SLURM_ARRAY_TASK_ID and
-    /// SLURM_ARRAY_TASK_COUNT, or a Kubernetes Indexed Job's JOB_COMPLETION_INDEX with
-    /// --shard-count).
-    #[arg(long, value_name = "i/n|auto")]
-    pub shard: Option<String>,
-    /// Number of shards for --shard auto where the scheduler does not say (Kubernetes).
-    #[arg(long, value_name = "N")]
-    pub shard_count: Option<u64>,
-    /// Merge shard results (JSON outputs of --shard runs) into the campaign's answer.
-    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["shard", "log", "failed_dir", "plot"])]
-    pub merge: Vec<PathBuf>,
-    /// Draw the scatter of minimum clearance against a drawn input, contacts marked (.svg/.png).
-    #[arg(long, value_name = "FILE")]
-    pub plot: Option<PathBuf>,
     /// The drawn input on the scatter's horizontal axis (default: delta_v_mps if dispersed,
     /// else the first parameter of the spec).
     #[arg(long, value_name = "NAME")]
     pub plot_x: Option<String>,
-    /// Write the result to FILE instead of standard output.
-    #[arg(long, short = 'o', value_name = "FILE")]
-    pub output: Option<PathBuf>,
 }
 
 fn render(tally: &Tally, format: Format) -> anyhow::Result<String> {
@@ -126,21 +111,15 @@ fn render(tally: &Tally, format: Format) -> anyhow::Result<String> {
 
 /// Run `nosecap dispersion`.
 pub fn run(args: Args) -> anyhow::Result<u8> {
-    if !args.merge.is_empty() {
-        let mut parts = Vec::new();
-        for p in &args.merge {
-            let name = p.display().to_string();
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| InputError(format!("{name}: cannot read: {e}")))?;
-            let v: serde_json::Value = serde_json::from_str(&text)
-                .map_err(|e| InputError(format!("{name}: not JSON: {e}")))?;
-            parts.push((
-                name.clone(),
-                Tally::from_json(&name, &v).map_err(cli_error)?,
-            ));
-        }
+    if !args.shards.merge.is_empty() {
+        let parts = read_parts(&args.shards.merge, |name, v| {
+            Tally::from_json(name, v).map_err(cli_error)
+        })?;
         let merged = Tally::merge(&parts).map_err(cli_error)?;
-        emit(args.output.as_deref(), &render(&merged, args.format)?)?;
+        emit(
+            args.out.output.as_deref(),
+            &render(&merged, args.out.format())?,
+        )?;
         return Ok(0);
     }
     let mut base = args.case.load()?;
@@ -173,7 +152,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         ),
         None => None,
     };
-    if let Some(p) = &args.plot {
+    if let Some(p) = &args.out.plot {
         plot::format_of(p).map_err(cli_error)?;
         if spec.parameters.is_empty() {
             return Err(InputError("--plot: the spec disperses nothing".into()).into());
@@ -181,13 +160,14 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
     let campaign = Campaign::new(&base, spec, args.seed, args.runs).map_err(cli_error)?;
     let shard = args
+        .shards
         .shard
         .as_deref()
-        .map(|s| Shard::from_arg(s, args.shard_count, args.runs))
+        .map(|s| Shard::from_arg(s, args.shards.shard_count, args.runs))
         .transpose()
         .map_err(cli_error)?;
     let range = shard.map(|s| s.range()).unwrap_or(0..args.runs);
-    let pool = pool(args.threads)?;
+    let pool = pool(args.out.threads)?;
     let pb = progress(range.end - range.start, "runs");
     let records = pool.install(|| campaign.run_range(range.clone(), &|| pb.inc(1)));
     pb.finish_and_clear();
@@ -202,7 +182,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             tally.failed_cases.push(path.display().to_string());
         }
     }
-    if let Some(path) = &args.log {
+    if let Some(path) = &args.shards.log {
         let file = std::fs::File::create(path)
             .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))?;
         let mut w = std::io::BufWriter::new(file);
@@ -212,8 +192,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         }
         w.flush()?;
     }
-    emit(args.output.as_deref(), &render(&tally, args.format)?)?;
-    if let Some(path) = &args.plot {
+    emit(
+        args.out.output.as_deref(),
+        &render(&tally, args.out.format())?,
+    )?;
+    if let Some(path) = &args.out.plot {
         let xi = x_index.unwrap_or_else(|| {
             campaign
                 .spec

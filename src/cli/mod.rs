@@ -1,13 +1,15 @@
 //! The command line: one file per subcommand, each with its clap `Args` and a `run` function.
 //! `main.rs` only parses and maps the outcome to an exit status. What several commands share
 //! lives once: the case options (`case_args`), the grid of conditions (`grid_args`), the bag
-//! writer options (`bag_args`) and the analysis commands' output (`output`).
+//! writer options (`bag_args`), the analysis commands' campaign options (`campaign_args`) and
+//! their output (`output`).
 //!
 //! Exit status: 0 success; 1 a run that completed with a failure to report (e.g. a test
 //! scenario that did not meet its expectation); 2 bad input (arguments, files, values).
 
 pub mod bag;
 pub mod bag_args;
+pub mod campaign_args;
 pub mod case_args;
 pub mod demo;
 pub mod dispersion;

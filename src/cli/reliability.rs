@@ -2,6 +2,7 @@
 //! the curve p_contact(DV), for a case or a grid of conditions (see
 //! `nosecap::analysis::reliability`); shards for a batch scheduler and their merge.
 
+use super::campaign_args::{read_parts, OutputArgs, ShardArgs};
 use super::case_args::CaseArgs;
 use super::grid_args::{parse_range, GridArgs};
 use super::output::{emit, pool, pretty, progress, warn_if_no_font};
@@ -16,9 +17,10 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 /// Output format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
-    /// One object: the campaign, then `rows` (condition, points, min_delta_v, runs, statement).
+    /// The default: one object: the campaign, then `rows` (condition, points, min_delta_v, runs, statement).
+    #[default]
     Json,
     /// One line per condition for a person.
     Text,
@@ -33,6 +35,11 @@ DV grid is evaluated, then DV is bisected where the curve crosses the requiremen
 --tolerance. Criteria: zero-failure (no contact in N runs; N >= ln(1 - C) / ln(R): 2,302 runs for \
 0.999 at 90 %) or binomial (one-sided Clopper-Pearson upper bound on p_contact at C <= 1 - R, \
 which allows a few contacts in a larger campaign: 5 in 10,000 runs for 0.999 at 90 %).
+
+The log (--log): one JSON line per campaign point (condition, DV, runs, contacts, interval, \
+seconds). The figure (--plot): p_contact against DV with its interval band and the \
+requirement, one curve per condition. A shard (--shard) runs its part of every grid point; a \
+merge (--merge) takes the same campaign arguments, then refines and decides.
 
 On a batch scheduler: the same command with --shard auto in every task of an array \
 (Slurm: SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT; Kubernetes Indexed Job: \
@@ -88,32 +95,10 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     pub tolerance: f64,
-    /// Worker threads (default: all cores). The results do not depend on it.
-    #[arg(long, value_name = "N")]
-    pub threads: Option<usize>,
-    /// Output format.
-    #[arg(long, value_enum, default_value = "json")]
-    pub format: Format,
-    /// Run shard i of n of every grid point (i/n, 1 <= i <= n), or `auto` from the scheduler's
-    /// environment (Slurm job array, Kubernetes Indexed Job).
-    #[arg(long, value_name = "i/n|auto")]
-    pub shard: Option<String>,
-    /// Number of shards for --shard auto where the scheduler does not say (Kubernetes).
-    #[arg(long, value_name = "N")]
-    pub shard_count: Option<u64>,
-    /// Merge shard outputs (with the same campaign arguments), then refine and decide.
-    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["shard"])]
-    pub merge: Vec<PathBuf>,
-    /// One JSON line per campaign point (condition, DV, runs, contacts, interval, seconds).
-    #[arg(long, value_name = "FILE")]
-    pub log: Option<PathBuf>,
-    /// Draw p_contact against DV with its interval band and the requirement, one curve per
-    /// condition (.svg/.png).
-    #[arg(long, value_name = "FILE")]
-    pub plot: Option<PathBuf>,
-    /// Write the result to FILE instead of standard output.
-    #[arg(long, short = 'o', value_name = "FILE")]
-    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub out: OutputArgs<Format>,
+    #[command(flatten)]
+    pub shards: ShardArgs,
 }
 
 fn render(r: &Reliability, def: &Definition, format: Format) -> String {
@@ -144,22 +129,6 @@ fn render(r: &Reliability, def: &Definition, format: Format) -> String {
     }
 }
 
-fn read_parts(paths: &[PathBuf]) -> anyhow::Result<Vec<(String, Reliability)>> {
-    let mut parts = Vec::new();
-    for p in paths {
-        let name = p.display().to_string();
-        let text = std::fs::read_to_string(p)
-            .map_err(|e| InputError(format!("{name}: cannot read: {e}")))?;
-        let v: Value = serde_json::from_str(&text)
-            .map_err(|e| InputError(format!("{name}: not JSON: {e}")))?;
-        parts.push((
-            name.clone(),
-            Reliability::from_json(&name, &v).map_err(cli_error)?,
-        ));
-    }
-    Ok(parts)
-}
-
 /// Run `nosecap reliability`.
 pub fn run(args: Args) -> anyhow::Result<u8> {
     let requirement =
@@ -182,22 +151,25 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         args.tolerance,
     )
     .map_err(cli_error)?;
-    if let Some(p) = &args.plot {
+    if let Some(p) = &args.out.plot {
         plot::format_of(p).map_err(cli_error)?;
     }
     let study = Study::new(&base, &axes, def).map_err(cli_error)?;
     let shard = args
+        .shards
         .shard
         .as_deref()
-        .map(|s| Shard::from_arg(s, args.shard_count, study.def.runs))
+        .map(|s| Shard::from_arg(s, args.shards.shard_count, study.def.runs))
         .transpose()
         .map_err(cli_error)?;
-    let parts = if args.merge.is_empty() {
+    let parts = if args.shards.merge.is_empty() {
         None
     } else {
-        Some(read_parts(&args.merge)?)
+        Some(read_parts(&args.shards.merge, |name, v| {
+            Reliability::from_json(name, v).map_err(cli_error)
+        })?)
     };
-    let log = match &args.log {
+    let log = match &args.shards.log {
         Some(path) => Some(Mutex::new(std::io::BufWriter::new(
             std::fs::File::create(path)
                 .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))?,
@@ -226,7 +198,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             let _ = w.flush();
         }
     };
-    let pool = pool(args.threads)?;
+    let pool = pool(args.out.threads)?;
     let per_point = shard
         .map(|s| s.end_run - s.first_run)
         .unwrap_or(study.def.runs);
@@ -257,10 +229,10 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let result = result?;
     emit(
-        args.output.as_deref(),
-        &render(&result, &study.def, args.format),
+        args.out.output.as_deref(),
+        &render(&result, &study.def, args.out.format()),
     )?;
-    if let Some(p) = &args.plot {
+    if let Some(p) = &args.out.plot {
         if result.shard.is_none() {
             warn_if_no_font();
             plot::reliability_figure(&result, p).map_err(cli_error)?;

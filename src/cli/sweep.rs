@@ -1,18 +1,19 @@
 //! `nosecap sweep`: the minimum separation velocity increment DV that clears the pack, over a
 //! grid of case inputs (see `nosecap::analysis::sweep` and `nosecap::analysis::search`).
 
+use super::campaign_args::OutputArgs;
 use super::case_args::CaseArgs;
 use super::grid_args::{parse_range, GridArgs};
 use super::output::{emit, pool, pretty, progress, warn_if_no_font};
 use super::{cli_error, InputError};
 use crate::analysis::search::{self, SearchOptions};
 use crate::analysis::{plot, sweep};
-use std::path::PathBuf;
 
 /// Output format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
-    /// One row per grid point: the inputs, then min_delta_v (m/s), status, ...
+    /// The default: one row per grid point: the inputs, then min_delta_v (m/s), status, ...
+    #[default]
     Csv,
     /// One object {"case", "margin", "delta_v_range", "tolerance", "varied", "rows": [...]}.
     Json,
@@ -26,6 +27,8 @@ A DV clears when its run has no contact with the pack and a minimum clearance of
 fail and the high end clear, or the row says which end is wrong); when the outcome changes \
 more than once the row is marked non_monotonic and lists every change; then bisection to \
 --tolerance gives min_delta_v (a DV that clears) and fails_below (a DV that fails).
+
+The figure (--plot): the minimum DV over the grid (one or two varied inputs).
 
 Example (the report's design-limit condition, afterbody present, 5 cm margin):
   nosecap sweep --margin 0.05 --format json")]
@@ -51,18 +54,8 @@ pub struct Args {
     /// DVs of the coarse scan over the bracket that detects non-monotonic outcomes.
     #[arg(long, value_name = "N", default_value_t = search::DEFAULT_SCAN_POINTS)]
     pub scan_points: usize,
-    /// Worker threads (default: all cores). The results do not depend on it.
-    #[arg(long, value_name = "N")]
-    pub threads: Option<usize>,
-    /// Output format.
-    #[arg(long, value_enum, default_value = "csv")]
-    pub format: Format,
-    /// Also draw the minimum DV over the grid (.svg or .png; one or two varied inputs).
-    #[arg(long, value_name = "FILE")]
-    pub plot: Option<PathBuf>,
-    /// Write the table to FILE instead of standard output.
-    #[arg(long, short = 'o', value_name = "FILE")]
-    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub out: OutputArgs<Format>,
 }
 
 /// Run `nosecap sweep`.
@@ -78,7 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         scan_points: args.scan_points,
     };
     opts.validate().map_err(cli_error)?;
-    if let Some(p) = &args.plot {
+    if let Some(p) = &args.out.plot {
         plot::format_of(p).map_err(cli_error)?;
         if axes.len() > 2 {
             return Err(InputError(format!(
@@ -90,17 +83,17 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         }
     }
     let points = sweep::grid(&axes).map_err(cli_error)?.len();
-    let pool = pool(args.threads)?;
+    let pool = pool(args.out.threads)?;
     let pb = progress(points as u64, "grid points");
     let result = pool.install(|| sweep::run(&base, &axes, &opts, &|| pb.inc(1)));
     pb.finish_and_clear();
     let result = result.map_err(cli_error)?;
-    let text = match args.format {
+    let text = match args.out.format() {
         Format::Csv => result.to_csv().map_err(cli_error)?,
         Format::Json => pretty(&result.to_json()),
     };
-    emit(args.output.as_deref(), &text)?;
-    if let Some(p) = &args.plot {
+    emit(args.out.output.as_deref(), &text)?;
+    if let Some(p) = &args.out.plot {
         warn_if_no_font();
         plot::sweep_figure(&result, p).map_err(cli_error)?;
     }

@@ -359,8 +359,8 @@ fn dispersion_arguments_parse() {
     let Command::Dispersion(a) = cli.command else {
         panic!("not dispersion")
     };
-    assert_eq!((a.runs, a.seed, a.threads), (10000, 42, Some(1)));
-    assert_eq!(a.shard.as_deref(), Some("2/4"));
+    assert_eq!((a.runs, a.seed, a.out.threads), (10000, 42, Some(1)));
+    assert_eq!(a.shards.shard.as_deref(), Some("2/4"));
     assert!(a.case.proximity && a.case.dcap.is_some());
     let Command::Dispersion(m) =
         Cli::try_parse_from(["nosecap", "dispersion", "--merge", "a.json", "b.json"])
@@ -369,7 +369,7 @@ fn dispersion_arguments_parse() {
     else {
         panic!()
     };
-    assert_eq!(m.merge.len(), 2);
+    assert_eq!(m.shards.merge.len(), 2);
     for bad in [
         vec!["nosecap", "dispersion", "--runs", "-3"],
         vec!["nosecap", "dispersion", "--format", "yaml"],
@@ -382,6 +382,23 @@ fn dispersion_arguments_parse() {
             "1/2",
         ],
         vec!["nosecap", "dispersion", "--seed", "x"],
+        vec!["nosecap", "dispersion", "--merge", "a.json", "--log", "l"],
+        vec![
+            "nosecap",
+            "dispersion",
+            "--merge",
+            "a.json",
+            "--plot",
+            "p.svg",
+        ],
+        vec![
+            "nosecap",
+            "dispersion",
+            "--merge",
+            "a.json",
+            "--failed-dir",
+            "d",
+        ],
     ] {
         assert!(Cli::try_parse_from(&bad).is_err(), "{bad:?}");
     }

@@ -281,8 +281,8 @@ fn sweep_arguments_parse() {
         ["alpha_deg=60:90:4", "pitch_rate_deg_s=-10:10:3"]
     );
     assert_eq!(a.margin, 0.05);
-    assert_eq!(a.threads, Some(2));
-    assert_eq!(a.format, nosecap::cli::sweep::Format::Json);
+    assert_eq!(a.out.threads, Some(2));
+    assert_eq!(a.out.format(), nosecap::cli::sweep::Format::Json);
     assert_eq!(a.delta_v_range, "3:60");
     assert_eq!(a.tolerance, 0.01);
     assert!(a.case.free_flight);
@@ -293,7 +293,7 @@ fn sweep_arguments_parse() {
     };
     assert!(d.grid.vary.is_empty());
     assert_eq!(d.margin, 0.0);
-    assert_eq!(d.format, nosecap::cli::sweep::Format::Csv);
+    assert_eq!(d.out.format(), nosecap::cli::sweep::Format::Csv);
     assert_eq!(d.delta_v_range, "0:60.96");
     for bad in [
         vec!["nosecap", "sweep", "--format", "xml"],

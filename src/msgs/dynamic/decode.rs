@@ -155,18 +155,7 @@ impl<'a> Reader<'a> {
 /// Decode one message of type `name` from CDR bytes that start with the 4-byte encapsulation
 /// header. Never panics on malformed input; trailing padding is allowed.
 pub fn decode_value(set: &TypeSet, name: &str, bytes: &[u8]) -> Result<Value, DynamicError> {
-    let little = super::super::encapsulation(bytes).map_err(DynamicError::Cdr)?;
-    let mut r = Reader {
-        data: &bytes[4..],
-        pos: 0,
-        little,
-    };
-    let def = set.get(name).ok_or_else(|| DynamicError::Missing {
-        type_name: name.to_string(),
-        missing: name.to_string(),
-    })?;
-    let v = decode_struct(set, &def.name, &mut r, "", 0)?;
-    Ok(v)
+    decode_value_counted(set, name, bytes).map(|(v, _)| v)
 }
 
 /// Like [`decode_value`], also returning how many payload bytes (after the header) were used.
