@@ -22,9 +22,9 @@
 //! z perpendicular in the pitch plane, from the cap CG's mated position). Figure 3 draws z
 //! across (along the cap base before separation, as the report's abscissa) and x up.
 
-use super::reliability::Reliability;
-use super::sweep::Sweep;
-use super::AnalysisError;
+use crate::analysis::reliability::Reliability;
+use crate::analysis::sweep::Sweep;
+use crate::analysis::AnalysisError;
 use crate::model::{base_points_booster, booster_point, cap_outline_booster};
 use crate::model::{Case, RunSummary, Sample};
 use nalgebra::Vector2;
@@ -815,7 +815,7 @@ impl SweepFigure<'_> {
         for (r, x) in sw.rows.iter().zip(&xs) {
             if r.result.min_delta_v.is_none() {
                 let edge = match r.result.status {
-                    super::search::SearchStatus::LowEndClears => sw.options.delta_v_lo_mps,
+                    crate::analysis::search::SearchStatus::LowEndClears => sw.options.delta_v_lo_mps,
                     _ => sw.options.delta_v_hi_mps,
                 };
                 pts.push((*x, edge));
@@ -860,7 +860,7 @@ impl SweepFigure<'_> {
             .rows
             .iter()
             .zip(&xs)
-            .filter(|(r, _)| r.result.status == super::search::SearchStatus::NonMonotonic)
+            .filter(|(r, _)| r.result.status == crate::analysis::search::SearchStatus::NonMonotonic)
             .filter_map(|(r, x)| r.result.min_delta_v.map(|y| (*x, y)))
             .collect();
         if !odd.is_empty() {
@@ -882,7 +882,7 @@ impl SweepFigure<'_> {
             .filter(|(r, _)| r.result.min_delta_v.is_none())
             .map(|(r, x)| {
                 let y = match r.result.status {
-                    super::search::SearchStatus::LowEndClears => sw.options.delta_v_lo_mps,
+                    crate::analysis::search::SearchStatus::LowEndClears => sw.options.delta_v_lo_mps,
                     _ => sw.options.delta_v_hi_mps,
                 };
                 (*x, y)
@@ -971,7 +971,7 @@ impl SweepFigure<'_> {
                         CONTACT.stroke_width(2),
                     )))
                     .map_err(s)?;
-            } else if r.status == super::search::SearchStatus::NonMonotonic {
+            } else if r.status == crate::analysis::search::SearchStatus::NonMonotonic {
                 chart
                     .draw_series(std::iter::once(TriangleMarker::new(
                         (cx0 + 0.15 * (cx1 - cx0), cy1 - 0.2 * (cy1 - cy0)),
@@ -1171,7 +1171,7 @@ pub fn reliability_figure(result: &Reliability, path: &Path) -> Result<(), Analy
         mode_name(result.aero_mode),
         result.runs_per_point,
         req.reliability,
-        super::stats::percent(req.confidence),
+        crate::analysis::stats::percent(req.confidence),
         req.criterion.name()
     );
     render(&ReliabilityFigure { result, title }, path, text_available())
@@ -1206,7 +1206,7 @@ impl Figure for ReliabilityFigure<'_> {
             "nominal separation velocity increment DV, m/s".into(),
             format!(
                 "p_contact ({} % Clopper-Pearson band; no contact at the floor)",
-                super::stats::percent(req.confidence)
+                crate::analysis::stats::percent(req.confidence)
             ),
         );
         let y = (floor..1.0).log_scale();
@@ -1236,7 +1236,7 @@ impl Figure for ReliabilityFigure<'_> {
                 .iter()
                 .map(|p| {
                     let (lo, hi) =
-                        super::stats::clopper_pearson(p.contacts, p.runs, req.confidence);
+                        crate::analysis::stats::clopper_pearson(p.contacts, p.runs, req.confidence);
                     (p.delta_v_mps, (lifted(lo), lifted(hi)))
                 })
                 .collect();

@@ -2,7 +2,7 @@
 //! uncertainties, the probability of contact with its Clopper-Pearson interval, and the
 //! order-statistics success statement.
 //!
-//! Reproducibility: every draw comes from the counter-based generator of [`super::rng`]
+//! Reproducibility: every draw comes from the counter-based generator of [`crate::analysis::rng`]
 //! (Philox4x32-10 keyed by the seed, the counter naming the run, the parameter and the draw), so
 //! a run's inputs depend on (seed, parameter, run index) alone: not on the number of threads, on
 //! sharding, or on the other parameters, and no generator is seeded per run.
@@ -21,10 +21,10 @@
 //! as a case file (and its vehicle file) that `nosecap simulate --case FILE` re-runs alone with
 //! the same result, bit for bit.
 
-use super::params::{Applier, Param, Quantity};
-use super::rng::{self, Draws};
-use super::stats;
-use super::{hex, AnalysisError};
+use crate::analysis::params::{Applier, Param, Quantity};
+use crate::analysis::rng::{self, Draws};
+use crate::analysis::stats;
+use crate::analysis::{hex, AnalysisError};
 use crate::config::case::{AtmosphereFile, CaseFile, ConditionsFile, PressureFile, RunFile};
 use crate::model::{Case, Outcome, RunSummary};
 use rand::Rng;
@@ -42,7 +42,7 @@ use std::sync::{Mutex, OnceLock, PoisonError};
 const RUNS_PER_TASK: usize = 8;
 
 /// The built-in spec (`config/dispersions/default.toml`).
-pub const DEFAULT_SPEC: &str = include_str!("../../config/dispersions/default.toml");
+pub const DEFAULT_SPEC: &str = include_str!("../../../config/dispersions/default.toml");
 
 /// Largest relative difference accepted between a drawn and an applied value.
 pub const APPLIED_TOLERANCE: f64 = 1e-9;

@@ -1,0 +1,5 @@
+//! Monte Carlo dispersion ([`campaign`]).
+
+pub mod campaign;
+
+pub use campaign::*;

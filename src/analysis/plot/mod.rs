@@ -1,0 +1,5 @@
+//! Figures ([`trajectory`]).
+
+pub mod trajectory;
+
+pub use trajectory::*;
