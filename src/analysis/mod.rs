@@ -7,12 +7,15 @@
 //! - [`sweep`]: a grid over case inputs, one minimum DV per grid point, in parallel.
 //! - [`dispersion`]: Monte Carlo over stated input uncertainties, with seeded per-parameter
 //!   streams, shards that merge, and the failed runs written out as case files.
+//! - [`shard`]: a campaign's shards for a batch scheduler (Slurm, Kubernetes) and the check
+//!   that merged parts cover the runs once.
 //! - [`rng`]: the counter-based generator (Philox4x32-10) every draw comes from.
 //! - [`reliability`]: p_contact against DV per condition and the smallest DV that meets a
 //!   required reliability at a confidence.
 //! - [`stats`]: the Clopper-Pearson interval and the order-statistics success statement.
 //! - [`plot`]: the report's Figure 3, clearance versus time, the minimum-DV map, the
 //!   dispersion scatter and the reliability curves, as SVG or PNG.
+//! - [`trace`]: a run's samples, for the trajectory figure.
 //! - [`markers_view`]: the node's markers as `config/nosecap.rviz` shows them, drawn from a bag.
 //!
 //! Every run here is [`crate::model::Case::run`] or the [`crate::model::Separation`] stepper:
@@ -25,8 +28,10 @@ pub mod plot;
 pub mod reliability;
 pub mod rng;
 pub mod search;
+pub mod shard;
 pub mod stats;
 pub mod sweep;
+pub mod trace;
 
 use crate::model::ModelError;
 

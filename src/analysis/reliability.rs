@@ -18,8 +18,9 @@
 //!   grid's tallies merge exactly ([`Reliability::merge`]), and the refinement then runs in the
 //!   merging process, so a merged campaign is the single-process answer, bit for bit.
 
-use super::dispersion::{Campaign, Distribution, Extreme, Shard, Spec};
+use super::dispersion::{Campaign, Distribution, Extreme, Spec};
 use super::params::{self, Param};
+use super::shard::Shard;
 use super::stats;
 use super::sweep::{self, Axis};
 use super::{hex, AnalysisError};

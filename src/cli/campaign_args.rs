@@ -38,6 +38,16 @@ where
     }
 }
 
+/// The format of `dispersion` and `reliability` (`sweep` writes CSV or JSON).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// The default: one JSON object (what it holds is said below).
+    #[default]
+    Json,
+    /// A few lines for a person.
+    Text,
+}
+
 /// `--shard --shard-count --merge --log`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ShardArgs {

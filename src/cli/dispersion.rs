@@ -1,26 +1,17 @@
 //! `nosecap dispersion`: Monte Carlo over stated input uncertainties (see
 //! `nosecap::analysis::dispersion`), with shards that merge into the unsharded answer.
 
-use super::campaign_args::{read_parts, OutputArgs, ShardArgs};
+use super::campaign_args::{read_parts, Format, OutputArgs, ShardArgs};
 use super::case_args::CaseArgs;
 use super::output::{emit, pool, pretty, progress, warn_if_no_font};
 use super::{cli_error, InputError};
-use crate::analysis::dispersion::{self, Campaign, Shard, Spec, Tally};
+use crate::analysis::dispersion::{self, Campaign, Spec, Tally};
 use crate::analysis::plot::{self, ScatterPoint};
+use crate::analysis::shard::Shard;
 use crate::analysis::stats;
 use crate::model::Outcome;
 use std::io::Write;
 use std::path::PathBuf;
-
-/// Output format.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// The default: one object: runs, contacts, p_contact, p_contact_interval, success, ...
-    #[default]
-    Json,
-    /// A few lines for a person.
-    Text,
-}
 
 /// Arguments of `nosecap dispersion`.
 #[derive(Debug, clap::Args)]
@@ -33,6 +24,7 @@ spec's confidence (default 95 %); success is the one-sided order-statistics stat
 success_confidence (default 90 %): with no contact in N runs, (1 - C)^(1/N), e.g. 1,705 runs \
 show 99.865 % success at 90 % confidence.
 
+The JSON (--format json): runs, contacts, p_contact, p_contact_interval, success and more. \
 The log (--log): every run's drawn and applied inputs and its outcome, one JSON object a line. \
 The figure (--plot): the scatter of minimum clearance against a drawn input (--plot-x), \
 contacts marked. A merge (--merge) runs nothing, so it takes neither --log, --plot nor \

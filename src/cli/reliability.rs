@@ -2,29 +2,20 @@
 //! the curve p_contact(DV), for a case or a grid of conditions (see
 //! `nosecap::analysis::reliability`); shards for a batch scheduler and their merge.
 
-use super::campaign_args::{read_parts, OutputArgs, ShardArgs};
+use super::campaign_args::{read_parts, Format, OutputArgs, ShardArgs};
 use super::case_args::CaseArgs;
 use super::grid_args::{parse_range, GridArgs};
 use super::output::{emit, pool, pretty, progress, warn_if_no_font};
 use super::{cli_error, InputError};
-use crate::analysis::dispersion::{Shard, Spec};
+use crate::analysis::dispersion::Spec;
 use crate::analysis::plot;
 use crate::analysis::reliability::{Criterion, Definition, Point, Reliability, Requirement, Study};
+use crate::analysis::shard::Shard;
 use serde_json::{json, Map, Value};
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
-
-/// Output format.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// The default: one object: the campaign, then `rows` (condition, points, min_delta_v, runs, statement).
-    #[default]
-    Json,
-    /// One line per condition for a person.
-    Text,
-}
 
 /// Arguments of `nosecap reliability`.
 #[derive(Debug, clap::Args)]
@@ -36,10 +27,12 @@ DV grid is evaluated, then DV is bisected where the curve crosses the requiremen
 0.999 at 90 %) or binomial (one-sided Clopper-Pearson upper bound on p_contact at C <= 1 - R, \
 which allows a few contacts in a larger campaign: 5 in 10,000 runs for 0.999 at 90 %).
 
-The log (--log): one JSON line per campaign point (condition, DV, runs, contacts, interval, \
-seconds). The figure (--plot): p_contact against DV with its interval band and the \
-requirement, one curve per condition. A shard (--shard) runs its part of every grid point; a \
-merge (--merge) takes the same campaign arguments, then refines and decides.
+The JSON (--format json): the campaign, then `rows` (condition, points, min_delta_v, runs, \
+statement); the text: one line per condition. The log (--log): one JSON line per campaign \
+point (condition, DV, runs, contacts, interval, seconds). The figure (--plot): p_contact \
+against DV with its interval band and the requirement, one curve per condition. A shard \
+(--shard) runs its part of every grid point; a merge (--merge) takes the same campaign \
+arguments, then refines and decides.
 
 On a batch scheduler: the same command with --shard auto in every task of an array \
 (Slurm: SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT; Kubernetes Indexed Job: \

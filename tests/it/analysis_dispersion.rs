@@ -4,8 +4,9 @@
 //! their case files (in the library and through `nosecap simulate`), the order statistics.
 
 use clap::Parser;
-use nosecap::analysis::dispersion::{self, Campaign, Distribution, Shard, Spec, Tally};
+use nosecap::analysis::dispersion::{self, Campaign, Distribution, Spec, Tally};
 use nosecap::analysis::params::Param;
+use nosecap::analysis::shard::Shard;
 use nosecap::analysis::stats;
 use nosecap::cli::{Cli, Command};
 use nosecap::config::{builtin_case, load_case};
@@ -148,7 +149,11 @@ fn draws_follow_the_stated_distributions() {
 fn applied_values_are_the_drawn_values() {
     let c = sled(50, 9);
     for run in [0, 1, 49] {
-        let (case, drawn, applied) = c.case_for(run).unwrap();
+        let dispersion::RunCase {
+            case,
+            drawn,
+            applied,
+        } = c.run_case(run).unwrap();
         for (d, a) in drawn.iter().zip(&applied) {
             assert!((d - a).abs() <= 1e-9 * d.abs().max(1.0), "{d} {a}");
         }
@@ -208,7 +213,7 @@ fn a_runs_vehicle_is_its_data_built_again() {
     for name in ["run0464_sled", "run0464_proximity"] {
         let c = Campaign::new(&builtin_case(name).unwrap(), Spec::builtin(), 11, 2000).unwrap();
         for run in 0..2000 {
-            let (case, _, _) = c.case_for(run).unwrap();
+            let case = c.run_case(run).unwrap().case;
             let again = nosecap::model::Vehicle::with_tables(
                 case.vehicle.data.clone(),
                 c.base.vehicle.aero.clone(),

@@ -61,7 +61,7 @@ fn has_colour(px: &[[u8; 3]], rgb: [u8; 3]) -> usize {
 fn trajectory_figure_draws_the_pack_the_cap_and_the_clearance() {
     let dir = tempfile::tempdir().unwrap();
     let case = builtin_case("run0464_proximity").unwrap();
-    let (samples, summary) = plot::run_with_samples(&case).unwrap();
+    let (samples, summary) = nosecap::analysis::trace::run_with_samples(&case).unwrap();
     assert_eq!(samples.len(), 42);
     let f = dir.path().join("fig3.svg");
     plot::trajectory_figure(&case, &samples, &summary, &f).unwrap();
@@ -124,7 +124,7 @@ fn trajectory_figure_draws_the_pack_the_cap_and_the_clearance() {
 fn text_free_figures_draw_no_text() {
     let dir = tempfile::tempdir().unwrap();
     let case = builtin_case("run0464_sled").unwrap();
-    let (samples, summary) = plot::run_with_samples(&case).unwrap();
+    let (samples, summary) = nosecap::analysis::trace::run_with_samples(&case).unwrap();
     let f = dir.path().join("plain.svg");
     plot::trajectory_figure_text_free(&case, &samples, &summary, &f).unwrap();
     let text = svg(&f);
@@ -252,7 +252,7 @@ fn dispersion_scatter_marks_contacts() {
 #[test]
 fn bad_figure_paths_are_refused() {
     let case = builtin_case("run0464_sled").unwrap();
-    let (samples, summary) = plot::run_with_samples(&case).unwrap();
+    let (samples, summary) = nosecap::analysis::trace::run_with_samples(&case).unwrap();
     let e = plot::trajectory_figure(&case, &samples, &summary, Path::new("f.jpg")).unwrap_err();
     assert!(e.to_string().contains(".svg or .png"), "{e}");
     let e = plot::trajectory_figure(&case, &samples, &summary, Path::new("/no/such/dir/f.svg"))

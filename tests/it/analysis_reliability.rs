@@ -4,9 +4,10 @@
 //! 0464 answer re-checked by direct dispersion campaigns.
 
 use crate::support::process::nosecap;
-use nosecap::analysis::dispersion::{Campaign, Shard, Spec};
+use nosecap::analysis::dispersion::{Campaign, Spec};
 use nosecap::analysis::params::Quantity;
 use nosecap::analysis::reliability::{Criterion, Definition, Reliability, Requirement, Study};
+use nosecap::analysis::shard::Shard;
 use nosecap::config::builtin_case;
 use nosecap::model::Outcome;
 use proptest::prelude::*;

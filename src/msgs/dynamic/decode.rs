@@ -2,7 +2,8 @@
 //! `ros2 topic echo` does (PyYAML block style, Python float spelling, `---` between messages is
 //! the caller's).
 
-use super::parse::{ArrayKind, BaseType, FieldType, Primitive, TypeSet};
+use super::parse::{ArrayKind, BaseType, FieldType, Primitive};
+use super::registry::TypeSet;
 use super::DynamicError;
 use std::fmt::Write as _;
 

@@ -3,7 +3,8 @@
 //! sorted by name; constants and default values excluded), serialised like Python's
 //! `json.dumps(..., separators=(', ', ': '), sort_keys=False, ensure_ascii=True)`.
 
-use super::parse::{ArrayKind, BaseType, FieldType, MsgDef, Primitive, TypeSet};
+use super::parse::{ArrayKind, BaseType, FieldType, MsgDef, Primitive};
+use super::registry::TypeSet;
 use super::DynamicError;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;

@@ -1,5 +1,6 @@
-//! Messages known only at run time: parsing `.msg` definitions (single files and the
-//! concatenated MCAP `ros2msg` schema form), decoding CDR by a definition into a generic
+//! Messages known only at run time: parsing `.msg` definitions ([`parse`], the grammar), the
+//! registry of definitions that refer to one another ([`registry`]: `.msg`, `.srv`, `.action`
+//! and the concatenated MCAP `ros2msg` schema form), decoding CDR by a definition into a generic
 //! [`Value`] (printed as YAML like `ros2 topic echo`), and the RIHS01 type hash of REP-2016.
 //!
 //! The static message types of [`crate::msgs`] take their [`crate::msgs::TypeInfo`] (schema text
@@ -9,13 +10,15 @@
 pub mod decode;
 pub mod hash;
 pub mod parse;
+pub mod registry;
 
 pub use decode::{decode_value, decode_value_counted, python_float, to_yaml, Value};
 pub use hash::{rihs01, type_description_json};
 pub use parse::{
     normalize_type_name, parse_msg, ArrayKind, BaseType, Constant, Field, FieldType, MsgDef,
-    Primitive, TypeSet, SCHEMA_SEPARATOR,
+    Primitive,
 };
+pub use registry::{TypeSet, SCHEMA_SEPARATOR};
 
 /// What can go wrong with a run-time definition or its data.
 #[derive(Debug, thiserror::Error)]
