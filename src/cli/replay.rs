@@ -98,7 +98,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
         eprintln!("[WARN] {w}");
     }
     for s in &report.separations {
-        println!("{}", crate::engine::replay::summary_line(s));
+        println!("{}", crate::pipeline::bag_time::summary_line(s));
     }
     for r in &report.rejected {
         println!(

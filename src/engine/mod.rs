@@ -8,7 +8,8 @@
 //! field, or one arriving while a separation runs is `REJECTED` with a detail saying why; a
 //! repeated id is ignored), the [`EngineConfig`] the node's parameters wrap, the table of the
 //! node's topics ([`topics`]), the one [`Output`] enum and its order ([`output`]), the start-up
-//! messages, the step schedule ([`schedule`]) and replay in bag time ([`replay`]).
+//! messages and the step schedule ([`schedule`]); replay in bag time drives it from
+//! [`crate::pipeline::bag_time`].
 //!
 //! Each [`Engine::step`] advances the running separation one step and returns the messages of
 //! that sample (built by [`crate::msgs::outputs`]); the run ends in `CLEARED` or `CONTACT`.
@@ -17,7 +18,6 @@
 
 pub mod config;
 pub mod output;
-pub mod replay;
 pub mod schedule;
 pub mod topics;
 
@@ -26,7 +26,7 @@ pub use output::{startup, static_transforms, Output};
 
 use crate::model::separation::MAX_STEPS;
 use crate::model::tables::Table1;
-use crate::model::{atmosphere, AeroMode, Case, Conditions, RunOptions, Separation};
+use crate::model::{atmosphere, AeroMode, Case, Conditions, ModelError, RunOptions, Separation};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
 use crate::msgs::outputs::{self, OutputBuilder, StepMessages, DEFAULT_TRAIL_POINTS};
@@ -92,7 +92,7 @@ pub enum CommandOutcome {
 }
 
 /// A separation in progress.
-struct Run {
+struct ActiveSeparation {
     command_id: u32,
     sep: Separation,
     publish_every: u32,
@@ -125,7 +125,7 @@ impl RecentIds {
 /// The node's state.
 pub struct Engine {
     booster: Option<BoosterState>,
-    run: Option<Run>,
+    run: Option<ActiveSeparation>,
     ids: RecentIds,
     pressure: Arc<Table1>,
     last_status: ClearanceStatus,
@@ -137,6 +137,19 @@ impl Default for Engine {
     }
 }
 
+/// Why a booster state and a command cannot start a separation: the message whose field broke
+/// its rule, with the field, its value and the rule (`field = value: rule`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InvalidInput {
+    /// A field of the latest `booster_state`.
+    #[error("booster_state.{0}")]
+    BoosterState(String),
+    /// A field of the `separation_command`.
+    #[error("separation_command.{0}")]
+    SeparationCommand(String),
+}
+
+/// `v` if it is finite; else the rule `field` broke.
 fn finite(field: &str, v: f64) -> Result<f64, String> {
     if v.is_finite() {
         Ok(v)
@@ -147,24 +160,22 @@ fn finite(field: &str, v: f64) -> Result<f64, String> {
 
 /// Initial conditions from a booster state and a command; the error says which field broke
 /// which rule.
-pub fn conditions(b: &BoosterState, c: &SeparationCommand) -> Result<Conditions, String> {
-    let bs = |f: &str| format!("booster_state.{f}");
-    finite(&bs("altitude"), b.altitude)?;
-    let density = finite(&bs("air_density"), b.air_density)?;
-    let gravity = finite(&bs("gravity"), b.gravity)?;
+pub fn conditions(b: &BoosterState, c: &SeparationCommand) -> Result<Conditions, InvalidInput> {
+    let bs = |field: &str, v: f64| finite(field, v).map_err(InvalidInput::BoosterState);
+    bs("altitude", b.altitude)?;
+    let density = bs("air_density", b.air_density)?;
+    let gravity = bs("gravity", b.gravity)?;
     if density < 0.0 {
-        return Err(format!(
-            "{} = {density}: must be 0 (from altitude) or a positive density in kg/m^3",
-            bs("air_density")
-        ));
+        return Err(InvalidInput::BoosterState(format!(
+            "air_density = {density}: must be 0 (from altitude) or a positive density in kg/m^3"
+        )));
     }
     if gravity < 0.0 {
-        return Err(format!(
-            "{} = {gravity}: must be 0 (from altitude) or a positive gravity in m/s^2",
-            bs("gravity")
-        ));
+        return Err(InvalidInput::BoosterState(format!(
+            "gravity = {gravity}: must be 0 (from altitude) or a positive gravity in m/s^2"
+        )));
     }
-    let from_altitude = |e: crate::model::ModelError| format!("booster_state.{e}");
+    let from_altitude = |e: ModelError| InvalidInput::BoosterState(e.to_string());
     let density = if density == 0.0 {
         atmosphere::standard_air(b.altitude)
             .map_err(from_altitude)?
@@ -186,13 +197,12 @@ pub fn conditions(b: &BoosterState, c: &SeparationCommand) -> Result<Conditions,
         air_density_kg_m3: density,
         gravity_mps2: gravity,
     };
-    cond.validate().map_err(|e| {
-        let s = e.to_string();
-        if s.starts_with("delta_v") {
-            format!("separation_command.{s}")
-        } else {
-            format!("booster_state.{s}")
+    cond.validate().map_err(|e| match &e {
+        // The one field of the conditions that the command gives.
+        ModelError::InvalidValue { field, .. } if field == "delta_v" => {
+            InvalidInput::SeparationCommand(e.to_string())
         }
+        _ => InvalidInput::BoosterState(e.to_string()),
     })?;
     Ok(cond)
 }
@@ -221,14 +231,14 @@ pub fn inputs_for(cond: &Conditions) -> (BoosterState, SeparationCommand) {
 }
 
 /// The run options of a command under the engine's settings.
-pub fn run_options(p: &EngineConfig, c: &SeparationCommand) -> Result<RunOptions, String> {
-    let duration = finite("separation_command.duration", c.duration)?;
+pub fn run_options(p: &EngineConfig, c: &SeparationCommand) -> Result<RunOptions, InvalidInput> {
+    let duration = finite("duration", c.duration).map_err(InvalidInput::SeparationCommand)?;
     if duration < 0.0 {
-        return Err(format!(
-            "separation_command.duration = {duration}: must be 0 (the node's default, {} s) or \
-             a positive run length in s",
+        return Err(InvalidInput::SeparationCommand(format!(
+            "duration = {duration}: must be 0 (the node's default, {} s) or a positive run \
+             length in s",
             p.duration_s
-        ));
+        )));
     }
     let o = RunOptions {
         integrator: p.integrator,
@@ -246,10 +256,10 @@ pub fn run_options(p: &EngineConfig, c: &SeparationCommand) -> Result<RunOptions
         aero_on: true,
     };
     o.total_steps().map_err(|e| {
-        format!(
-            "separation_command.{e} (at most {MAX_STEPS} steps of {} s)",
+        InvalidInput::SeparationCommand(format!(
+            "{e} (at most {MAX_STEPS} steps of {} s)",
             p.step_s
-        )
+        ))
     })?;
     Ok(o)
 }
@@ -297,7 +307,7 @@ impl Engine {
         p: &EngineConfig,
         b: &BoosterState,
         c: &SeparationCommand,
-    ) -> Result<Case, String> {
+    ) -> Result<Case, InvalidInput> {
         Ok(Case {
             name: format!("command {}", c.id),
             vehicle: p.vehicle.clone(),
@@ -324,6 +334,7 @@ impl Engine {
             ))
         } else if let Some(b) = &self.booster {
             self.case_for(p, b, c)
+                .map_err(|e| e.to_string())
                 .and_then(|case| case.start().map_err(|e| e.to_string()))
         } else {
             Err(
@@ -349,7 +360,7 @@ impl Engine {
         let mut builder = OutputBuilder::new(c.id, p.frames.clone(), DEFAULT_TRAIL_POINTS);
         let messages = builder.initial(&sep, stamp);
         self.last_status = messages.clearance_status.clone();
-        self.run = Some(Run {
+        self.run = Some(ActiveSeparation {
             command_id: c.id,
             sep,
             publish_every: p.publish_every.max(1),

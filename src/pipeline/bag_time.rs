@@ -1,20 +1,20 @@
 //! Replay in bag time, without I/O: inputs (`booster_state`, `separation_command`, `/clock`) at
 //! their bag times go through the [`Engine`] and every output the node would publish comes out
-//! with the bag time it is due at, in the order of [`super::output`]. `nosecap replay`
-//! ([`crate::pipeline::replay()`]) feeds it from an input bag and writes what comes out to a
-//! new one.
+//! with the bag time it is due at, in the order of [`crate::engine::output`]. `nosecap replay`
+//! ([`super::replay()`]) feeds it from an input bag and writes what comes out to a new one.
 //!
-//! A separation accepted at bag time `t0` has its step `k` due at `t0 + k * step`
-//! ([`super::schedule::due_ns`]); before each input is handled every step already due is taken
-//! ([`Replay::advance`]), so a command arriving while a separation runs is `REJECTED` exactly as
-//! live. At the first input come the start-up messages, as at the node's start. After the last
-//! input, [`Replay::finish`] runs the running separation to its end.
+//! A separation accepted at bag time `t0` has its step `k` due at `t0 + k * step` ([`due_ns`]);
+//! before each input is handled every step already due is taken ([`Replay::advance`]), so a
+//! command arriving while a separation runs is `REJECTED` exactly as live. At the first input
+//! come the start-up messages, as at the node's start. After the last input,
+//! [`Replay::finish`] runs the running separation to its end.
 
-use super::schedule::due_ns;
-use super::{startup, CommandOutcome, Engine, EngineConfig, Output, StepEmit};
+use crate::engine::schedule::due_ns;
+use crate::engine::{startup, CommandOutcome, Engine, EngineConfig, Output, StepEmit};
 use crate::model::Outcome;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
+use crate::msgs::rosgraph_msgs::Clock;
 
 /// One separation as replayed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -45,11 +45,15 @@ pub struct RejectedCommand {
     pub detail: String,
 }
 
-/// One input of the node.
+/// One input of the node: a message on `booster_state`, `separation_command` or `/clock`
+/// (what a replay reads and a scenario's bag holds).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Input {
     Booster(BoosterState),
     Command(SeparationCommand),
+    /// Bag time itself: the caller gives each input its time, so [`Replay::input`] takes
+    /// nothing from it.
+    Clock(Clock),
 }
 
 /// What became of the commands of a replay.
@@ -70,7 +74,7 @@ pub fn to_time(ns: u64) -> Time {
 }
 
 /// A separation being followed, for the report.
-struct Running {
+struct FollowedSeparation {
     command_id: u32,
     start_ns: u64,
     contact: Option<f64>,
@@ -80,7 +84,7 @@ struct Running {
 pub struct Replay {
     engine: Engine,
     config: EngineConfig,
-    running: Option<Running>,
+    running: Option<FollowedSeparation>,
     started: bool,
     outcomes: Outcomes,
     /// The crossing of the running separation, kept from its stepper before each step.
@@ -211,10 +215,11 @@ impl Replay {
                 return Ok(());
             }
             Input::Command(c) => c,
+            Input::Clock(_) => return Ok(()),
         };
         match self.engine.command(&self.config, &c, to_time(t_ns)) {
             CommandOutcome::Accepted(first) => {
-                self.running = Some(Running {
+                self.running = Some(FollowedSeparation {
                     command_id: c.id,
                     start_ns: t_ns,
                     contact: None,

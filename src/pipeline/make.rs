@@ -3,8 +3,9 @@
 //! `/clock` as `ros2 bag play --clock` offers it. Jazzy's MCAP layout, or a Humble-era sqlite3
 //! bag.
 
+use super::bag_time::Input;
 use super::recorded_qos;
-use super::scenario::{InputMessage, Scenario};
+use super::scenario::Scenario;
 use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
 use crate::bag::{BagError, QosProfile, TopicSpec};
 use crate::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
@@ -59,15 +60,15 @@ pub fn make(
                 ids.push(w.add_topic(s)?);
             }
             scenario.for_each_message(|t, m| match m {
-                InputMessage::Booster(b) => {
+                Input::Booster(b) => {
                     let d = encode(&b, out)?;
                     w.write(ids[0], t, t, &d)
                 }
-                InputMessage::Command(c) => {
+                Input::Command(c) => {
                     let d = encode(&c, out)?;
                     w.write(ids[1], t, t, &d)
                 }
-                InputMessage::Clock(c) => {
+                Input::Clock(c) => {
                     let d = encode(&c, out)?;
                     w.write(ids[2], t, t, &d)
                 }
@@ -83,9 +84,9 @@ pub fn make(
                 .collect();
             let mut w = crate::bag::humble::HumbleWriter::create(out, &topics)?;
             scenario.for_each_message(|t, m| match m {
-                InputMessage::Booster(b) => w.write(0, t, &encode(&b, out)?),
-                InputMessage::Command(c) => w.write(1, t, &encode(&c, out)?),
-                InputMessage::Clock(c) => w.write(2, t, &encode(&c, out)?),
+                Input::Booster(b) => w.write(0, t, &encode(&b, out)?),
+                Input::Command(c) => w.write(1, t, &encode(&c, out)?),
+                Input::Clock(c) => w.write(2, t, &encode(&c, out)?),
             })?;
             w.finish()
         }

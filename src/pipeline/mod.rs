@@ -5,15 +5,19 @@
 //! - [`scenario`]: scenario files (a booster-state history and separation commands) and what a
 //!   replay of their bag must give.
 //! - [`make`]: a scenario's input bag.
-//! - [`replay`]: a recorded bag through the node's engine, in bag time, into a new bag.
+//! - [`bag_time`]: the engine driven in bag time, without I/O: the node's inputs ([`Input`])
+//!   at their bag times in, every output the node would publish out with the time it is due.
+//! - [`replay`]: a recorded bag through [`bag_time`] into a new bag.
 
+pub mod bag_time;
 pub mod make;
 pub mod replay;
 pub mod scenario;
 
+pub use bag_time::{Input, Replay};
 pub use make::{default_output, make, MakeStorage};
 pub use replay::{replay, ReplayError, ReplayOptions, ReplayReport, ReplayTopics};
-pub use scenario::{InputMessage, Scenario};
+pub use scenario::Scenario;
 
 use crate::bag::qos::from_dds;
 use crate::bag::QosProfile;

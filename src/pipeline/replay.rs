@@ -1,5 +1,5 @@
 //! Replay from bag to bag: the input bag's topics mapped to the node's inputs, the engine driven
-//! in bag time ([`crate::engine::replay`]), its outputs written to a new bag. `nosecap replay`
+//! in bag time ([`super::bag_time`]), its outputs written to a new bag. `nosecap replay`
 //! (`crate::cli::replay`) parses the arguments and prints the [`ReplayReport`].
 //!
 //! Bag time is each input's log (receive) time, or the latest `/clock` value when the input
@@ -8,11 +8,11 @@
 //! and remapped as the node resolves them) and, unless told otherwise, copies of the inputs, so
 //! one bag has the whole exchange.
 
+use super::bag_time::{Input, RejectedCommand, Replay, SeparationReport};
 use super::recorded_qos;
 use crate::bag::qos::QosProfile;
 use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
 use crate::bag::{BagError, BagReader, TopicSpec};
-use crate::engine::replay::{Input, RejectedCommand, Replay, SeparationReport};
 use crate::engine::topics::{self, Topic};
 use crate::engine::{EngineConfig, Output};
 use crate::msgs;
