@@ -4,10 +4,10 @@
 //!
 //! - [`scenario`]: scenario files (a booster-state history and separation commands) and what a
 //!   replay of their bag must give.
-//! - [`make`]: a scenario's input bag.
+//! - [`mod@make`]: a scenario's input bag.
 //! - [`bag_time`]: the engine driven in bag time, without I/O: the node's inputs ([`Input`])
 //!   at their bag times in, every output the node would publish out with the time it is due.
-//! - [`replay`]: a recorded bag through [`bag_time`] into a new bag.
+//! - [`mod@replay`]: a recorded bag through [`bag_time`] into a new bag.
 
 pub mod bag_time;
 pub mod make;

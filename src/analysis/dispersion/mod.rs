@@ -12,14 +12,14 @@
 //! shards equal the unsharded campaign field for field.
 //!
 //! Cost: a run builds no case. Each thread of a campaign keeps one [`Runner`], whose case the
-//! run's draws are written into ([`Applier`]: the vehicle's numbers in place, its outlines moved
-//! in place, the tables shared), so a run costs its trajectory, its draws and a few thousand
-//! instructions more, and allocates only its record.
+//! run's draws are written into ([`Applier`]: the vehicle's numbers in place, its outlines
+//! moved in place, the tables shared), so a run costs its trajectory, its draws and a few
+//! thousand instructions more, and allocates only its record.
 //!
-//! Every run's applied inputs are read back from the case actually run
-//! ([`Param::applied`]) and checked against the drawn values; a run that fails is written out
-//! as a case file (and its vehicle file) that `nosecap simulate --case FILE` re-runs alone with
-//! the same result, bit for bit.
+//! Every run's applied inputs are read back from the case actually run ([`Param::applied`])
+//! and checked against the drawn values; a run that fails is written out as a case file (and
+//! its vehicle file) that `nosecap simulate --case FILE` re-runs alone with the same result,
+//! bit for bit.
 //!
 //! - [`spec`]: the spec file: which inputs are dispersed and how, and the confidences.
 //! - [`draws`]: one input's draw for one run, from its counter-based stream.
@@ -28,6 +28,9 @@
 //! - [`case_file`]: a run written out as a case file that `nosecap simulate --case` re-runs.
 //!
 //! The shards themselves ([`crate::analysis::shard`]) are shared with the reliability campaigns.
+//!
+//! [`Applier`]: crate::analysis::params::Applier
+//! [`Param::applied`]: crate::analysis::params::Param::applied
 
 pub mod campaign;
 pub mod case_file;

@@ -12,7 +12,7 @@
 //!
 //! One file a figure ([`trajectory`], [`sweep`], [`dispersion`], [`reliability`]); what they
 //! share is [`chart`] (the one chart set-up, `framed`, the legend, the palette) and, at the
-//! edge, [`fonts`] (the font file that text needs, looked for once) and [`render`] (the file).
+//! edge, [`fonts`] (the font file that text needs, looked for once) and `render` (the file).
 //! With no font at all the figures are still drawn, without any text (series, grid and frame
 //! only), and a warning says so: a figure never fails for want of a font. The `_text_free`
 //! variants draw without text whatever the machine has (tests of that path).
