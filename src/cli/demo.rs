@@ -1,8 +1,8 @@
-//! `nosecap demo`: the node and a scenario driver in one process, talking over loopback DDS.
+//! `nosecap demo`: the node and an upstream booster simulation in one process, over loopback DDS.
 //!
-//! The driver publishes run 0464's booster state (80 deg, 200 lb/ft^2, gamma 0, no pitch rate,
-//! 0.002378 slug/ft^3, 32.2 ft/s^2) and two separation commands (DV 76 ft/s): the rocket-sled
-//! test (no afterbody) and the flight case (afterbody present). It prints what the node
+//! The upstream side publishes run 0464's booster state (80 deg, 200 lb/ft^2, gamma 0, no pitch
+//! rate, 0.002378 slug/ft^3, 32.2 ft/s^2) and two separation commands (DV 76 ft/s): the
+//! rocket-sled test (no afterbody) and the flight case (afterbody present). It prints what the node
 //! publishes the way `ros2 topic echo` does (YAML documents separated by `---`), then how to do
 //! the same from a ROS 2 Jazzy shell. Discovery is limited to this host
 //! (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` semantics) unless `--discovery-range` says
@@ -69,7 +69,9 @@ fn run0464() -> anyhow::Result<(BoosterState, SeparationCommand)> {
     Ok((b, c))
 }
 
-struct Driver {
+/// The demo's side of the exchange, as an upstream booster simulation: its publishers of
+/// booster state and commands, and the subscriptions that watch the node's answers.
+struct Upstream {
     node: Node,
     booster: Publisher<BoosterState>,
     command: Publisher<SeparationCommand>,
@@ -94,7 +96,7 @@ async fn wait_for(what: &str, mut matched: impl FnMut() -> bool) -> anyhow::Resu
 
 /// One separation: send the command, print phases and poses until the final status.
 async fn separation(
-    d: &Driver,
+    d: &Upstream,
     id: u32,
     free_flight: bool,
     every: u64,
@@ -260,7 +262,7 @@ async fn demo(args: Args, env: DdsEnv, setup: NodeSetup) -> anyhow::Result<u8> {
     let status_qos = ros2_client::QosProfile::publisher_default()
         .durability(ros2_client::qos::Durability::TransientLocal)
         .history(ros2_client::qos::History::KeepLast { depth: 100 });
-    let d = Driver {
+    let d = Upstream {
         booster: publisher(
             &mut node,
             &topics::BOOSTER_STATE.default_name(),

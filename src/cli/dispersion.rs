@@ -15,7 +15,11 @@ use std::path::PathBuf;
 
 /// Arguments of `nosecap dispersion`.
 #[derive(Debug, clap::Args)]
-#[command(group = clap::ArgGroup::new("per_run").args(["log", "plot", "failed_dir"]).multiple(true).conflicts_with("merge"))]
+// A merge runs nothing: it takes none of the per-run outputs.
+#[command(group = clap::ArgGroup::new("per_run")
+    .args(["log", "plot", "failed_dir"])
+    .multiple(true)
+    .conflicts_with("merge"))]
 #[command(after_long_help = "\
 Every draw comes from a counter-based generator (Philox4x32-10 keyed by the seed, the counter \
 naming the run, the parameter and the draw), so a run's inputs depend on (seed, parameter, run) \
