@@ -13,6 +13,8 @@ use anyhow::Context as _;
              --log-level [logger:=]LEVEL -e ENCLAVE --disable-stdout-logs --disable-rosout-logs
 Parameters: time_scale step duration integrator vehicle frame_id child_frame_id publish_every
             use_sim_time (see config/nosecap.params.yaml)
+            managed (at start only: -p managed:=true makes a lifecycle node, unconfigured until
+            ~/change_state configures and activates it)
 Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|SUBNET|OFF, ROS_STATIC_PEERS")]
 pub struct Args {
     /// Record the node's inputs and outputs into this new rosbag2 bag directory (MCAP); SIGINT or

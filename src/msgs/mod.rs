@@ -20,8 +20,8 @@ pub mod outputs;
 mod standard;
 
 pub use standard::{
-    builtin_interfaces, diagnostic_msgs, geometry_msgs, rosgraph_msgs, sensor_msgs, std_msgs,
-    tf2_msgs, visualization_msgs,
+    builtin_interfaces, diagnostic_msgs, geometry_msgs, lifecycle_msgs, rosgraph_msgs, sensor_msgs,
+    std_msgs, tf2_msgs, visualization_msgs,
 };
 
 use serde::{de::DeserializeOwned, Serialize};
@@ -171,6 +171,10 @@ definitions! {
     "diagnostic_msgs/msg/KeyValue" => "defs/diagnostic_msgs/msg/KeyValue.msg",
     "diagnostic_msgs/msg/DiagnosticStatus" => "defs/diagnostic_msgs/msg/DiagnosticStatus.msg",
     "diagnostic_msgs/msg/DiagnosticArray" => "defs/diagnostic_msgs/msg/DiagnosticArray.msg",
+    "lifecycle_msgs/msg/State" => "defs/lifecycle_msgs/msg/State.msg",
+    "lifecycle_msgs/msg/Transition" => "defs/lifecycle_msgs/msg/Transition.msg",
+    "lifecycle_msgs/msg/TransitionDescription" => "defs/lifecycle_msgs/msg/TransitionDescription.msg",
+    "lifecycle_msgs/msg/TransitionEvent" => "defs/lifecycle_msgs/msg/TransitionEvent.msg",
     "nosecap_msgs/msg/BoosterState" => "../../msg/msg/BoosterState.msg",
     "nosecap_msgs/msg/SeparationCommand" => "../../msg/msg/SeparationCommand.msg",
     "nosecap_msgs/msg/ClearanceStatus" => "../../msg/msg/ClearanceStatus.msg",
@@ -215,6 +219,22 @@ pub const SERVICE_DEFINITIONS: &[(&str, &str)] = &[
     (
         "action_msgs/srv/CancelGoal",
         include_str!("defs/action_msgs/srv/CancelGoal.srv"),
+    ),
+    (
+        "lifecycle_msgs/srv/ChangeState",
+        include_str!("defs/lifecycle_msgs/srv/ChangeState.srv"),
+    ),
+    (
+        "lifecycle_msgs/srv/GetAvailableStates",
+        include_str!("defs/lifecycle_msgs/srv/GetAvailableStates.srv"),
+    ),
+    (
+        "lifecycle_msgs/srv/GetAvailableTransitions",
+        include_str!("defs/lifecycle_msgs/srv/GetAvailableTransitions.srv"),
+    ),
+    (
+        "lifecycle_msgs/srv/GetState",
+        include_str!("defs/lifecycle_msgs/srv/GetState.srv"),
     ),
     (
         "rcl_interfaces/srv/DescribeParameters",

@@ -1,6 +1,7 @@
 //! The standard ROS 2 Jazzy messages nosecap uses, field for field as their definitions in
 //! `src/msgs/defs/` (copied from the Jazzy branches of ros2/rcl_interfaces,
-//! ros2/common_interfaces and ros2/geometry2).
+//! ros2/common_interfaces and ros2/geometry2; `lifecycle_msgs` from ros2/rcl_interfaces as the
+//! Jazzy `ros-jazzy-lifecycle-msgs` build installs them).
 
 use super::ros_message;
 
@@ -371,7 +372,104 @@ pub mod diagnostic_msgs {
     }
 }
 
+/// `lifecycle_msgs`: the managed-node (lifecycle) state machine's states and transitions, as
+/// rcl_lifecycle publishes and serves them.
+pub mod lifecycle_msgs {
+    use serde::{Deserialize, Serialize};
+
+    /// `lifecycle_msgs/msg/State`: a state's id ([`State::PRIMARY_STATE_UNCONFIGURED`] ..) and
+    /// label.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    pub struct State {
+        pub id: u8,
+        pub label: String,
+    }
+
+    impl State {
+        pub const PRIMARY_STATE_UNKNOWN: u8 = 0;
+        pub const PRIMARY_STATE_UNCONFIGURED: u8 = 1;
+        pub const PRIMARY_STATE_INACTIVE: u8 = 2;
+        pub const PRIMARY_STATE_ACTIVE: u8 = 3;
+        pub const PRIMARY_STATE_FINALIZED: u8 = 4;
+        pub const TRANSITION_STATE_CONFIGURING: u8 = 10;
+        pub const TRANSITION_STATE_CLEANINGUP: u8 = 11;
+        pub const TRANSITION_STATE_SHUTTINGDOWN: u8 = 12;
+        pub const TRANSITION_STATE_ACTIVATING: u8 = 13;
+        pub const TRANSITION_STATE_DEACTIVATING: u8 = 14;
+        pub const TRANSITION_STATE_ERRORPROCESSING: u8 = 15;
+    }
+
+    /// `lifecycle_msgs/msg/Transition`: a transition's id ([`Transition::TRANSITION_CONFIGURE`]
+    /// ..) and label.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    pub struct Transition {
+        pub id: u8,
+        pub label: String,
+    }
+
+    impl Transition {
+        pub const TRANSITION_CREATE: u8 = 0;
+        pub const TRANSITION_CONFIGURE: u8 = 1;
+        pub const TRANSITION_CLEANUP: u8 = 2;
+        pub const TRANSITION_ACTIVATE: u8 = 3;
+        pub const TRANSITION_DEACTIVATE: u8 = 4;
+        pub const TRANSITION_UNCONFIGURED_SHUTDOWN: u8 = 5;
+        pub const TRANSITION_INACTIVE_SHUTDOWN: u8 = 6;
+        pub const TRANSITION_ACTIVE_SHUTDOWN: u8 = 7;
+        pub const TRANSITION_DESTROY: u8 = 8;
+        pub const TRANSITION_ON_CONFIGURE_SUCCESS: u8 = 10;
+        pub const TRANSITION_ON_CONFIGURE_FAILURE: u8 = 11;
+        pub const TRANSITION_ON_CONFIGURE_ERROR: u8 = 12;
+        pub const TRANSITION_ON_CLEANUP_SUCCESS: u8 = 20;
+        pub const TRANSITION_ON_CLEANUP_FAILURE: u8 = 21;
+        pub const TRANSITION_ON_CLEANUP_ERROR: u8 = 22;
+        pub const TRANSITION_ON_ACTIVATE_SUCCESS: u8 = 30;
+        pub const TRANSITION_ON_ACTIVATE_FAILURE: u8 = 31;
+        pub const TRANSITION_ON_ACTIVATE_ERROR: u8 = 32;
+        pub const TRANSITION_ON_DEACTIVATE_SUCCESS: u8 = 40;
+        pub const TRANSITION_ON_DEACTIVATE_FAILURE: u8 = 41;
+        pub const TRANSITION_ON_DEACTIVATE_ERROR: u8 = 42;
+        pub const TRANSITION_ON_SHUTDOWN_SUCCESS: u8 = 50;
+        pub const TRANSITION_ON_SHUTDOWN_FAILURE: u8 = 51;
+        pub const TRANSITION_ON_SHUTDOWN_ERROR: u8 = 52;
+        pub const TRANSITION_ON_ERROR_SUCCESS: u8 = 60;
+        pub const TRANSITION_ON_ERROR_FAILURE: u8 = 61;
+        pub const TRANSITION_ON_ERROR_ERROR: u8 = 62;
+        pub const TRANSITION_CALLBACK_SUCCESS: u8 = 97;
+        pub const TRANSITION_CALLBACK_FAILURE: u8 = 98;
+        pub const TRANSITION_CALLBACK_ERROR: u8 = 99;
+    }
+
+    /// `lifecycle_msgs/msg/TransitionDescription`: a transition and the states it joins.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    pub struct TransitionDescription {
+        pub transition: Transition,
+        pub start_state: State,
+        pub goal_state: State,
+    }
+
+    /// `lifecycle_msgs/msg/TransitionEvent`: one change of state (`~/transition_event`).
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    pub struct TransitionEvent {
+        /// The time point of the event (rcl_lifecycle leaves it 0).
+        pub timestamp: u64,
+        pub transition: Transition,
+        pub start_state: State,
+        pub goal_state: State,
+    }
+}
+
 ros_message!(builtin_interfaces::Time, "builtin_interfaces/msg/Time");
+ros_message!(lifecycle_msgs::State, "lifecycle_msgs/msg/State");
+ros_message!(lifecycle_msgs::Transition, "lifecycle_msgs/msg/Transition");
+ros_message!(
+    lifecycle_msgs::TransitionDescription,
+    "lifecycle_msgs/msg/TransitionDescription"
+);
+ros_message!(
+    lifecycle_msgs::TransitionEvent,
+    "lifecycle_msgs/msg/TransitionEvent"
+);
 ros_message!(diagnostic_msgs::KeyValue, "diagnostic_msgs/msg/KeyValue");
 ros_message!(
     diagnostic_msgs::DiagnosticStatus,

@@ -1,5 +1,6 @@
 //! `/diagnostics` (`diagnostic_msgs/msg/DiagnosticArray`, 1 Hz, as diagnostic_updater
-//! publishes it): the node's health in four statuses, each with its level.
+//! publishes it): the node's health in four statuses (five for a managed node), each with its
+//! level.
 //!
 //! | name | OK | WARN | ERROR |
 //! |---|---|---|---|
@@ -7,6 +8,7 @@
 //! | `<node>: inputs` | no undecodable message since the last report | some since the last report | - |
 //! | `<node>: commands` | no rejected command since the last report | a command rejected since the last report | - |
 //! | `<node>: recorder` | not recording, or recording | - | recording stopped on an error |
+//! | `<node>: lifecycle` (managed only) | active | unconfigured, inactive or finalized | the last configure failed (the reason is the message) |
 //!
 //! Every status carries its counts as key/value pairs (totals since the node started).
 
@@ -42,6 +44,9 @@ pub struct Diagnostics {
     pub reported_rejected: u64,
     pub last_rejection: String,
     pub recorder: RecorderState,
+    /// A managed node: its lifecycle state label, and why its last configure failed (cleared
+    /// by a successful one).
+    pub lifecycle: Option<(String, Option<String>)>,
 }
 
 fn kv(key: &str, value: impl ToString) -> KeyValue {
@@ -170,9 +175,30 @@ impl Diagnostics {
                 vec![],
             ),
         };
+        let mut all = vec![pacing, inputs, commands, recorder];
+        if let Some((state, failure)) = &self.lifecycle {
+            all.push(match failure {
+                Some(why) => status(
+                    DiagnosticStatus::ERROR,
+                    "lifecycle",
+                    format!("configure failed: {why}"),
+                    vec![kv("state", state)],
+                ),
+                None => status(
+                    if state == "active" {
+                        DiagnosticStatus::OK
+                    } else {
+                        DiagnosticStatus::WARN
+                    },
+                    "lifecycle",
+                    state.clone(),
+                    vec![kv("state", state)],
+                ),
+            });
+        }
         DiagnosticArray {
             header: Header::new(stamp, ""),
-            status: vec![pacing, inputs, commands, recorder],
+            status: all,
         }
     }
 }
@@ -200,5 +226,22 @@ mod tests {
         assert_eq!(r.status[1].level, 0);
         assert_eq!(r.status[2].level, 0);
         assert!(r.status[1].values.iter().any(|v| v.value == "3"));
+        assert_eq!(r.status.len(), 4, "no lifecycle status unmanaged");
+    }
+
+    #[test]
+    fn a_managed_node_reports_its_state_and_a_failed_configure() {
+        let mut d = Diagnostics {
+            lifecycle: Some(("unconfigured".into(), Some("vehicle: no such file".into()))),
+            ..Diagnostics::default()
+        };
+        let r = d.report("/nosecap", Time::default());
+        let s = &r.status[4];
+        assert_eq!((s.name.as_str(), s.level), ("/nosecap: lifecycle", 2));
+        assert_eq!(s.message, "configure failed: vehicle: no such file");
+        d.lifecycle = Some(("active".into(), None));
+        assert_eq!(d.report("/nosecap", Time::default()).status[4].level, 0);
+        d.lifecycle = Some(("inactive".into(), None));
+        assert_eq!(d.report("/nosecap", Time::default()).status[4].level, 1);
     }
 }

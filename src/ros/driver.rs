@@ -18,12 +18,14 @@
 //! then a short spin), so no runtime worker blocks ([`Timer::Precise`]). Under a paused test
 //! clock [`Timer::Tokio`] waits on tokio's timer alone.
 
+use super::lifecycle::{CallbackReturn, Machine, Step};
 use super::log::Logger;
 use super::params::NodeParams;
 use super::time::{Pacer, PacingStats, RosClock};
 use crate::engine::schedule::SimSchedule;
 use crate::engine::{CommandOutcome, Engine, Output, StepEmit};
 use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::lifecycle_msgs::{State, TransitionEvent};
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
 use crate::msgs::rosgraph_msgs::Clock;
 use std::future::Future;
@@ -47,6 +49,8 @@ pub enum Input {
     Cancel {
         reply: oneshot::Sender<bool>,
     },
+    /// A `~/change_state` request (a managed node): answered with the service's `success`.
+    Lifecycle(super::lifecycle::ChangeRequest),
 }
 
 /// Where the driver's inputs come from.
@@ -72,6 +76,15 @@ pub enum Note<'a> {
     Emitted(&'a StepEmit),
     /// The goal's run was canceled: its CANCELED status and summary so far.
     Canceled(&'a ClearanceStatus, &'a crate::model::RunSummary),
+    /// A managed node changed state (one half of a transition): publish on
+    /// `~/transition_event`.
+    Transition(&'a TransitionEvent),
+    /// A managed node's state after a transition, and why its last configure failed (for
+    /// `/diagnostics`).
+    Lifecycle {
+        state: &'a str,
+        failure: Option<&'a str>,
+    },
 }
 
 /// Where the driver's outputs go.
@@ -285,7 +298,12 @@ pub struct Driver {
     first_rest: Option<(Vec<Output>, String)>,
     /// Every real-time step's pacing error since the start, ns (for a benchmark).
     history: Option<Vec<i64>>,
+    /// A managed node's state machine (`None`: unmanaged, always active).
+    lifecycle: Option<Machine>,
 }
+
+/// The `detail` of a command refused because a managed node is not active.
+pub const INACTIVE: &str = "inactive";
 
 impl Driver {
     /// A driver reading ROS time from `clock` and the current parameters from `params`.
@@ -307,7 +325,21 @@ impl Driver {
             goal: None,
             first_rest: None,
             history: None,
+            lifecycle: None,
         }
+    }
+
+    /// Make the node managed by `machine` (starting in its state, `unconfigured`): commands
+    /// and goals are refused until it is active.
+    pub fn manage(&mut self, machine: Machine) {
+        self.lifecycle = Some(machine);
+    }
+
+    /// Whether commands and goals are accepted (always, unmanaged).
+    pub fn is_active(&self) -> bool {
+        self.lifecycle
+            .as_ref()
+            .is_none_or(|m| m.id() == State::PRIMARY_STATE_ACTIVE)
     }
 
     /// Keep every real-time step's pacing error (see [`Driver::pacing_history`]).
@@ -406,38 +438,212 @@ impl Driver {
                 self.log
                     .info(format!("~/separate goal: separation {}", command.id));
                 let answer = self.command(&command, sink);
-                if answer.is_ok() {
-                    self.goal = Some(command.id);
-                    sink.note(Note::GoalAccepted(command.id));
+                match &answer {
+                    Ok(()) => {
+                        self.goal = Some(command.id);
+                        sink.note(Note::GoalAccepted(command.id));
+                    }
+                    Err(why) if why == INACTIVE => self.log.warn(format!(
+                        "~/separate goal for separation {} rejected: the node is not active \
+                         (lifecycle state {}); activate it through ~/change_state first",
+                        command.id,
+                        self.state_label()
+                    )),
+                    Err(why) => self.log.info(format!(
+                        "~/separate goal for separation {} rejected: {why}",
+                        command.id
+                    )),
                 }
                 let _ = reply.send(answer);
             }
             Input::Cancel { reply } => {
-                let stamp = Time::from_nanos(self.clock.now_ns());
                 let stopped = match self.goal {
-                    Some(id) if self.engine.running_id() == Some(id) => self.engine.cancel(stamp),
-                    _ => None,
+                    Some(id) if self.engine.running_id() == Some(id) => self.cancel_run(sink),
+                    _ => false,
                 };
-                let was_stopped = stopped.is_some();
-                if let Some((s, summary)) = stopped {
-                    self.log.info(format!(
-                        "separation {} CANCELED after {:.6} s: min clearance {:.4} m",
-                        s.command_id, s.elapsed, s.min_clearance
-                    ));
-                    self.pace = None;
-                    self.goal = None;
-                    sink.note(Note::Canceled(&s, &summary));
-                    sink.output(Output::ClearanceStatus(s));
-                }
-                let _ = reply.send(was_stopped);
+                let _ = reply.send(stopped);
+            }
+            Input::Lifecycle(request) => {
+                let success = self.change_state(&request.transition, sink);
+                let _ = request.reply.send(success);
             }
         }
+    }
+
+    /// The managed node's state label (`active` unmanaged).
+    fn state_label(&self) -> &'static str {
+        super::lifecycle::label(
+            self.lifecycle
+                .as_ref()
+                .map_or(State::PRIMARY_STATE_ACTIVE, Machine::id),
+        )
+    }
+
+    /// Stop the running separation with its CANCELED status (a canceled goal, a deactivation);
+    /// true when one ran.
+    fn cancel_run(&mut self, sink: &mut impl Sink) -> bool {
+        self.send_first_rest(sink);
+        let stamp = Time::from_nanos(self.clock.now_ns());
+        let Some((s, summary)) = self.engine.cancel(stamp) else {
+            return false;
+        };
+        self.log.info(format!(
+            "separation {} CANCELED after {:.6} s: min clearance {:.4} m",
+            s.command_id, s.elapsed, s.min_clearance
+        ));
+        self.pace = None;
+        self.goal = None;
+        sink.note(Note::Canceled(&s, &summary));
+        sink.output(Output::ClearanceStatus(s));
+        true
+    }
+
+    /// A `~/change_state` request on a managed node: the transition's walk through the state
+    /// machine with the node's callbacks; true when the transition succeeded. Unmanaged, false.
+    fn change_state(
+        &mut self,
+        request: &crate::msgs::lifecycle_msgs::Transition,
+        sink: &mut impl Sink,
+    ) -> bool {
+        let Some(machine) = self.lifecycle.clone() else {
+            return false;
+        };
+        let mut failure: Option<String> = None;
+        let outcome = machine.change_state(request, |step| match step {
+            Step::Event(e) => {
+                self.log.info(format!(
+                    "lifecycle: {} -> {}",
+                    e.start_state.label, e.goal_state.label
+                ));
+                sink.note(Note::Transition(&e));
+                CallbackReturn::Success
+            }
+            Step::Callback { state, from } => self.on_transition(state, from, sink, &mut failure),
+        });
+        match outcome {
+            Ok(o) => {
+                sink.note(Note::Lifecycle {
+                    state: self.state_label(),
+                    failure: failure.as_deref(),
+                });
+                o == CallbackReturn::Success
+            }
+            Err(why) => {
+                self.log.warn(format!(
+                    "~/change_state {{id: {}, label: '{}'}} refused: {why}",
+                    request.id, request.label
+                ));
+                false
+            }
+        }
+    }
+
+    /// The node's callback for the transitional state `state` (entered from `previous`).
+    fn on_transition(
+        &mut self,
+        state: u8,
+        previous: u8,
+        sink: &mut impl Sink,
+        failure: &mut Option<String>,
+    ) -> CallbackReturn {
+        match state {
+            State::TRANSITION_STATE_CONFIGURING => match self.configure() {
+                Ok(line) => {
+                    self.log.info(line);
+                    CallbackReturn::Success
+                }
+                Err(why) => {
+                    self.log.error(format!("configure failed: {why}"));
+                    *failure = Some(why);
+                    CallbackReturn::Failure
+                }
+            },
+            State::TRANSITION_STATE_ACTIVATING => {
+                // The outputs start with the static frame and the pack, as an unmanaged node's
+                // do at start.
+                let p = self.params();
+                for o in crate::engine::startup(&p.engine, Time::from_nanos(self.clock.now_ns())) {
+                    sink.output(o);
+                }
+                CallbackReturn::Success
+            }
+            State::TRANSITION_STATE_DEACTIVATING | State::TRANSITION_STATE_SHUTTINGDOWN => {
+                self.cancel_run(sink);
+                CallbackReturn::Success
+            }
+            State::TRANSITION_STATE_CLEANINGUP => {
+                self.reset();
+                CallbackReturn::Success
+            }
+            State::TRANSITION_STATE_ERRORPROCESSING => {
+                self.log.error(format!(
+                    "lifecycle: error processing after a failed transition from {}",
+                    super::lifecycle::label(previous)
+                ));
+                self.cancel_run(sink);
+                self.reset();
+                CallbackReturn::Success
+            }
+            _ => CallbackReturn::Error,
+        }
+    }
+
+    /// Back to the state of a new node: no booster state, no handled command ids, no run.
+    fn reset(&mut self) {
+        self.engine = Engine::new();
+        self.pace = None;
+        self.goal = None;
+        self.first_rest = None;
+    }
+
+    /// Load the vehicle and check every parameter, as at the start of an unmanaged node; the
+    /// node runs with what this gives. Ok: the line to log.
+    fn configure(&mut self) -> Result<String, String> {
+        let current = self.params();
+        let values: std::collections::BTreeMap<String, ros2_client::ParameterValue> = current
+            .to_values()
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect();
+        let (p, _) = NodeParams::from_overrides(&values).map_err(|e| e.to_string())?;
+        let line = format!(
+            "configured: vehicle {}, step {} s, duration {} s, integrator {}, time_scale {}",
+            if p.vehicle_path.is_empty() {
+                "built-in SRB nose cap"
+            } else {
+                &p.vehicle_path
+            },
+            p.engine.step_s,
+            p.engine.duration_s,
+            p.engine.integrator.name(),
+            p.time_scale
+        );
+        *self.params.lock().unwrap_or_else(|e| e.into_inner()) = p;
+        Ok(line)
     }
 
     /// Handle a command; Ok when it started a run, else why not.
     fn command(&mut self, c: &SeparationCommand, sink: &mut impl Sink) -> Result<(), String> {
         let p = self.params();
         let start_ns = self.clock.now_ns();
+        if !self.is_active() {
+            let s = crate::msgs::outputs::status(
+                ClearanceStatus::REJECTED,
+                c.id,
+                INACTIVE,
+                Time::from_nanos(start_ns),
+                &p.engine.frames.booster,
+            );
+            sink.note(Note::Rejected(INACTIVE));
+            self.log.warn(format!(
+                "REJECTED separation_command id {}: {INACTIVE} (lifecycle state {}; activate \
+                 the node through ~/change_state first)",
+                c.id,
+                self.state_label()
+            ));
+            sink.output(Output::ClearanceStatus(s));
+            return Err(INACTIVE.into());
+        }
         match self
             .engine
             .command(&p.engine, c, Time::from_nanos(start_ns))
@@ -661,6 +867,7 @@ mod tests {
                 Input::Clock(_) => "clock",
                 Input::Goal { .. } => "goal",
                 Input::Cancel { .. } => "cancel",
+                Input::Lifecycle(_) => "lifecycle",
             };
             self.inputs.push((Instant::now(), kind));
         }

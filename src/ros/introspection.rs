@@ -1,7 +1,7 @@
 //! Introspection as an rclcpp node offers it: `~/get_type_description`
 //! (`type_description_interfaces/srv/GetTypeDescription`, REP-2016, on by default in Jazzy)
 //! answered from the definitions nosecap ships ([`crate::msgs`]), and [`serve`], the one way the
-//! node serves a service (the parameter services are ros2-client's own).
+//! node serves a service with a plain function (the parameter services are ros2-client's own).
 //!
 //! A request names a type the node uses (any type in [`crate::msgs`]: nosecap_msgs and the
 //! standard types of its endpoints); with a non-empty `type_hash` that must be the type's RIHS01
@@ -10,8 +10,7 @@
 //! rcl gives it: encoding `msg`, the file's contents unchanged).
 
 use crate::msgs::{self, dynamic};
-use futures::StreamExt;
-use ros2_client::{Message, Name, Node, QosProfile, ServiceMapping, ServiceTypeName};
+use ros2_client::{Message, Node, QosProfile};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 /// `type_description_interfaces` as the service carries it.
@@ -204,46 +203,23 @@ pub fn service_qos() -> QosProfile {
 }
 
 /// Serve `service` (`pkg/srv/Type`) under the node's name (`~/<relative>`) with `answer`, on
-/// a task of its own, until the node drops; the same request/response mapping as the parameter
-/// services ros2-client serves.
+/// a task of its own, until the node drops, in the request/reply mapping of each client
+/// ([`super::service::serve`]).
 pub fn serve<Req, Resp>(
     node: &mut Node,
     relative: &str,
     service: &str,
-    answer: impl Fn(Req) -> Resp + Send + 'static,
+    answer: impl Fn(Req) -> Resp + Send + Sync + 'static,
 ) -> Result<tokio::task::JoinHandle<()>, String>
 where
-    Req: Message + DeserializeOwned + Clone + Send + Sync + 'static,
-    Resp: Message + Serialize + Send + Sync + 'static,
+    Req: DeserializeOwned + Send + 'static,
+    Resp: Serialize + Send + 'static,
 {
-    let mut parts = service.split('/');
-    let (Some(pkg), Some("srv"), Some(ty), None) =
-        (parts.next(), parts.next(), parts.next(), parts.next())
-    else {
-        return Err(format!(
-            "'{service}' is not a service type name (pkg/srv/Type)"
-        ));
-    };
-    let name = Name::new(&node.fully_qualified_name(), relative).map_err(|e| e.to_string())?;
-    let server = node
-        .create_server::<Req, Resp>(
-            ServiceMapping::Enhanced,
-            &name,
-            &ServiceTypeName::new(pkg, ty),
-            service_qos(),
-            service_qos(),
-        )
-        .map_err(|e| e.to_string())?;
-    Ok(tokio::spawn(async move {
-        let requests = server.receive_request_stream();
-        futures::pin_mut!(requests);
-        while let Some(r) = requests.next().await {
-            // An undecodable request has no id to answer.
-            if let Ok((id, req)) = r {
-                let _ = server.async_send_response(id, answer(req)).await;
-            }
-        }
-    }))
+    let answer = std::sync::Arc::new(answer);
+    super::service::serve(node, relative, service, move |req: Req| {
+        let answer = answer.clone();
+        async move { answer(req) }
+    })
 }
 
 /// Serve `~/get_type_description` on `node`.

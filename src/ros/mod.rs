@@ -26,12 +26,14 @@ pub mod dds;
 pub mod diagnostics;
 pub mod driver;
 pub mod introspection;
+pub mod lifecycle;
 pub mod log;
 pub mod names;
 pub mod node;
 pub mod params;
 pub mod params_file;
 pub mod qos;
+pub mod service;
 pub mod time;
 
 pub use node::{run, NodeError, NodeSetup};

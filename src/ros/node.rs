@@ -19,6 +19,7 @@ use crate::engine::{startup, Output};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::PoseStamped;
+use crate::msgs::lifecycle_msgs::TransitionEvent;
 use crate::msgs::nosecap_msgs::{
     BoosterState, CapState, ClearanceStatus, ContactEvent, SeparationCommand,
 };
@@ -58,7 +59,13 @@ pub struct NodeSetup {
     pub record: Option<std::path::PathBuf>,
     /// How the recording is written (compression, splitting).
     pub record_options: crate::bag::WriterOptions,
+    /// A managed (lifecycle) node (`-p managed:=true`): starts `unconfigured`, loads its
+    /// vehicle on `configure`, accepts commands and goals only while `active`.
+    pub managed: bool,
 }
+
+/// The start-up parameter that makes the node a managed (lifecycle) node (read only).
+pub const MANAGED: &str = "managed";
 
 /// The node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -92,11 +99,41 @@ impl NodeSetup {
         let name = remap_node_name(&ros.remaps, DEFAULT_NODE_NAME);
         let namespace = remap_node_namespace(&ros.remaps, DEFAULT_NODE_NAME, "/");
         let fqn = node_fqn(&namespace, &name);
-        let (params, ignored_overrides) = NodeParams::from_overrides(&ros.params.for_node(&fqn))
-            .map_err(|error| match ros.params.source_for(&fqn, &error.name) {
-                Some(source_name) => NodeError::Override { source_name, error },
-                None => NodeError::Param(error),
-            })?;
+        let mut overrides = ros.params.for_node(&fqn);
+        let source = |error: ParamError| match ros.params.source_for(&fqn, &error.name) {
+            Some(source_name) => NodeError::Override { source_name, error },
+            None => NodeError::Param(error),
+        };
+        let managed = match overrides.remove(MANAGED) {
+            None | Some(ParameterValue::Boolean(false)) => false,
+            Some(ParameterValue::Boolean(true)) => true,
+            Some(other) => {
+                return Err(source(ParamError {
+                    name: MANAGED.into(),
+                    value: format!("{other:?}"),
+                    rule: "must be true or false".into(),
+                }))
+            }
+        };
+        // A managed node loads its vehicle on `configure` (a failure leaves it unconfigured,
+        // with the reason); the other parameters are checked at start either way.
+        let vehicle = match managed {
+            true => overrides.remove("vehicle"),
+            false => None,
+        };
+        let (mut params, ignored_overrides) =
+            NodeParams::from_overrides(&overrides).map_err(source)?;
+        match vehicle {
+            Some(ParameterValue::String(path)) => params.vehicle_path = path,
+            Some(other) => {
+                return Err(source(ParamError {
+                    name: "vehicle".into(),
+                    value: format!("{other:?}"),
+                    rule: "must be a string (a vehicle file, or empty)".into(),
+                }))
+            }
+            None => {}
+        }
         let level = ros
             .level_for(&logger_name(&namespace, &name))
             .unwrap_or(Severity::Info);
@@ -115,6 +152,7 @@ impl NodeSetup {
             rosout: ros.rosout_logs,
             record: None,
             record_options: Recorder::live_options(),
+            managed,
         })
     }
 
@@ -151,6 +189,7 @@ fn unreachable_setup() -> NodeSetup {
         rosout: true,
         record: None,
         record_options: Recorder::live_options(),
+        managed: false,
     }
 }
 
@@ -219,6 +258,8 @@ struct Outputs {
     health: Mutex<Diagnostics>,
     /// `~/separate`: feedback and result of the run a goal started.
     action: Mutex<super::action::ActionNotify>,
+    /// `~/transition_event` (a managed node).
+    transition_event: Option<Writer<TransitionEvent>>,
 }
 
 /// `nosecap node --record DIR`: inputs as received and outputs as published, stamped with the
@@ -337,6 +378,12 @@ impl ErrorCount {
     }
 }
 
+/// A managed node's `vehicle` set to the path it already has: nothing changes (the file is
+/// loaded by `configure`; at start the declaration passes before it is loaded).
+fn unloaded_vehicle(p: &NodeParams, name: &str, v: &ParameterValue) -> bool {
+    name == "vehicle" && matches!(v, ParameterValue::String(s) if *s == p.vehicle_path)
+}
+
 /// Run the node on `context` until `shutdown` resolves.
 pub async fn run(
     context: Context,
@@ -364,15 +411,47 @@ pub async fn run(
     for d in super::params::descriptors() {
         options = options.describe_parameter(d);
     }
+    if setup.managed {
+        options = options
+            .declare_parameter(MANAGED, ParameterValue::Boolean(true))
+            .describe_parameter(ros2_client::ParameterDescriptor {
+                name: MANAGED.into(),
+                param_type: ros2_client::parameters::ParameterType::NotSet,
+                description: "a managed (lifecycle) node; set at start".into(),
+                additional_constraints: "read only: set at start with -p managed:=true".into(),
+                read_only: true,
+                dynamic_typing: false,
+                range: ros2_client::NumericRange::NotSpecified,
+            });
+    }
+    let managed = setup.managed;
     let validator_params = shared.clone();
     let action_params = shared.clone();
     options = options
         .parameter_validator(Box::new(move |name: &str, v: &ParameterValue| {
+            if name == MANAGED {
+                // Its declaration (true) passes; any change is refused.
+                return match v {
+                    ParameterValue::Boolean(true) => Ok(()),
+                    _ => Err(format!(
+                        "parameter '{MANAGED}' is read only: set it at start (-p {MANAGED}:=true)"
+                    )),
+                };
+            }
             let p = validator_params.lock().unwrap_or_else(|e| e.into_inner());
+            if managed && unloaded_vehicle(&p, name, v) {
+                return Ok(());
+            }
             p.check(name, v, Typing::Strict).map_err(|e| e.to_string())
         }))
         .parameter_set_action(Box::new(move |name: &str, v: &ParameterValue| {
+            if name == MANAGED {
+                return Ok(());
+            }
             let mut p = action_params.lock().unwrap_or_else(|e| e.into_inner());
+            if managed && unloaded_vehicle(&p, name, v) {
+                return Ok(());
+            }
             p.set(name, v, Typing::Strict).map_err(|e| e.to_string())
         }));
     let node_name = NodeName::new(&setup.namespace, &setup.name).map_err(|e| NodeError::Name {
@@ -394,6 +473,13 @@ pub async fn run(
         super::introspection::serve_type_description(&mut node).map_err(NodeError::Dds)?;
     let (action_requests, action_notify, action_task) =
         super::action::start(&mut node).map_err(NodeError::Dds)?;
+    let machine = super::lifecycle::Machine::new();
+    let (lifecycle_requests, lifecycle_tasks) = if setup.managed {
+        let (rx, tasks) = super::lifecycle::serve(&mut node, &machine).map_err(NodeError::Dds)?;
+        (Some(rx), tasks)
+    } else {
+        (None, Vec::new())
+    };
 
     let t = |def: &Topic| setup.topic(def.name);
     fn topic<T: RosMessage + Serialize>(
@@ -438,7 +524,27 @@ pub async fn run(
         tape,
         diagnostics: topic(&mut node, &topics::DIAGNOSTICS, &t)?,
         action: Mutex::new(action_notify),
+        transition_event: match setup.managed {
+            true => {
+                let name = setup.topic(&format!("~/{}", super::lifecycle::TRANSITION_EVENT))?;
+                // rcl's publisher default QoS.
+                let qos = qos::dds(&topics::Qos {
+                    reliability: topics::Reliability::Reliable,
+                    durability: topics::Durability::Volatile,
+                    depth: 10,
+                });
+                Some(Writer {
+                    publisher: publisher(&mut node, &name, qos.clone())?,
+                    name,
+                    qos,
+                })
+            }
+            false => None,
+        },
     };
+    if setup.managed {
+        out.health().lifecycle = Some((machine.current().label, None));
+    }
     let booster_topic = t(&topics::BOOSTER_STATE)?;
     let command_topic = t(&topics::SEPARATION_COMMAND)?;
     let clock_topic = t(&topics::CLOCK)?;
@@ -458,13 +564,21 @@ pub async fn run(
     let now = |c: &RosClock| Time::from_nanos(c.now_ns());
     {
         let p = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-        for o in startup(&p.engine, now(&clock)) {
-            out.output(o, &log);
+        // A managed node's outputs start on `activate`.
+        if !setup.managed {
+            for o in startup(&p.engine, now(&clock)) {
+                out.output(o, &log);
+            }
         }
         log.info(format!(
-            "{} ready: subscribing {booster_topic}, {command_topic}; publishing {}; \
+            "{} ready{}: subscribing {booster_topic}, {command_topic}; publishing {}; \
              time_scale {}, step {} s, duration {} s, integrator {}, vehicle {}, domain {}",
             setup.fqn(),
+            if setup.managed {
+                " (managed, unconfigured: configure and activate it through ~/change_state)"
+            } else {
+                ""
+            },
             t(&topics::CLEARANCE_STATUS)?,
             p.time_scale,
             p.engine.step_s,
@@ -489,6 +603,7 @@ pub async fn run(
         command_sub,
         clock_sub: None,
         action_requests,
+        lifecycle_requests,
         booster_topic: &booster_topic,
         command_topic: &command_topic,
         clock_topic: &clock_topic,
@@ -510,6 +625,9 @@ pub async fn run(
         clock: (&clock_topic, &clock_qos),
     };
     let mut driver = Driver::new(clock.clone(), shared.clone(), log.clone(), Timer::Precise);
+    if setup.managed {
+        driver.manage(machine);
+    }
     driver.run(&mut inputs, &mut sink, shutdown).await;
     if let Some(e) = inputs.failed.take() {
         return Err(e);
@@ -518,6 +636,9 @@ pub async fn run(
     log.info(format!("{} shutting down", setup.fqn()));
     action_task.abort();
     type_description.abort();
+    for t in lifecycle_tasks {
+        t.abort();
+    }
     if let Some(tape) = &out.tape {
         tape.close(&log);
     }
@@ -542,6 +663,9 @@ struct NodeInputs<'a> {
     clock_sub: Option<Subscription<Clock>>,
     /// Goals and cancel requests of `~/separate`.
     action_requests: tokio::sync::mpsc::UnboundedReceiver<super::action::Request>,
+    /// `~/change_state` requests (a managed node).
+    lifecycle_requests:
+        Option<tokio::sync::mpsc::UnboundedReceiver<super::lifecycle::ChangeRequest>>,
     booster_topic: &'a str,
     command_topic: &'a str,
     clock_topic: &'a str,
@@ -632,8 +756,17 @@ impl Inputs for NodeInputs<'_> {
                     None => std::future::pending().await,
                 }
             };
+            let lifecycle = async {
+                match &mut self.lifecycle_requests {
+                    Some(r) => r.recv().await,
+                    None => std::future::pending().await,
+                }
+            };
             tokio::select! {
                 biased;
+                r = lifecycle => if let Some(r) = r {
+                    return self.before_command(Input::Lifecycle(r));
+                },
                 c = self.command_sub.async_take() => match c {
                     Ok((c, _)) => return self.before_command(Input::Command(c)),
                     Err(e) => self.errors[1].note(self.log, self.command_topic, e),
@@ -690,7 +823,7 @@ impl Sink for NodeSink<'_> {
                 self.out
                     .received(self.command.0, self.command.1, command, self.log)
             }
-            Input::Cancel { .. } => {}
+            Input::Cancel { .. } | Input::Lifecycle(_) => {}
         }
     }
 
@@ -736,6 +869,15 @@ impl Sink for NodeSink<'_> {
                 .out
                 .action()
                 .status(s.command_id, s, Some(summary(sum))),
+            Note::Transition(e) => {
+                if let Some(w) = &self.out.transition_event {
+                    self.out.publish(w, e.clone(), self.log);
+                }
+            }
+            Note::Lifecycle { state, failure } => {
+                self.out.health().lifecycle =
+                    Some((state.to_string(), failure.map(str::to_string)));
+            }
         }
     }
 }

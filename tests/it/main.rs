@@ -38,6 +38,7 @@ mod node_cyclonedds;
 mod node_dds;
 mod node_demo;
 mod node_graph;
+mod node_lifecycle;
 mod node_markers;
 mod replay_live;
 mod seed_fortran;

@@ -9,8 +9,8 @@
 //! `peer_rosbags_hashes_and_cdr` runs when the `rosbags` Python library is installed.
 
 use nosecap::msgs::{
-    self, builtin_interfaces, diagnostic_msgs, dynamic, geometry_msgs, nosecap_msgs, rosgraph_msgs,
-    sensor_msgs, std_msgs, tf2_msgs, visualization_msgs, RosMessage,
+    self, builtin_interfaces, diagnostic_msgs, dynamic, geometry_msgs, lifecycle_msgs,
+    nosecap_msgs, rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs, RosMessage,
 };
 use serde::de::{self, DeserializeSeed, SeqAccess, Visitor};
 use std::path::Path;
@@ -272,6 +272,10 @@ fn check_all() -> Vec<(String, Vec<u8>, serde_json::Value)> {
         check::<diagnostic_msgs::KeyValue>(),
         check::<diagnostic_msgs::DiagnosticStatus>(),
         check::<diagnostic_msgs::DiagnosticArray>(),
+        check::<lifecycle_msgs::State>(),
+        check::<lifecycle_msgs::Transition>(),
+        check::<lifecycle_msgs::TransitionDescription>(),
+        check::<lifecycle_msgs::TransitionEvent>(),
         check::<nosecap_msgs::BoosterState>(),
         check::<nosecap_msgs::SeparationCommand>(),
         check::<nosecap_msgs::ClearanceStatus>(),

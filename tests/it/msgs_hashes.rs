@@ -236,10 +236,15 @@ fn published_jazzy_hashes_of_the_standard_types() {
         let info = msgs::type_info(name).unwrap_or_else(|| panic!("{name} not registered"));
         assert_eq!(info.hash, hash, "{name}");
     }
-    // Every standard type is covered (diagnostic_msgs by the rosidl golden below).
+    // Every standard type is covered (diagnostic_msgs and lifecycle_msgs by the rosidl golden
+    // below).
     let standard = msgs::DEFINITIONS
         .iter()
-        .filter(|(n, _)| !n.starts_with("nosecap_msgs/") && !n.starts_with("diagnostic_msgs/"))
+        .filter(|(n, _)| {
+            !n.starts_with("nosecap_msgs/")
+                && !n.starts_with("diagnostic_msgs/")
+                && !n.starts_with("lifecycle_msgs/")
+        })
         .count();
     assert_eq!(standard, expected.len());
 }

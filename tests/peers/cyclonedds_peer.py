@@ -32,6 +32,10 @@ Scenarios (each prints one JSON object on stdout and exits 0, or prints the fail
                                after its first feedback (cancel accepted, result CANCELED, final
                                ClearanceStatus CANCELED). Run the node with a time_scale that
                                makes a run last about a second.
+  lifecycle --id N [--framing plain|cyclone] [--bad-vehicle]
+                               a managed node's whole lifecycle walk (see scenario_lifecycle),
+                               every service call framed as rmw_fastrtps_cpp (plain) or
+                               rmw_cyclonedds_cpp (cyclone) frames it.
   roundtrip --count N          Cyclone-to-Cyclone round trip on loopback (for the benchmark):
                                ping/pong of a BoosterState, print latency percentiles.
 """
@@ -106,18 +110,20 @@ class Types:
         self.cache[key] = cls
         return cls
 
-    def srv(self, pkg, name):
-        """The request and response structs of `pkg/srv/name`."""
+    def srv(self, pkg, name, header=False):
+        """The request and response structs of `pkg/srv/name`; with `header`, as
+        rmw_cyclonedds_cpp serializes them: its request header `cdds_request_header_t`
+        (uint64 guid, int64 seq) ahead of the fields."""
         path = os.path.join(ROOT, "src", "msgs", "defs", pkg, "srv", name + ".srv")
         with open(path, encoding="utf-8") as f:
             request, response = re.split(r"^---\s*$", f.read(), maxsplit=1, flags=re.M)
         return tuple(
-            self.struct(pkg, f"{name}_{part}", f"{pkg}::srv::dds_::{name}_{part}_", text)
+            self.struct(pkg, f"{name}_{part}", f"{pkg}::srv::dds_::{name}_{part}_", text, header)
             for part, text in (("Request", request), ("Response", response))
         )
 
-    def struct(self, pkg, name, dds_name, text):
-        fields = {}
+    def struct(self, pkg, name, dds_name, text, header=False):
+        fields = {"header_guid": types.uint64, "header_seq": types.int64} if header else {}
         for raw in text.splitlines():
             line = raw.split("#", 1)[0].strip()
             if not line:
@@ -128,7 +134,10 @@ class Types:
                 continue  # a constant
             fname = fname.split("=")[0]
             fields[fname] = self.field_type(pkg, ftype)
-        return make_idl_struct(name + "_", dds_name, fields)
+        if len(fields) == (2 if header else 0):
+            # rosidl gives an empty structure one uint8 member.
+            fields["structure_needs_at_least_one_member"] = types.uint8
+        return make_idl_struct(name + ("_h_" if header else "_"), dds_name, fields)
 
     def field_type(self, pkg, ftype):
         m = re.fullmatch(r"([\w/]+?)(<=\d+)?(\[(<=)?(\d*)\])?", ftype)
@@ -440,6 +449,172 @@ def call(dp, node, service, pkg, srv, request_fields, want, timeout=20.0):
     return got
 
 
+class Client:
+    """A service client framed as an rmw frames its requests: `plain` (rmw_fastrtps_cpp's
+    payload: the bare request; its identity is DDS's sample identity) or `cyclone`
+    (rmw_cyclonedds_cpp, `rmw_send_request`: the request header `cdds_request_header_t` ahead of
+    the request, `guid` the request writer's instance handle and `seq` a counter from 1; a reply
+    is taken only when its header's guid is that handle, as `rmw_take_response` filters)."""
+
+    def __init__(self, dp, node, service, pkg, srv, framing):
+        self.framing = framing
+        self.Req, self.Resp = TYPES.srv(pkg, srv, header=framing == "cyclone")
+        self.name = f"{node}/{service}"
+        self.reader = DataReader(dp, Topic(dp, f"rr{node}/{service}Reply", self.Resp), qos=qos(depth=100))
+        self.writer = DataWriter(dp, Topic(dp, f"rq{node}/{service}Request", self.Req), qos=qos(depth=100))
+        self.guid = int(self.writer.instance_handle)
+        self.seq = 0
+        wait_matched(self.writer, self.name)
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end and self.reader.get_subscription_matched_status().current_count == 0:
+            time.sleep(0.01)
+
+    def __call__(self, timeout=20.0, **fields):
+        self.seq += 1
+        if self.framing == "cyclone":
+            fields = dict(header_guid=self.guid, header_seq=self.seq, **fields)
+        if not any(True for _ in fields) or list(fields) == ["header_guid", "header_seq"]:
+            fields["structure_needs_at_least_one_member"] = 0
+        self.writer.write(self.Req(**fields))
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for r in self.reader.take(N=64):
+                if self.framing == "cyclone":
+                    if int(r.header_guid) != self.guid:
+                        continue  # another client's reply
+                    if int(r.header_seq) != self.seq:
+                        raise SystemExit(f"FAIL: {self.name}: reply to seq {r.header_seq}, asked {self.seq}")
+                return r
+            time.sleep(0.005)
+        raise SystemExit(f"FAIL: no reply from {self.name} ({self.framing} framing) within {timeout} s")
+
+
+def state_of(s):
+    return [int(s.id), s.label]
+
+
+def transition_events(reader):
+    return [state_of(e.start_state) + state_of(e.goal_state) for e in reader.take(N=100)]
+
+
+def scenario_lifecycle(args):
+    """Walk a managed node (`-p managed:=true`) through its lifecycle as `ros2 lifecycle` and
+    nav2's lifecycle manager do, every service call framed by `--framing`: the lifecycle
+    services' answers, each `~/transition_event`, commands and a goal while inactive, a run
+    while active, a run canceled by `deactivate`, cleanup and shutdown. With `--bad-vehicle`
+    the node was started with a vehicle file that does not load: the first configure fails,
+    `vehicle` is set to "" (the built-in cap), and configure is asked again."""
+    dp = DomainParticipant(args.domain)
+    node = args.node
+    fr = args.framing
+    lc = lambda svc, srv: Client(dp, node, svc, "lifecycle_msgs", srv, fr)  # noqa: E731
+    change = lc("change_state", "ChangeState")
+    get_state = lc("get_state", "GetState")
+    states = lc("get_available_states", "GetAvailableStates")
+    transitions = lc("get_available_transitions", "GetAvailableTransitions")
+    graph = lc("get_transition_graph", "GetAvailableTransitions")
+    set_params = Client(dp, node, "set_parameters", "rcl_interfaces", "SetParameters", fr)
+    TransitionEvent = TYPES.get("lifecycle_msgs", "TransitionEvent")
+    Transition = TYPES.get("lifecycle_msgs", "Transition")
+    ev = DataReader(dp, Topic(dp, f"rt{node}/transition_event", TransitionEvent), qos=qos(depth=100))
+    bw, cw, sr = endpoints(dp, args.ns)
+    wait_matched(bw, "booster_state")
+    wait_matched(cw, "separation_command")
+    end = time.monotonic() + 5.0
+    while time.monotonic() < end and ev.get_subscription_matched_status().current_count == 0:
+        time.sleep(0.01)
+    time.sleep(0.2)
+    for _ in range(5):
+        bw.write(booster_0464(time.time_ns()))
+        time.sleep(0.02)
+
+    def descriptions(r):
+        return [[int(t.transition.id), t.transition.label] + state_of(t.start_state) + state_of(t.goal_state)
+                for t in r.available_transitions]
+
+    out = {"framing": fr, "steps": []}
+
+    def step(label, tid=0):
+        r = change(transition=Transition(id=tid, label=label))
+        time.sleep(0.3)
+        out["steps"].append({
+            "request": [tid, label],
+            "success": bool(r.success),
+            "events": transition_events(ev),
+            "state": state_of(get_state().current_state),
+            "available": descriptions(transitions()),
+        })
+
+    ParameterValue = TYPES.get("rcl_interfaces", "ParameterValue")
+    Parameter = TYPES.get("rcl_interfaces", "Parameter")
+
+    def set_param(name, **value):
+        v = dict(type=0, bool_value=False, integer_value=0, double_value=0.0, string_value="",
+                 byte_array_value=[], bool_array_value=[], integer_array_value=[],
+                 double_array_value=[], string_array_value=[])
+        v.update(value)
+        r = set_params(parameters=[Parameter(name=name, value=ParameterValue(**v))])
+        return [bool(x.successful) for x in r.results]
+
+    out["initial_state"] = state_of(get_state().current_state)
+    out["available_states"] = [state_of(x) for x in states().available_states]
+    out["graph"] = descriptions(graph())
+    out["initial_transitions"] = descriptions(transitions())
+    statuses = []
+
+    def command_status(cid, free_flight, final=True, timeout=30.0):
+        cw.write(command(time.time_ns(), cid, free_flight))
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for s in sr.take(N=100):
+                statuses.append(s)
+            for s in statuses:
+                if int(s.command_id) == cid and (int(s.phase) in (2, 3, 4, 5) or not final):
+                    return status_dict(s)
+            time.sleep(0.005)
+        raise SystemExit(f"FAIL: no status for command {cid}")
+
+    if args.bad_vehicle:
+        DiagnosticArray = TYPES.get("diagnostic_msgs", "DiagnosticArray")
+        diag = DataReader(dp, Topic(dp, "rt/diagnostics", DiagnosticArray), qos=qos(depth=10))
+        step("configure")
+        end = time.monotonic() + 5.0
+        out["diagnostics"] = None
+        while out["diagnostics"] is None and time.monotonic() < end:
+            for m in diag.take(N=10):
+                for st in m.status:
+                    if st.name.endswith(": lifecycle"):
+                        level = st.level
+                        if isinstance(level, (bytes, bytearray)):
+                            level = int.from_bytes(bytes(level), "little")
+                        out["diagnostics"] = {"level": int(level), "message": st.message}
+            time.sleep(0.05)
+        out["set_vehicle"] = set_param("vehicle", type=4, string_value="")
+    # Unconfigured: a command is refused.
+    out["unconfigured_command"] = command_status(args.id, True)
+    step("configure")
+    out["inactive_command"] = command_status(args.id + 1, True)
+    step("activate")
+    out["set_time_scale_0"] = set_param("time_scale", type=3, double_value=0.0)
+    out["active_run"] = command_status(args.id + 2, True)
+    # A slow run, deactivated while it runs.
+    out["set_time_scale_slow"] = set_param("time_scale", type=3, double_value=0.02)
+    first = command_status(args.id + 3, False, final=False)
+    out["slow_run_started"] = first["phase"]
+    time.sleep(0.5)
+    step("deactivate")
+    time.sleep(0.2)
+    statuses.extend(sr.take(N=1000))
+    final = [s for s in statuses if int(s.command_id) == args.id + 3 and int(s.phase) not in (0, 1)]
+    out["deactivated_run"] = status_dict(final[-1]) if final else None
+    step("cleanup")
+    step("shutdown")
+    out["after_shutdown"] = descriptions(transitions())
+    out["refused"] = bool(change(transition=Transition(id=1, label="")).success)
+    out["unexpected_events"] = transition_events(ev)
+    print(json.dumps(out))
+
+
 def action_types():
     """The IDL structs of nosecap_msgs/action/Separate as rosidl expands it (Goal, Result,
     Feedback; SendGoal and GetResult requests and responses; FeedbackMessage)."""
@@ -729,7 +904,9 @@ def main():
         sys.stdout.flush()
         os._exit(code)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scenario", choices=["run", "clock", "roundtrip", "graph", "introspect", "action"])
+    ap.add_argument(
+        "scenario", choices=["run", "clock", "roundtrip", "graph", "introspect", "action", "lifecycle"]
+    )
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--id", type=int, default=1)
     ap.add_argument("--free-flight", action="store_true")
@@ -737,6 +914,9 @@ def main():
     ap.add_argument("--count", type=int, default=1000)
     ap.add_argument("--seconds", type=float, default=3.0, help="graph: how long to listen")
     ap.add_argument("--node", default="/nosecap", help="introspect: the node's full name")
+    ap.add_argument("--framing", choices=["plain", "cyclone"], default="plain",
+                    help="services: rmw_fastrtps_cpp's payload (plain) or rmw_cyclonedds_cpp's header")
+    ap.add_argument("--bad-vehicle", action="store_true", help="lifecycle: the first configure fails")
     args = ap.parse_args()
     {
         "run": scenario_run,
@@ -745,6 +925,7 @@ def main():
         "graph": scenario_graph,
         "introspect": scenario_introspect,
         "action": scenario_action,
+        "lifecycle": scenario_lifecycle,
     }[args.scenario](args)
     sys.stdout.flush()
     # Leave without tearing down the participants one by one (Cyclone's atexit does it).
