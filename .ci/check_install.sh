@@ -7,8 +7,11 @@
 #   share/nosecap (ros2launch's get_share_file_path_from_package walks the share directory and
 #   refuses several matches), with the params file, the RViz and Foxglove files beside it;
 # - the launch file, parsed (not run: launch_ros is not installed here), declares the arguments
-#   namespace, time_scale, use_sim_time and rviz, starts executable nosecap of package nosecap
-#   and, under IfCondition(rviz), rviz2 with `-d` and the installed nosecap.rviz.
+#   namespace, time_scale, use_sim_time, rviz, managed and autostart, starts executable nosecap
+#   of package nosecap and, under IfCondition(rviz), rviz2 with `-d` and the installed
+#   nosecap.rviz; managed:=true starts it as a LifecycleNode with `managed: True`, and
+#   autostart walks it up with ChangeState(TRANSITION_CONFIGURE) and, on its transition to
+#   `inactive` (OnStateTransition), ChangeState(TRANSITION_ACTIVATE).
 # Usage: .ci/check_install.sh [cargo build args, e.g. --release]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -63,7 +66,7 @@ if found:
         return n.value if isinstance(n, ast.Constant) else None
 
     declared = {const(c.args[0]) for c in calls if name(c) == 'DeclareLaunchArgument' and c.args}
-    for a in ['namespace', 'time_scale', 'use_sim_time', 'rviz']:
+    for a in ['namespace', 'time_scale', 'use_sim_time', 'rviz', 'managed', 'autostart']:
         check(a in declared, f'launch argument {a} declared')
     nodes = [{k.arg: k.value for k in c.keywords} for c in calls if name(c) == 'Node']
 
@@ -86,5 +89,36 @@ if found:
               'rviz2 -d rviz_config')
     src = open(found[0]).read()
     check('os.path.join(here, "nosecap.rviz")' in src, 'rviz_config is the nosecap.rviz beside it')
+
+    # managed:=true: a LifecycleNode (Jazzy's takes no `autostart`: the events below do it).
+    lifecycle = [{k.arg: k.value for k in c.keywords} for c in calls if name(c) == 'LifecycleNode']
+    lc = next((n for n in lifecycle if const(n.get('package')) == 'nosecap'), None)
+    check(lc is not None and const(lc.get('executable')) == 'nosecap'
+          and const(lc.get('name')) == 'nosecap',
+          'LifecycleNode(package="nosecap", executable="nosecap", name="nosecap")')
+    if lc is not None:
+        check('autostart' not in lc, 'no autostart argument to Jazzy\'s LifecycleNode')
+        params = lc.get('parameters')
+        managed = [k for e in (params.elts if isinstance(params, ast.List) else [])
+                   if isinstance(e, ast.Call) for k in e.keywords if k.arg == 'managed']
+        check(len(managed) == 1 and const(managed[0].value) is True,
+              'the LifecycleNode gets the parameter managed: True')
+        args = lc.get('arguments')
+        check(isinstance(args, ast.List) and [const(e) for e in args.elts] == ['node'],
+              'the LifecycleNode runs `nosecap node`')
+
+    def transition_of(c):
+        t = next((k.value for k in c.keywords if k.arg == 'transition_id'), None)
+        return t.attr if isinstance(t, ast.Attribute) else None
+
+    changes = [c for c in calls if name(c) == 'ChangeState']
+    check(any(transition_of(c) == 'TRANSITION_CONFIGURE' for c in changes),
+          'autostart: ChangeState(TRANSITION_CONFIGURE)')
+    on_inactive = [c for c in calls if name(c) == 'OnStateTransition'
+                   and any(k.arg == 'goal_state' and const(k.value) == 'inactive' for k in c.keywords)]
+    check(len(on_inactive) == 1 and any(
+        isinstance(n, ast.Call) and name(n) == 'ChangeState'
+        and transition_of(n) == 'TRANSITION_ACTIVATE' for n in ast.walk(on_inactive[0])),
+          'autostart: on the transition to inactive, ChangeState(TRANSITION_ACTIVATE)')
 sys.exit(1 if fails else 0)
 PY

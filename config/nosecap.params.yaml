@@ -37,3 +37,7 @@
     # Follow /clock (rosgraph_msgs/msg/Clock, e.g. `ros2 bag play --clock`): step k is taken
     # once the clock reaches t0 + k*step; stamps are sim time. Time reads 0 until /clock.
     use_sim_time: false
+
+    # Not a parameter to set here: `managed` (bool, default false) is read at start only, from
+    # the command line (`--ros-args -p managed:=true`, or the launch file's managed:=true); it
+    # makes the node a lifecycle node that starts unconfigured.
