@@ -1,7 +1,7 @@
 //! Introspection as an rclcpp node offers it: `~/get_type_description`
 //! (`type_description_interfaces/srv/GetTypeDescription`, REP-2016, on by default in Jazzy)
 //! answered from the definitions nosecap ships ([`crate::msgs`]), and [`serve`], the one way the
-//! node serves a service with a plain function (the parameter services are ros2-client's own).
+//! node serves a service with a plain function.
 //!
 //! A request names a type the node uses (any type in [`crate::msgs`]: nosecap_msgs and the
 //! standard types of its endpoints); with a non-empty `type_hash` that must be the type's RIHS01

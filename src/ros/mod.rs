@@ -13,7 +13,10 @@
 //! - [`action`]: the `~/separate` action server, driving the same engine as the topics.
 //! - [`args`]: the `--ros-args` command line as rcl reads it; [`params_file`]: params YAML and
 //!   `-p` overrides as rcl gathers them; [`names`]: name expansion and remapping.
-//! - [`params`]: the node's parameters and their rules.
+//! - [`params`]: the node's parameters and their rules; [`param_services`]: the six
+//!   parameter services.
+//! - [`lifecycle`]: the managed-node state machine and its services (`-p managed:=true`).
+//! - [`service`]: how a service is served, in the request/reply mapping of each client's rmw.
 //! - [`dds`]: the DDS participant from `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, ...
 //! - [`qos`]: the DDS profile of each topic's QoS (the QoS itself is in the topic table).
 //! - [`log`]: console (rcutils format) and `/rosout` logging.
@@ -30,6 +33,7 @@ pub mod lifecycle;
 pub mod log;
 pub mod names;
 pub mod node;
+pub mod param_services;
 pub mod params;
 pub mod params_file;
 pub mod qos;

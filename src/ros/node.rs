@@ -408,27 +408,29 @@ pub async fn run(
     for (name, value) in setup.params.to_values() {
         options = options.declare_parameter(name, value);
     }
-    for d in super::params::descriptors() {
-        options = options.describe_parameter(d);
-    }
+    // The parameter services are the node's own (param_services), in every client's mapping.
+    options = options.start_parameter_services(false);
+    let mut descriptors = super::params::descriptors();
     if setup.managed {
-        options = options
-            .declare_parameter(MANAGED, ParameterValue::Boolean(true))
-            .describe_parameter(ros2_client::ParameterDescriptor {
-                name: MANAGED.into(),
-                param_type: ros2_client::parameters::ParameterType::NotSet,
-                description: "a managed (lifecycle) node; set at start".into(),
-                additional_constraints: "read only: set at start with -p managed:=true".into(),
-                read_only: true,
-                dynamic_typing: false,
-                range: ros2_client::NumericRange::NotSpecified,
-            });
+        descriptors.push(ros2_client::ParameterDescriptor {
+            name: MANAGED.into(),
+            param_type: ros2_client::parameters::ParameterType::NotSet,
+            description: "a managed (lifecycle) node; set at start".into(),
+            additional_constraints: "read only: set at start with -p managed:=true".into(),
+            read_only: true,
+            dynamic_typing: false,
+            range: ros2_client::NumericRange::NotSpecified,
+        });
+        options = options.declare_parameter(MANAGED, ParameterValue::Boolean(true));
+    }
+    for d in &descriptors {
+        options = options.describe_parameter(d.clone());
     }
     let managed = setup.managed;
     let validator_params = shared.clone();
     let action_params = shared.clone();
-    options = options
-        .parameter_validator(Box::new(move |name: &str, v: &ParameterValue| {
+    let check: super::param_services::Check =
+        std::sync::Arc::new(move |name: &str, v: &ParameterValue| {
             if name == MANAGED {
                 // Its declaration (true) passes; any change is refused.
                 return match v {
@@ -443,6 +445,11 @@ pub async fn run(
                 return Ok(());
             }
             p.check(name, v, Typing::Strict).map_err(|e| e.to_string())
+        });
+    let validator = check.clone();
+    options = options
+        .parameter_validator(Box::new(move |name: &str, v: &ParameterValue| {
+            validator(name, v)
         }))
         .parameter_set_action(Box::new(move |name: &str, v: &ParameterValue| {
             if name == MANAGED {
@@ -469,6 +476,9 @@ pub async fn run(
     let spin = tokio::spawn(async move {
         let _ = spinner.spin().await;
     });
+    let (node_calls_tx, node_calls) = tokio::sync::mpsc::unbounded_channel();
+    let param_tasks = super::param_services::serve(&mut node, node_calls_tx, descriptors, check)
+        .map_err(NodeError::Dds)?;
     let type_description =
         super::introspection::serve_type_description(&mut node).map_err(NodeError::Dds)?;
     let (action_requests, action_notify, action_task) =
@@ -604,6 +614,7 @@ pub async fn run(
         clock_sub: None,
         action_requests,
         lifecycle_requests,
+        node_calls,
         booster_topic: &booster_topic,
         command_topic: &command_topic,
         clock_topic: &clock_topic,
@@ -636,7 +647,7 @@ pub async fn run(
     log.info(format!("{} shutting down", setup.fqn()));
     action_task.abort();
     type_description.abort();
-    for t in lifecycle_tasks {
+    for t in lifecycle_tasks.into_iter().chain(param_tasks) {
         t.abort();
     }
     if let Some(tape) = &out.tape {
@@ -663,6 +674,8 @@ struct NodeInputs<'a> {
     clock_sub: Option<Subscription<Clock>>,
     /// Goals and cancel requests of `~/separate`.
     action_requests: tokio::sync::mpsc::UnboundedReceiver<super::action::Request>,
+    /// What the parameter services ask of the node.
+    node_calls: tokio::sync::mpsc::UnboundedReceiver<super::param_services::NodeCall>,
     /// `~/change_state` requests (a managed node).
     lifecycle_requests:
         Option<tokio::sync::mpsc::UnboundedReceiver<super::lifecycle::ChangeRequest>>,
@@ -766,6 +779,10 @@ impl Inputs for NodeInputs<'_> {
                 biased;
                 r = lifecycle => if let Some(r) = r {
                     return self.before_command(Input::Lifecycle(r));
+                },
+                // Answered at once (a parameter change applies from the next separation).
+                f = self.node_calls.recv() => if let Some(f) = f {
+                    f(self.node);
                 },
                 c = self.command_sub.async_take() => match c {
                     Ok((c, _)) => return self.before_command(Input::Command(c)),
