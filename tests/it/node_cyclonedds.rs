@@ -316,3 +316,73 @@ async fn cyclone_drives_the_separate_action_goal_feedback_result_and_cancel() {
     // Stopped early: less elapsed than a whole run.
     assert!(final3["elapsed"].as_f64().unwrap() < want.final_sample.elapsed_s);
 }
+
+/// Every parameter service and `~/get_type_description` answered for a client framed as
+/// rmw_fastrtps_cpp frames its requests (the bare request) and for one framed as
+/// rmw_cyclonedds_cpp does (`cdds_request_header_t` ahead of the request, read from
+/// ros2/rmw_cyclonedds `serdata.hpp` / `rmw_node.cpp`; the peer takes a reply only when its
+/// header carries the request writer's instance handle and the request's sequence number back),
+/// one after the other against the same node: the same answers, each checked against the
+/// parameter table, the rules' refusals and the Jazzy rosidl hash.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn every_service_answers_both_rmw_request_mappings() {
+    let Some(cyclone) = Cyclone::start() else {
+        return;
+    };
+    let node = start_node(
+        cyclone.domain,
+        setup(&["--ros-args", "-p", "time_scale:=0.0"]),
+    );
+    let plain = cyclone.run("services", &["--framing", "plain"]).await;
+    let framed = cyclone.run("services", &["--framing", "cyclone"]).await;
+    for got in [&plain, &framed] {
+        let mut names: Vec<&str> = nosecap::ros::params::SPECS.iter().map(|s| s.name).collect();
+        names.sort();
+        assert_eq!(got["list"], serde_json::json!(names), "{got}");
+        let d = &got["describe"];
+        assert_eq!(
+            d[0]["floating_point_range"],
+            serde_json::json!([[0.0, 1.0e6]])
+        );
+        assert_eq!(d[1]["integer_range"], serde_json::json!([[1, 1_000_000]]));
+        assert_eq!(
+            (d[2]["type"].as_u64(), d[2]["read_only"].as_bool()),
+            (Some(0), Some(true))
+        );
+        assert_eq!(got["get"][1]["string"], "rk4");
+        assert_eq!(got["get"][2]["type"], 0, "NOT_SET for an unknown name");
+        assert_eq!(got["types"], serde_json::json!([3, 4, 0]));
+        assert_eq!(got["set"][0], serde_json::json!([true, ""]));
+        assert_eq!(got["set"][1][0], false);
+        assert!(got["set"][1][1].as_str().unwrap().contains("time_scale"));
+        // Atomic: the bad integrator refuses both, publish_every stays 1.
+        assert_eq!(got["atomic_refused"][0], false);
+        assert!(got["atomic_refused"][1]
+            .as_str()
+            .unwrap()
+            .contains("integrator"));
+        assert_eq!(got["after_atomic"][0]["double"], 2.5);
+        assert_eq!(got["after_atomic"][1]["integer"], 1);
+        assert_eq!(got["after_atomic"][2]["string"], "rk4");
+        let td = &got["type_description"];
+        assert_eq!(td["successful"], true);
+        assert_eq!(
+            td["hash"], td["golden"],
+            "served description hashes to rosidl's"
+        );
+    }
+    // One parameter store behind both: the second client reads what the first set.
+    assert_eq!(plain["get"][0]["double"], 0.0);
+    assert_eq!(framed["get"][0]["double"], 2.5);
+    // Otherwise the cyclone-framed answers equal the plain ones, field for field.
+    let strip = |v: &serde_json::Value| {
+        let mut v = v.clone();
+        v.as_object_mut().unwrap().remove("framing");
+        v.as_object_mut().unwrap().remove("get");
+        v
+    };
+    assert_eq!(strip(&plain), strip(&framed));
+    assert_eq!(framed["framing"], "cyclone");
+    node.stop().await;
+}

@@ -158,6 +158,26 @@ async fn a_managed_node_walks_the_lifecycle_from_a_foreign_peer() {
     node.stop().await;
 }
 
+/// The same walk with every service request framed as rmw_cyclonedds_cpp frames it (its
+/// request header ahead of the request; replies taken only when they carry the header back).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn the_walk_from_a_client_framed_as_rmw_cyclonedds_cpp_frames_it() {
+    let Some(cyclone) = Cyclone::start() else {
+        return;
+    };
+    let node = start_node(
+        cyclone.domain,
+        setup(&["--ros-args", "-p", "managed:=true", "-p", "time_scale:=0.0"]),
+    );
+    let got = cyclone
+        .run("lifecycle", &["--id", "300", "--framing", "cyclone"])
+        .await;
+    assert_eq!(got["framing"], "cyclone");
+    check_walk(&got, false);
+    node.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs a network namespace"]
 async fn a_failed_configure_returns_to_unconfigured_with_the_reason() {

@@ -36,6 +36,9 @@ Scenarios (each prints one JSON object on stdout and exits 0, or prints the fail
                                a managed node's whole lifecycle walk (see scenario_lifecycle),
                                every service call framed as rmw_fastrtps_cpp (plain) or
                                rmw_cyclonedds_cpp (cyclone) frames it.
+  services [--framing plain|cyclone]
+                               every parameter service and ~/get_type_description, framed as
+                               the rmw's client frames them.
   roundtrip --count N          Cyclone-to-Cyclone round trip on loopback (for the benchmark):
                                ping/pong of a BoosterState, print latency percentiles.
 """
@@ -462,7 +465,7 @@ class Client:
         self.name = f"{node}/{service}"
         self.reader = DataReader(dp, Topic(dp, f"rr{node}/{service}Reply", self.Resp), qos=qos(depth=100))
         self.writer = DataWriter(dp, Topic(dp, f"rq{node}/{service}Request", self.Req), qos=qos(depth=100))
-        self.guid = int(self.writer.instance_handle)
+        self.guid = int(self.writer.instance_handle) & 0xFFFFFFFFFFFFFFFF
         self.seq = 0
         wait_matched(self.writer, self.name)
         end = time.monotonic() + 5.0
@@ -612,6 +615,60 @@ def scenario_lifecycle(args):
     out["after_shutdown"] = descriptions(transitions())
     out["refused"] = bool(change(transition=Transition(id=1, label="")).success)
     out["unexpected_events"] = transition_events(ev)
+    print(json.dumps(out))
+
+
+def scenario_services(args):
+    """Every parameter service and `~/get_type_description`, each request framed by
+    `--framing` (see Client), with what each answered."""
+    dp = DomainParticipant(args.domain)
+    node = args.node
+    fr = args.framing
+    rcl = lambda svc, srv: Client(dp, node, svc, "rcl_interfaces", srv, fr)  # noqa: E731
+    ParameterValue = TYPES.get("rcl_interfaces", "ParameterValue")
+    Parameter = TYPES.get("rcl_interfaces", "Parameter")
+
+    def value(**v):
+        full = dict(type=0, bool_value=False, integer_value=0, double_value=0.0, string_value="",
+                    byte_array_value=[], bool_array_value=[], integer_array_value=[],
+                    double_array_value=[], string_array_value=[])
+        full.update(v)
+        return ParameterValue(**full)
+
+    def shown(v):
+        return {"type": int(v.type), "bool": bool(v.bool_value), "integer": int(v.integer_value),
+                "double": v.double_value, "string": v.string_value}
+
+    out = {"framing": fr}
+    out["list"] = sorted(rcl("list_parameters", "ListParameters")(prefixes=[], depth=0).result.names)
+    d = rcl("describe_parameters", "DescribeParameters")(names=["time_scale", "publish_every", "nope"])
+    out["describe"] = [
+        {"name": x.name, "type": int(x.type), "read_only": bool(x.read_only),
+         "floating_point_range": [[r.from_value, r.to_value] for r in x.floating_point_range],
+         "integer_range": [[int(r.from_value), int(r.to_value)] for r in x.integer_range]}
+        for x in d.descriptors
+    ]
+    get = rcl("get_parameters", "GetParameters")
+    out["get"] = [shown(v) for v in get(names=["time_scale", "integrator", "nope"]).values]
+    out["types"] = [int(t) for t in rcl("get_parameter_types", "GetParameterTypes")(
+        names=["time_scale", "integrator", "nope"]).types]
+    setp = rcl("set_parameters", "SetParameters")
+    r = setp(parameters=[Parameter(name="time_scale", value=value(type=3, double_value=2.5)),
+                         Parameter(name="time_scale", value=value(type=3, double_value=-1.0))])
+    out["set"] = [[bool(x.successful), x.reason] for x in r.results]
+    atomic = rcl("set_parameters_atomically", "SetParametersAtomically")
+    r = atomic(parameters=[Parameter(name="publish_every", value=value(type=2, integer_value=5)),
+                           Parameter(name="integrator", value=value(type=4, string_value="euler"))])
+    out["atomic_refused"] = [bool(r.result.successful), r.result.reason]
+    out["after_atomic"] = [shown(v) for v in get(names=["time_scale", "publish_every", "integrator"]).values]
+    with open(os.path.join(ROOT, "tests", "data", "jazzy_type_hashes.json"), encoding="utf-8") as f:
+        golden = json.load(f)
+    td = Client(dp, node, "get_type_description", "type_description_interfaces", "GetTypeDescription", fr)
+    r = td(type_name="nosecap_msgs/msg/CapState", type_hash=golden["nosecap_msgs/msg/CapState"],
+           include_type_sources=False)
+    out["type_description"] = {"successful": bool(r.successful),
+                               "hash": rihs01(r.type_description) if r.successful else None,
+                               "golden": golden["nosecap_msgs/msg/CapState"]}
     print(json.dumps(out))
 
 
@@ -905,7 +962,8 @@ def main():
         os._exit(code)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
-        "scenario", choices=["run", "clock", "roundtrip", "graph", "introspect", "action", "lifecycle"]
+        "scenario",
+        choices=["run", "clock", "roundtrip", "graph", "introspect", "action", "lifecycle", "services"],
     )
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--id", type=int, default=1)
@@ -926,6 +984,7 @@ def main():
         "introspect": scenario_introspect,
         "action": scenario_action,
         "lifecycle": scenario_lifecycle,
+        "services": scenario_services,
     }[args.scenario](args)
     sys.stdout.flush()
     # Leave without tearing down the participants one by one (Cyclone's atexit does it).
