@@ -647,8 +647,13 @@ pub async fn run(
     log.info(format!("{} shutting down", setup.fqn()));
     action_task.abort();
     type_description.abort();
+    // One service (a reader and a writer) at a time: RustDDS takes removed endpoints through a
+    // channel of 4 that its event loop drains, and a burst of removals overflows it (logged
+    // as an error) on a busy machine.
     for t in lifecycle_tasks.into_iter().chain(param_tasks) {
         t.abort();
+        let _ = t.await;
+        tokio::time::sleep(std::time::Duration::from_millis(2)).await;
     }
     if let Some(tape) = &out.tape {
         tape.close(&log);
