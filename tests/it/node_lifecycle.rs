@@ -122,6 +122,10 @@ fn check_walk(got: &Value, failed_first: bool) {
         assert_eq!(got[key]["phase"], 4, "{key}: {got}");
         assert_eq!(got[key]["detail"], "inactive", "{key}");
     }
+    // A goal before activation: rejected, with the REJECTED status of the topics path.
+    assert_eq!(got["inactive_goal_accepted"], false, "{got}");
+    assert_eq!(got["inactive_goal_status"]["phase"], 4);
+    assert_eq!(got["inactive_goal_status"]["detail"], "inactive");
     // Active: a run as the batch model runs it.
     assert_eq!(got["set_time_scale_0"], json!([true]));
     let sled = builtin_case("run0464_sled").unwrap().run().unwrap();

@@ -597,6 +597,34 @@ def scenario_lifecycle(args):
     out["unconfigured_command"] = command_status(args.id, True)
     step("configure")
     out["inactive_command"] = command_status(args.id + 1, True)
+    # A ~/separate goal while inactive (the action's services take the bare request).
+    import uuid as uuidlib
+    A, UUID = action_types()
+    base = f"{node}/separate/_action"
+    gw = DataWriter(dp, Topic(dp, f"rq{base}/send_goalRequest", A["SendGoal_Request"]), qos=qos(depth=100))
+    gr = DataReader(dp, Topic(dp, f"rr{base}/send_goalReply", A["SendGoal_Response"]), qos=qos(depth=100))
+    wait_matched(gw, f"{base}/send_goal")
+    end = time.monotonic() + 5.0
+    while time.monotonic() < end and gr.get_subscription_matched_status().current_count == 0:
+        time.sleep(0.01)
+    gid = args.id + 10
+    g = A["Goal"](header=header(time.time_ns()), id=gid, delta_v=23.1648, free_flight=True, duration=0.0)
+    gw.write(A["SendGoal_Request"](goal_id=UUID(uuid=list(uuidlib.uuid4().bytes)), goal=g))
+    end = time.monotonic() + 20.0
+    answer = None
+    while answer is None and time.monotonic() < end:
+        for r in gr.take(N=1):
+            answer = bool(r.accepted)
+        time.sleep(0.005)
+    out["inactive_goal_accepted"] = answer
+    out["inactive_goal_status"] = None
+    end = time.monotonic() + 5.0
+    while out["inactive_goal_status"] is None and time.monotonic() < end:
+        statuses.extend(sr.take(N=100))
+        for st in statuses:
+            if int(st.command_id) == gid:
+                out["inactive_goal_status"] = status_dict(st)
+        time.sleep(0.01)
     step("activate")
     out["set_time_scale_0"] = set_param("time_scale", type=3, double_value=0.0)
     out["active_run"] = command_status(args.id + 2, True)
