@@ -9,7 +9,7 @@
 #                          of this repository in ws/src/nosecap, then the README's colcon steps
 #                          exactly as written (`colcon list` shows both packages), then
 #                          `source install/setup.bash` and rclpy imports nosecap_msgs
-#   .ci/jazzy.sh test [ARGS]  the rclpy suite (tests/jazzy) against that install's
+#   .ci/jazzy.sh test [-k PATTERN]  the rclpy suite (tests/jazzy) against that install's
 #                          lib/nosecap/nosecap and nosecap_msgs, with RMW_IMPLEMENTATION=rmw_fastrtps_cpp;
 #                          run it inside the tests' network namespace (.ci/test does)
 #   .ci/jazzy.sh env CMD   CMD with the venv and the workspace's install sourced
@@ -131,7 +131,7 @@ case "${1:-}" in
     [[ -x "$exe" ]] || { echo "jazzy: no $exe (run .ci/jazzy.sh colcon first)" >&2; exit 1; }
     export NOSECAP_BIN="$exe"
     cd "$root"
-    exec python -m unittest "$@"
+    exec python tests/jazzy/run.py "$@"
     ;;
   env)
     shift
