@@ -6,9 +6,11 @@
   <description>
     The NASA MSFC NOSECAP model of the Space Shuttle SRB nose-cap separation as a ROS 2 node
     (ros2-client / RustDDS, no rcl needed). Build with colcon-ros-cargo next to nosecap_msgs
-    (msg/): `colcon build --packages-select nosecap_msgs nosecap`; config/ (the launch file,
-    parameters, RViz and Foxglove layouts, vehicles, cases) is installed to share/nosecap/config
-    (Cargo.toml, [package.metadata.ros] install_to_share).
+    (msg/): in the workspace, `ln -s nosecap/msg src/nosecap_msgs` (colcon does not look inside
+    a package for another), then
+    `colcon build --packages-select nosecap_msgs nosecap --cargo-args --release`; config/ (the
+    launch file, parameters, RViz and Foxglove layouts, vehicles, cases) is installed to
+    share/nosecap/config (Cargo.toml, [package.metadata.ros] install_to_share).
   </description>
   <maintainer email="nosecap@example.invalid">nosecap maintainers</maintainer>
   <license>Apache-2.0</license>
