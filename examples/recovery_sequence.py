@@ -30,7 +30,7 @@ from nosecap_msgs.action import Separate
 from nosecap_msgs.msg import BoosterState, ClearanceStatus
 from rclpy.action import ActionClient
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool, String
 
@@ -64,8 +64,10 @@ class RecoverySequence(Node):
         self.t = 1_000.0  # simulated time, s
         self.clock = self.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         self.booster = self.create_publisher(BoosterState, "/booster_state", 10)
-        self.drogue = self.create_publisher(Bool, "drogue_deploy", 1)
-        self.abort = self.create_publisher(String, "recovery_abort", 1)
+        # The branch's command, latched: a stage started later still sees it.
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.drogue = self.create_publisher(Bool, "drogue_deploy", latched)
+        self.abort = self.create_publisher(String, "recovery_abort", latched)
         self.change_state = self.create_client(ChangeState, "/nosecap/change_state")
         self.get_state = self.create_client(GetState, "/nosecap/get_state")
         self.separate = ActionClient(self, Separate, "/nosecap/separate")
