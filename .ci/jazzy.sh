@@ -11,7 +11,8 @@
 #                          `source install/setup.bash` and rclpy imports nosecap_msgs
 #   .ci/jazzy.sh test [-k PATTERN]  the rclpy suite (tests/jazzy) against that install's
 #                          lib/nosecap/nosecap and nosecap_msgs, with RMW_IMPLEMENTATION=rmw_fastrtps_cpp;
-#                          run it inside the tests' network namespace (.ci/test does)
+#                          run it inside the tests' network namespace (.ci/test does);
+#                          JAZZY_NOSECAP_BIN names another node binary
 #   .ci/jazzy.sh env CMD   CMD with the venv and the workspace's install sourced
 #
 # Facts the wheels need (found by building against them):
@@ -121,25 +122,31 @@ colcon_ws() {
   echo "jazzy: install/nosecap/lib/nosecap/nosecap is the release build"
 }
 
-case "${1:-}" in
-  install) install ;;
-  colcon) colcon_ws ;;
-  test)
-    shift
-    enter
-    exe="$ws/install/nosecap/lib/nosecap/nosecap"
-    [[ -x "$exe" ]] || { echo "jazzy: no $exe (run .ci/jazzy.sh colcon first)" >&2; exit 1; }
-    export NOSECAP_BIN="$exe"
-    cd "$root"
-    exec python tests/jazzy/run.py "$@"
-    ;;
-  env)
-    shift
-    enter
-    exec "$@"
-    ;;
-  *)
-    sed -n '2,/^set -euo/p' "$0" | sed 's/^# \{0,1\}//' | head -n -1 >&2
-    exit 2
-    ;;
-esac
+# The whole script is read before it runs (a function), so editing it meanwhile is safe.
+main() {
+  case "${1:-}" in
+    install) install ;;
+    colcon) colcon_ws ;;
+    test)
+      shift
+      enter
+      # The colcon install's binary (JAZZY_NOSECAP_BIN names another, e.g. a debug build).
+      exe="${JAZZY_NOSECAP_BIN:-$ws/install/nosecap/lib/nosecap/nosecap}"
+      [[ -x "$exe" ]] || { echo "jazzy: no $exe (run .ci/jazzy.sh colcon first)" >&2; exit 1; }
+      export NOSECAP_BIN="$exe"
+      cd "$root"
+      exec python tests/jazzy/run.py "$@"
+      ;;
+    env)
+      shift
+      enter
+      exec "$@"
+      ;;
+    *)
+      sed -n '2,/^set -euo/p' "$0" | sed 's/^# \{0,1\}//' | head -n -1 >&2
+      exit 2
+      ;;
+  esac
+}
+
+main "$@"
