@@ -29,6 +29,7 @@ from lifecycle_msgs.srv import ChangeState, GetState
 from nosecap_msgs.action import Separate
 from nosecap_msgs.msg import BoosterState, ClearanceStatus
 from rclpy.action import ActionClient
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -59,6 +60,7 @@ class RecoverySequence(Node):
         self.baroswitch = self.declare_parameter("baroswitch_altitude", 15_700 * FT).value  # m
         self.altitude = self.declare_parameter("start_altitude", 4_900.0).value  # m
         self.descent_rate = self.declare_parameter("descent_rate", 150.0).value  # m/s
+        self.linger = self.declare_parameter("linger", 1.0).value  # s (wall) after the branch
         with open(case_file(self.case), "rb") as f:
             self.condition = tomllib.load(f)
         self.t = 1_000.0  # simulated time, s
@@ -151,8 +153,14 @@ class RecoverySequence(Node):
             self.abort.publish(String(data=reason))
             self.say(f"ABORT: {reason}; drogue not deployed")
             branch = "abort"
-        for _ in range(10):  # let the last messages go out
+        # The simulation goes on a little, so that a stage that joins late still gets the
+        # latched command.
+        end = time.monotonic() + self.linger
+        while time.monotonic() < end:
             self.tick()
+        # The branch's command reached every subscriber before this sequencer leaves.
+        for pub in (self.drogue, self.abort):
+            pub.wait_for_all_acked(Duration(seconds=5))
         print(f"branch: {branch}", flush=True)
 
 
