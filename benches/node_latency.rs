@@ -19,7 +19,10 @@
 //!   same peer interleaved with the node's command -> first `cap_pose`: the library's own round
 //!   trip beside the node's;
 //! - Cyclone DDS's C `ddsperf` ping/pong (Debian `cyclonedds-tools`), the floor of this machine,
-//!   and Cyclone's Python round trip (tests/peers/cyclonedds_peer.py).
+//!   and Cyclone's Python round trip (tests/peers/cyclonedds_peer.py);
+//! - after this binary, `benches/node_latency.sh` runs `benches/rclpy_relay.py`: the peer users
+//!   would write instead (an rclpy relay) beside the node's command -> first `cap_pose`, both
+//!   timed from one rclpy client (ROS 2 Jazzy's wheels, `.ci/jazzy.sh`), and their ratio.
 //!
 //! Everything stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST semantics on both ends).
 
