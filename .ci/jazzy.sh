@@ -95,9 +95,10 @@ colcon_ws() {
   if [[ ! -x "$tools/bin/cargo-ament-build" ]]; then
     cargo install --locked --quiet cargo-ament-build --version 0.1.11 --root "$tools"
   fi
+  # An empty workspace first, so that nothing of an earlier one is sourced.
+  rm -rf "$ws"
   enter
   echo "jazzy: cargo-ament-build is $(command -v cargo-ament-build)"
-  rm -rf "$ws"
   mkdir -p "$ws/src"
   # The clone a user makes (of this checkout's HEAD: a fresh clone in CI is its own HEAD).
   git clone --quiet "$root" "$ws/src/nosecap"
