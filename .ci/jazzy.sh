@@ -151,4 +151,4 @@ main() {
   esac
 }
 
-main "$@"
+main "$@"; exit
