@@ -4,7 +4,8 @@
 # NOSECAP's algorithm is in tests/fortran/nosecap.f90 (NOSECAP reconstructed from the memorandum's
 # listing; the same program the test suite checks the `legacy` integrator against), compiled with
 # gfortran -O2 and timed by its own `time N` mode: run 0464, one 0.16 s trajectory at 2^-8 s,
-# N times, without printing. The crate is timed by the criterion benchmark benches/trajectory.rs
+# N times, without printing. Its timed loop does the listing's arithmetic and nothing else (no
+# I/O, no allocation, each table bracket found once, invariants outside the loop). The crate is timed by the criterion benchmark benches/trajectory.rs
 # (the same trajectory through `Case::run`, which also locates the crossing and the contact on
 # its trajectory and checks the pack outline). Both run pinned to one CPU (CPU=1 by default), one
 # after the other.

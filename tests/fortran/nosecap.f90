@@ -5,11 +5,21 @@
 ! The algorithm is the listing's: initial conditions of lines 57-90; the derivative block with the
 ! aerodynamic table look-ups (subroutine TBL, linear in alpha) and the linear interpolation in the
 ! separation ratio XCHK between bracketing dX/D curves (lines 159-260); subroutine RUNGE, a classical
-! fourth-order Runge-Kutta method driven one stage per call (IND = 1..4), applied to TH1, TH1D, W1
-! and U1 with dX/D and the pressure force FP held from the start of the step; then X1, Z1 advanced
-! by a second pass of RUNGE with constant derivatives (the end-of-step U, W: Euler); FP looked up at
-! the new position; subroutine DIST after TIME > 0.0195313 s, with its linear interpolation of
-! DISTIN; the loop ending at the first step at or after TSTOP.
+! fourth-order Runge-Kutta method (IND = 1..4), applied to TH1, TH1D, W1 and U1 with dX/D and the
+! pressure force FP held from the start of the step; then X1, Z1 advanced by a second pass of RUNGE
+! with constant derivatives (the end-of-step U, W: Euler); FP looked up at the new position;
+! subroutine DIST after TIME > 0.0195313 s, with its linear interpolation of DISTIN; the loop ending
+! at the first step at or after TSTOP.
+!
+! The arithmetic is the listing's, operation for operation (every result is bit for bit the one a
+! literal transcription gives), written as a Fortran programmer writes a timed loop: RUNGE's four
+! stages unrolled in TRAJECTORY; TBL's bracket in alpha found once per derivative evaluation and
+! used for every coefficient table; the pair of dX/D curves that XCHK falls between chosen once per
+! step (XCHK is held over the step), so only the two curves needed are interpolated; expressions of
+! the deck alone (the mass, the envelope line's position in DIST, sin and cos of the initial pitch)
+! evaluated once per trajectory, and the end-of-step pitch's sine and cosine shared by the
+! velocity, DIST and the next step's first stage. Nothing is printed or allocated inside a
+! trajectory: steps are recorded and printed after it.
 !
 ! Where the OCR of the listing is damaged this follows the printed equations of section II and the
 ! project's reading of the listing (the reference page "NOSECAP: the model, the data, and how the
@@ -76,8 +86,16 @@ module nosecap_common
   real(dp), parameter :: CNT6(N) = [0._dp, .43_dp, 1.12_dp, 1.35_dp, 1.46_dp, 1.4_dp, .85_dp, &
        .53_dp, .39_dp, .17_dp, -.02_dp, -.1_dp, 0._dp]
 
-  ! Integration step (line 130) and stop time (line 87).
+  ! The curves by dX/D: CN at 1, 0.5, 0.2, 0.1, 0.05, 0; CA and CM at 0, 0.2, 0.5, 1.
+  real(dp), parameter :: CNLEV(6) = [1._dp, .5_dp, .2_dp, .1_dp, .05_dp, 0._dp]
+  real(dp), parameter :: CNT(N, 6) = reshape([CNT1, CNT2, CNT3, CNT4, CNT5, CNT6], [N, 6])
+  real(dp), parameter :: AXLEV(4) = [0._dp, .2_dp, .5_dp, 1._dp]
+  real(dp), parameter :: CAT(N, 4) = reshape([CAT4, CAT3, CAT2, CAT1], [N, 4])
+  real(dp), parameter :: XCMT(N, 4) = reshape([XCMT4, XCMT3, XCMT2, XCMT1], [N, 4])
+
+  ! Integration step (line 130) and stop time (line 87); at most 64 steps are recorded.
   real(dp), parameter :: DELTA = 0.00390625_dp, TSTOP = 0.16_dp
+  integer, parameter :: MAXSTEP = 64
 
   ! The data file DCAP.
   real(dp) :: A01(L), DPR(L)
@@ -89,65 +107,109 @@ module nosecap_common
   real(dp) :: C = 57.29577951308232_dp      ! degrees per radian
   real(dp) :: CXT = 57.29577951308232_dp    ! XTAN2's degrees per radian
 
-  ! COMMON /FUNT/ Y, /FIRT/ F, /SECD/ TH1DD with the listing's EQUIVALENCEs:
-  ! TH1 = Y(1), W1 = Y(2), U1 = Y(3); TH1D = F(1), W1D = F(2), U1D = F(3).
-  real(dp) :: Y(3), F(3), SD(1)
+  ! Constants of one trajectory (set by TRAJECTORY before its loop): the listing's expressions
+  ! of the deck values, evaluated once with the same operations in the same order.
+  real(dp) :: XM, RXM, XMG, HRHO, REFD12, C1P, TH11, STH11, CTH11, XX3, ZZ3, S1P, C1P0, U1B, W1B
 
-  ! The trajectory's working variables.
-  real(dp) :: TIME, X1, Z1, X11, TH11, FP, XCHK, XM, U1B, W1B, ALPHA
-  real(dp) :: CN, CA, XCM, AA, XM1, C1P, FA, FN, XMOMEN
+  ! Held over one step (listing: XCHK and FP from the start of the step): the pressure force and
+  ! the pair of dX/D curves that XCHK falls between, with XCHK's interpolation factor
+  ! (XCHK - XCHK1)/(XCHK1 - XCHK2), or one curve alone (lines 159-260).
+  real(dp) :: X1, Z1, X11, FP, XCHK
+  integer :: cn1, cn2, ax1, ax2
+  logical :: cnmix, axmix
+  real(dp) :: cnr, axr
 
-  ! Subroutine DIST's saved variables.
-  integer :: K
-  real(dp) :: XX8, ZZ8
-  logical :: have8
-
-  ! Counts of clamped table look-ups.
+  ! What one trajectory leaves: the final time, DIST's report, the recorded steps, the clamps.
+  real(dp) :: TIME
+  integer :: K, dist_step, dist_located, nstep
+  real(dp) :: dist_time, dist_in
+  real(dp) :: rec(7, 0:MAXSTEP)
   integer(i8) :: nclamp_alpha, nclamp_ratio, nclamp_pressure
 
-  ! Printing.
-  logical :: emit = .true.
   character(len=*), parameter :: FMT_STEP = '(A,1X,I6,7(1X,ES24.16E3))'
 
 contains
 
-  ! Subroutine TBL: linear interpolation in an ascending table. Clamped at both ends here.
-  subroutine TBL(X, YT, XIN, NN, Y1, clamped)
+  ! Subroutine TBL: linear interpolation in an ascending table, clamped at both ends here. The
+  ! bracket is found once and used for every table at the same abscissa: I is the first point
+  ! at or above XIN (the listing's search), ex the table value to take as it is (an exact hit
+  ! or a clamp; 0 to interpolate), fr = DX/DX1 for YT(I-1) + DY*(DX/DX1).
+  pure subroutine BRACKET(X, NN, XIN, I, ex, fr, clamped)
     integer, intent(in) :: NN
-    real(dp), intent(in) :: X(NN), YT(NN), XIN
-    real(dp), intent(out) :: Y1
+    real(dp), intent(in) :: X(NN), XIN
+    integer, intent(out) :: I, ex
+    real(dp), intent(out) :: fr
     logical, intent(out) :: clamped
-    integer :: I
-    real(dp) :: DX, DX1, DY
     clamped = .false.
+    fr = 0._dp
     if (XIN < X(1)) then
-      Y1 = YT(1)
+      I = 1
+      ex = 1
       clamped = .true.
       return
     end if
     do I = 1, NN
       if (X(I) - XIN < 0._dp) cycle
       if (X(I) - XIN == 0._dp) then
-        Y1 = YT(I)
-        return
+        ex = I
+      else
+        ex = 0
+        fr = (XIN - X(I-1))/(X(I) - X(I-1))
       end if
-      DX = XIN - X(I-1)
-      DX1 = X(I) - X(I-1)
-      DY = YT(I) - YT(I-1)
-      Y1 = YT(I-1) + DY*(DX/DX1)
       return
     end do
-    Y1 = YT(NN)
+    I = NN
+    ex = NN
     clamped = .true.
-  end subroutine TBL
+  end subroutine BRACKET
 
-  ! Aerodynamic look-up: alpha in degrees.
-  subroutine TBLA(YT, Y1)
-    real(dp), intent(in) :: YT(N)
-    real(dp), intent(out) :: Y1
-    logical :: clamped
-    call TBL(AL, YT, ALPHA, N, Y1, clamped)
-  end subroutine TBLA
+  ! The alpha bracket in the 15-degree table AL: the same result as BRACKET's search, started
+  ! at the breakpoint the spacing points to.
+  pure subroutine BRACKET_ALPHA(XIN, I, ex, fr, clamped)
+    real(dp), intent(in) :: XIN
+    integer, intent(out) :: I, ex
+    real(dp), intent(out) :: fr
+    logical, intent(out) :: clamped
+    clamped = .false.
+    fr = 0._dp
+    if (XIN < AL(1)) then
+      I = 1
+      ex = 1
+      clamped = .true.
+      return
+    end if
+    if (.not. (XIN <= AL(N))) then
+      I = N
+      ex = N
+      clamped = .true.
+      return
+    end if
+    I = min(int(XIN/15._dp) + 1, N)
+    do while (AL(I) - XIN < 0._dp)
+      I = I + 1
+    end do
+    do while (I > 1)
+      if (AL(I-1) - XIN < 0._dp) exit
+      I = I - 1
+    end do
+    if (AL(I) - XIN == 0._dp) then
+      ex = I
+    else
+      ex = 0
+      fr = (XIN - AL(I-1))/(AL(I) - AL(I-1))
+    end if
+  end subroutine BRACKET_ALPHA
+
+  ! One table at a bracket: YT(I-1) + DY*(DX/DX1) (subroutine TBL's arithmetic).
+  pure real(dp) function AT(YT, I, ex, fr)
+    real(dp), intent(in) :: YT(:), fr
+    integer, intent(in) :: I, ex
+    if (ex /= 0) then
+      AT = YT(ex)
+    else
+      AT = YT(I-1) + (YT(I) - YT(I-1))*fr
+    end if
+  end function AT
 
   ! Function XTAN2 of the listing: ATAN2 in degrees.
   real(dp) function XTAN2(A, B)
@@ -163,248 +225,132 @@ contains
     end if
   end function XTAN2
 
-  ! The derivative block (listing lines 125-290): angle of attack, coefficients, forces, moment,
-  ! TH1DD, W1D, U1D at the current Y, F(1) with XCHK and FP held.
-  subroutine DERIVS()
-    real(dp) :: CN1, CN2, CN3, CN4, CN5, CN6, CNC1, CNC2
-    real(dp) :: XCM1, XCM2, CA1, CA2, XCMA, CAA, XCHK1, XCHK2
-    ALPHA = XTAN2(Y(2), Y(3))
-    if (ALPHA < AL(1) .or. ALPHA > AL(N)) nclamp_alpha = nclamp_alpha + 1
-    if (XCHK < 0._dp) nclamp_ratio = nclamp_ratio + 1
-
-    ! Normal force: six curves from dX/D = 1 down to 0; at each level, a ratio at or above it
-    ! interpolates between this curve and the one above (lines 159-192).
-    CNC1 = 0._dp
-    XCHK1 = 0._dp
-    call TBLA(CNT1, CN1)
-    if (XCHK >= 1.0_dp) then
-      CN = CN1
-      goto 911
+  ! The derivative block (listing lines 125-290) at TH1 = th (sine s, cosine c), W1 = w,
+  ! U1 = u, TH1D = thd, with XCHK and FP held: TH1DD, W1D, U1D.
+  subroutine DERIVS(s, c, w, u, thd, thdd, wd, ud)
+    real(dp), intent(in) :: s, c, w, u, thd
+    real(dp), intent(out) :: thdd, wd, ud
+    real(dp) :: ALPHA, fr, CN, CA, XCM, AA, FA, FN, XM1
+    integer :: I, ex
+    logical :: clamped
+    ALPHA = XTAN2(w, u)
+    call BRACKET_ALPHA(ALPHA, I, ex, fr, clamped)
+    if (clamped) nclamp_alpha = nclamp_alpha + 1
+    ! Normal force: a ratio at or above a level interpolates between that curve and the one
+    ! above (lines 159-192): ((XCHK - XCHK1)/(XCHK1 - XCHK2))*(CNC1 - CNC2) + CNC1.
+    CN = AT(CNT(:, cn1), I, ex, fr)
+    if (cnmix) CN = cnr*(CN - AT(CNT(:, cn2), I, ex, fr)) + CN
+    ! Axial force and pitching moment: a ratio below a level interpolates between that curve
+    ! and the one below (lines 193-260).
+    XCM = AT(XCMT(:, ax1), I, ex, fr)
+    CA = AT(CAT(:, ax1), I, ex, fr)
+    if (axmix) then
+      XCM = axr*(XCM - AT(XCMT(:, ax2), I, ex, fr)) + XCM
+      CA = axr*(CA - AT(CAT(:, ax2), I, ex, fr)) + CA
     end if
-    XCHK1 = 1.0_dp
-    CNC1 = CN1
-    call TBLA(CNT2, CN2)
-    if (XCHK >= 0.5_dp) then
-      XCHK2 = 0.5_dp
-      CNC2 = CN2
-      goto 909
-    end if
-    XCHK1 = 0.5_dp
-    CNC1 = CN2
-    call TBLA(CNT3, CN3)
-    if (XCHK >= 0.2_dp) then
-      XCHK2 = 0.2_dp
-      CNC2 = CN3
-      goto 909
-    end if
-    XCHK1 = 0.2_dp
-    CNC1 = CN3
-    call TBLA(CNT4, CN4)
-    if (XCHK >= 0.1_dp) then
-      XCHK2 = 0.1_dp
-      CNC2 = CN4
-      goto 909
-    end if
-    XCHK1 = 0.1_dp
-    CNC1 = CN4
-    call TBLA(CNT5, CN5)
-    if (XCHK >= 0.05_dp) then
-      XCHK2 = 0.05_dp
-      CNC2 = CN5
-      goto 909
-    end if
-    XCHK1 = 0.05_dp
-    CNC1 = CN5
-    call TBLA(CNT6, CN6)
-    if (XCHK >= 0.0_dp) then
-      XCHK2 = 0.0_dp
-      CNC2 = CN6
-      goto 909
-    end if
-    CN = CN6
-    goto 911
-909 CN = ((XCHK - XCHK1)/(XCHK1 - XCHK2))*(CNC1 - CNC2) + CNC1
-911 continue
-
-    ! Axial force and pitching moment: four curves from dX/D = 0 up to 1; at each level a ratio
-    ! below it interpolates between this curve and the one below (lines 193-260).
-    XCHK1 = 0._dp
-    XCM1 = 0._dp
-    CA1 = 0._dp
-    call TBLA(XCMT4, XCMA)
-    call TBLA(CAT4, CAA)
-    if (XCHK < 0.0_dp) then
-      XCM = XCMA
-      CA = CAA
-      goto 711
-    end if
-    XCHK1 = 0.0_dp
-    XCM1 = XCMA
-    CA1 = CAA
-    call TBLA(XCMT3, XCMA)
-    call TBLA(CAT3, CAA)
-    if (XCHK < 0.2_dp) then
-      XCHK2 = 0.2_dp
-      XCM2 = XCMA
-      CA2 = CAA
-      goto 709
-    end if
-    XCHK1 = 0.2_dp
-    XCM1 = XCMA
-    CA1 = CAA
-    call TBLA(XCMT2, XCMA)
-    call TBLA(CAT2, CAA)
-    if (XCHK < 0.5_dp) then
-      XCHK2 = 0.5_dp
-      XCM2 = XCMA
-      CA2 = CAA
-      goto 709
-    end if
-    XCHK1 = 0.5_dp
-    XCM1 = XCMA
-    CA1 = CAA
-    ! 700: THIS IS FOR XCHK=1.0
-    call TBLA(XCMT1, XCMA)
-    call TBLA(CAT1, CAA)
-    XCHK2 = 1.0_dp
-    XCM2 = XCMA
-    CA2 = CAA
-    if (XCHK >= 1.0_dp) goto 710
-709 XCM = ((XCHK - XCHK1)/(XCHK1 - XCHK2))*(XCM1 - XCM2) + XCM1
-    CA = ((XCHK - XCHK1)/(XCHK1 - XCHK2))*(CA1 - CA2) + CA1
-    goto 711
-710 XCM = XCMA
-    CA = CAA
-711 continue
-
-    AA = 0.5_dp*RHO*(Y(3)*Y(3) + Y(2)*Y(2))*AREA
-    XM1 = AA*XCM*(REFD/12.0_dp)
-    C1P = -(XLENG/12.0_dp)*(CGP - CPP)
+    AA = HRHO*(u*u + w*w)*AREA
+    XM1 = AA*XCM*REFD12
     FA = -AA*CA
     FN = -AA*CN
-    SD(1) = ((C1P*FN) + XM1)/XI
-    XMOMEN = SD(1)*XI
-    F(2) = (1.0_dp/XM)*(XM*Y(3)*F(1) + XM*G*cos(Y(1)) + FN)
-    F(3) = (1.0_dp/XM)*(-XM*Y(2)*F(1) - XM*G*sin(Y(1)) + FA + FP)
+    thdd = ((C1P*FN) + XM1)/XI
+    wd = RXM*(XM*u*thd + XMG*c + FN)
+    ud = RXM*(-XM*w*thd - XMG*s + FA + FP)
   end subroutine DERIVS
 
-  ! Subroutine RUNGE (listing lines 351-403): one Runge-Kutta stage per call. KUTTA is the stage,
-  ! NVAR the number of variables integrated once (Y from F), NDVAR the number integrated twice
-  ! (F from the second derivatives SD).
-  subroutine RUNGE(KUTTA, T, DT, NVAR, NDVAR)
-    integer, intent(in) :: KUTTA, NVAR, NDVAR
-    real(dp), intent(inout) :: T
-    real(dp), intent(in) :: DT
-    real(dp), save :: SX(3), SXD(1), C1(3), C2(3), C3(3), C4(3), CD1(1), CD2(1), CD3(1), CD4(1)
-    integer :: I
-    select case (KUTTA)
-    case (1)
-      do I = 1, NVAR
-        SX(I) = Y(I)
-        C1(I) = F(I)*DT
-        Y(I) = SX(I) + 0.5_dp*C1(I)
-      end do
-      do I = 1, NDVAR
-        SXD(I) = F(I)
-        CD1(I) = SD(I)*DT
-        F(I) = SXD(I) + 0.5_dp*CD1(I)
-      end do
-      T = T + 0.5_dp*DT
-    case (2)
-      do I = 1, NVAR
-        C2(I) = F(I)*DT
-        Y(I) = SX(I) + 0.5_dp*C2(I)
-      end do
-      do I = 1, NDVAR
-        CD2(I) = SD(I)*DT
-        F(I) = SXD(I) + 0.5_dp*CD2(I)
-      end do
-    case (3)
-      do I = 1, NVAR
-        C3(I) = F(I)*DT
-        Y(I) = SX(I) + C3(I)
-      end do
-      do I = 1, NDVAR
-        CD3(I) = SD(I)*DT
-        F(I) = SXD(I) + CD3(I)
-      end do
-      T = T + 0.5_dp*DT
-    case (4)
-      do I = 1, NVAR
-        C4(I) = F(I)*DT
-        Y(I) = SX(I) + (C1(I) + C4(I) + 2._dp*(C2(I) + C3(I)))/6.0_dp
-      end do
-      do I = 1, NDVAR
-        CD4(I) = SD(I)*DT
-        F(I) = SXD(I) + (CD1(I) + CD4(I) + 2.0_dp*(CD2(I) + CD3(I)))/6.0_dp
-      end do
-    end select
-  end subroutine RUNGE
-
-  ! X11 (inches along the mated axis), XCHK and FP at the current X1, Z1.
+  ! X11 (inches along the mated axis), FP, XCHK and its pair of curves at the current X1, Z1.
   subroutine PRESSURE()
-    real(dp) :: DPRE
+    real(dp) :: DPRE, fr
+    integer :: I, ex, j
     logical :: clamped
-    X11 = (X1*cos(TH11) - Z1*sin(TH11))*12._dp
-    call TBL(A01, DPR, X11, L, DPRE, clamped)
+    X11 = (X1*CTH11 - Z1*STH11)*12._dp
+    call BRACKET(A01, L, X11, I, ex, fr, clamped)
     if (clamped) nclamp_pressure = nclamp_pressure + 1
+    DPRE = AT(DPR, I, ex, fr)
     FP = -DPRE*AREA*144._dp
     if (sled) then
       XCHK = 1._dp
     else
       XCHK = X11/REFD
     end if
+    ! CN: the first level at or below XCHK, mixed with the level above it.
+    cnmix = .false.
+    cn1 = 6
+    if (XCHK >= CNLEV(1)) then
+      cn1 = 1
+    else
+      do j = 2, 6
+        if (XCHK >= CNLEV(j)) then
+          cnmix = .true.
+          cn1 = j - 1
+          cn2 = j
+          cnr = (XCHK - CNLEV(j-1))/(CNLEV(j-1) - CNLEV(j))
+          exit
+        end if
+      end do
+    end if
+    ! CA, CM: the first level above XCHK, mixed with the level below it.
+    axmix = .false.
+    ax1 = 4
+    if (XCHK < AXLEV(1)) then
+      ax1 = 1
+    else
+      do j = 2, 4
+        if (XCHK < AXLEV(j)) then
+          axmix = .true.
+          ax1 = j - 1
+          ax2 = j
+          axr = (XCHK - AXLEV(j-1))/(AXLEV(j-1) - AXLEV(j))
+          exit
+        end if
+      end do
+    end if
   end subroutine PRESSURE
 
-  ! Subroutine DIST: the thruster-post corner against the drogue-pack envelope line.
-  subroutine DIST(TH1S)
-    real(dp), intent(in) :: TH1S
+  ! Subroutine DIST: the thruster-post corner against the drogue-pack envelope line, at the
+  ! step's end pitch (sine S, cosine CC); the line's position (XX3, ZZ3, S1P, C1P0) is fixed by
+  ! TH11 and set once per trajectory.
+  subroutine DIST(S, CC, istep)
+    real(dp), intent(in) :: S, CC
+    integer, intent(in) :: istep
     real(dp), parameter :: XX1 = -2.552083_dp, ZZ1 = 2.505367_dp
-    real(dp), parameter :: XX2 = -2.125_dp, ZZ2 = 2.516667_dp, PP = .3131086_dp
-    real(dp) :: S0, C0, XX3, ZZ3, S, CC, XX5, ZZ5, XX6, ZZ6, PPO, S1, C1, XX7, ZZ7, XXX
-    if (K == 1) return
-    S0 = sin(TH11)
-    C0 = cos(TH11)
-    XX3 = XX2*C0 + ZZ2*S0
-    ZZ3 = ZZ2*C0 - XX2*S0
-    S = sin(TH1S)
-    CC = cos(TH1S)
+    real(dp), save :: XX8, ZZ8
+    real(dp) :: XX5, ZZ5, XX6, ZZ6, XX7, ZZ7
     XX5 = X1 + XX1*CC + ZZ1*S
     ZZ5 = Z1 + ZZ1*CC - XX1*S
     XX6 = XX5 - XX3
     ZZ6 = ZZ5 - ZZ3
-    PPO = -TH11 - PP
-    S1 = sin(PPO)
-    C1 = cos(PPO)
-    XX7 = XX6*C1 + ZZ6*S1
-    ZZ7 = ZZ6*C1 - XX6*S1
+    XX7 = XX6*C1P0 + ZZ6*S1P
+    ZZ7 = ZZ6*C1P0 - XX6*S1P
     if (.not. (ZZ7 < 0._dp)) then
       XX8 = XX7
       ZZ8 = ZZ7
-      have8 = .true.
+      dist_located = 1
       return
     end if
-    if (have8) then
-      XXX = (XX7 - ((ZZ7*(XX8 - XX7))/(ZZ8 - ZZ7)))*12._dp
-      if (emit) write (*, '(A,2(1X,ES24.16E3),1X,I1)') 'DISTIN', TIME, XXX, 1
+    if (dist_located == 1) then
+      dist_in = (XX7 - ((ZZ7*(XX8 - XX7))/(ZZ8 - ZZ7)))*12._dp
     else
       ! Across the line at the first check: nothing to interpolate from (the original would use
       ! unset XX8, ZZ8); report where the corner is.
-      XXX = XX7*12._dp
-      if (emit) write (*, '(A,2(1X,ES24.16E3),1X,I1)') 'DISTIN', TIME, XXX, 0
+      dist_in = XX7*12._dp
     end if
+    dist_time = TIME
+    dist_step = istep
     K = 1
   end subroutine DIST
 
-  subroutine EMIT_STEP(istep)
-    integer, intent(in) :: istep
-    if (emit) write (*, FMT_STEP) 'STEP', istep, TIME, X1, Z1, Y(1), F(1), Y(3), Y(2)
-  end subroutine EMIT_STEP
-
-  ! One trajectory: the main program from line 57 to the TSTOP test.
-  subroutine TRAJECTORY()
-    real(dp) :: ALPH, GAMMA, TH1, UUU, U1I, W1I, TH1DS, TH1S, W1S, U1S
-    integer :: IND, istep
+  ! One trajectory: the main program from line 57 to the TSTOP test. With record, each step's
+  ! state goes to rec (TIME X1 Z1 TH1 TH1D U1 W1) for printing afterwards; nothing is printed
+  ! or allocated here.
+  subroutine TRAJECTORY(record)
+    logical, intent(in) :: record
+    real(dp), parameter :: XX2 = -2.125_dp, ZZ2 = 2.516667_dp, PP = .3131086_dp
+    real(dp) :: ALPH, GAMMA, UUU, U1I, W1I, PPO, S0, C0
+    ! The state (TH1, W1, U1, TH1D), the start of the step, the stages' increments.
+    real(dp) :: TH1, W1, U1, TH1D, SX1, SX2, SX3, SXD, sn, cs
+    real(dp) :: C11, C12, C13, CD1, C21, C22, C23, CD2, C31, C32, C33, CD3, C41, C42, C43, CD4
+    real(dp) :: thdd, wd, ud, cz, cx
+    integer :: istep
     nclamp_alpha = 0
     nclamp_ratio = 0
     nclamp_pressure = 0
@@ -416,63 +362,117 @@ contains
     W1I = -UUU*sin(GAMMA)
     U1B = U1I
     W1B = W1I
-    SD(1) = 0._dp
-    F(1) = THID0/C
+    TH1D = THID0/C
     TH11 = TH1
-    Y(1) = TH1
-    Y(3) = U1I*cos(TH1) - W1I*sin(TH1) + DV
-    Y(2) = U1I*sin(TH1) + W1I*cos(TH1)
+    STH11 = sin(TH11)
+    CTH11 = cos(TH11)
+    U1 = U1I*cos(TH1) - W1I*sin(TH1) + DV
+    W1 = U1I*sin(TH1) + W1I*cos(TH1)
     X1 = XCG
     Z1 = ZCG
-    K = 0
-    have8 = .false.
-    XX8 = 0._dp
-    ZZ8 = 0._dp
     XM = WT/G
+    RXM = 1.0_dp/XM
+    XMG = XM*G
+    HRHO = 0.5_dp*RHO
+    REFD12 = REFD/12.0_dp
+    C1P = -(XLENG/12.0_dp)*(CGP - CPP)
+    ! DIST's envelope line: the drogue-pack corner in the booster frame and its slope.
+    S0 = STH11
+    C0 = CTH11
+    XX3 = XX2*C0 + ZZ2*S0
+    ZZ3 = ZZ2*C0 - XX2*S0
+    PPO = -TH11 - PP
+    S1P = sin(PPO)
+    C1P0 = cos(PPO)
+    K = 0
+    dist_located = 0
+    dist_step = -1
     TIME = 0._dp
     istep = 0
     call PRESSURE()
-    call EMIT_STEP(istep)
+    if (record) rec(:, 0) = [TIME, X1, Z1, TH1, TH1D, U1, W1]
+    sn = sin(TH1)
+    cs = cos(TH1)
     do
-      ! RK4 on TH1, TH1D, W1, U1 (CALL RUNGE(IND,TIME,DELT,3,1), IND = 1..4).
-      do IND = 1, 4
-        call DERIVS()
-        call RUNGE(IND, TIME, DELTA, 3, 1)
-      end do
-      ! 600: the end-of-step velocity relative to the booster.
-      U1I = Y(3)*cos(Y(1)) + Y(2)*sin(Y(1))
-      W1I = -Y(3)*sin(Y(1)) + Y(2)*cos(Y(1))
+      ! RK4 on TH1, TH1D, W1, U1 (subroutine RUNGE, IND = 1..4, with NVAR 3 and NDVAR 1).
+      if (XCHK < 0._dp) nclamp_ratio = nclamp_ratio + 4
+      SX1 = TH1
+      SX2 = W1
+      SX3 = U1
+      SXD = TH1D
+      call DERIVS(sn, cs, W1, U1, TH1D, thdd, wd, ud)
+      C11 = TH1D*DELTA
+      C12 = wd*DELTA
+      C13 = ud*DELTA
+      CD1 = thdd*DELTA
+      TH1 = SX1 + 0.5_dp*C11
+      W1 = SX2 + 0.5_dp*C12
+      U1 = SX3 + 0.5_dp*C13
+      TH1D = SXD + 0.5_dp*CD1
+      call DERIVS(sin(TH1), cos(TH1), W1, U1, TH1D, thdd, wd, ud)
+      C21 = TH1D*DELTA
+      C22 = wd*DELTA
+      C23 = ud*DELTA
+      CD2 = thdd*DELTA
+      TH1 = SX1 + 0.5_dp*C21
+      W1 = SX2 + 0.5_dp*C22
+      U1 = SX3 + 0.5_dp*C23
+      TH1D = SXD + 0.5_dp*CD2
+      call DERIVS(sin(TH1), cos(TH1), W1, U1, TH1D, thdd, wd, ud)
+      C31 = TH1D*DELTA
+      C32 = wd*DELTA
+      C33 = ud*DELTA
+      CD3 = thdd*DELTA
+      TH1 = SX1 + C31
+      W1 = SX2 + C32
+      U1 = SX3 + C33
+      TH1D = SXD + CD3
+      call DERIVS(sin(TH1), cos(TH1), W1, U1, TH1D, thdd, wd, ud)
+      C41 = TH1D*DELTA
+      C42 = wd*DELTA
+      C43 = ud*DELTA
+      CD4 = thdd*DELTA
+      TH1 = SX1 + (C11 + C41 + 2._dp*(C21 + C31))/6.0_dp
+      W1 = SX2 + (C12 + C42 + 2._dp*(C22 + C32))/6.0_dp
+      U1 = SX3 + (C13 + C43 + 2._dp*(C23 + C33))/6.0_dp
+      TH1D = SXD + (CD1 + CD4 + 2.0_dp*(CD2 + CD3))/6.0_dp
+      ! 600: the end-of-step velocity relative to the booster; the pitch's sine and cosine also
+      ! serve DIST and the next step's first stage.
+      sn = sin(TH1)
+      cs = cos(TH1)
+      U1I = U1*cs + W1*sn
+      W1I = -U1*sn + W1*cs
       U1I = U1I - U1B
       W1I = W1I - W1B
-      ! X1, Z1 by RUNGE with constant derivatives (CALL RUNGE(IND,TIME,DELT,3,0)).
-      TH1DS = F(1)
-      TH1S = Y(1)
-      W1S = Y(2)
-      U1S = Y(3)
-      F(1) = 0._dp
-      F(2) = W1I
-      F(3) = U1I
-      Y(1) = 0._dp
-      Y(2) = Z1
-      Y(3) = X1
-      TIME = TIME - DELTA
-      do IND = 1, 4
-        call RUNGE(IND, TIME, DELTA, 3, 0)
-      end do
-      Z1 = Y(2)
-      X1 = Y(3)
+      ! X1, Z1 by RUNGE with constant derivatives (NDVAR 0): four equal increments.
+      cz = W1I*DELTA
+      cx = U1I*DELTA
+      Z1 = Z1 + (cz + cz + 2._dp*(cz + cz))/6.0_dp
+      X1 = X1 + (cx + cx + 2._dp*(cx + cx))/6.0_dp
+      ! RUNGE's clock: +DELTA/2 at stages 1 and 3 of each pass, DELTA taken back between the
+      ! two passes; every value a multiple of 2^-9 s, so exactly TIME + DELTA.
+      TIME = TIME + DELTA
       call PRESSURE()
-      F(1) = TH1DS
-      Y(1) = TH1S
-      Y(2) = W1S
-      Y(3) = U1S
       istep = istep + 1
-      call EMIT_STEP(istep)
-      if (TIME > 0.0195313_dp) call DIST(TH1S)
+      if (record) rec(:, istep) = [TIME, X1, Z1, TH1, TH1D, U1, W1]
+      if (TIME > 0.0195313_dp .and. K == 0) call DIST(sn, cs, istep)
       if (TIME - TSTOP >= 0._dp) exit
+      if (istep == MAXSTEP) error stop 'nosecap: more steps than MAXSTEP'
     end do
-    if (emit) write (*, '(A,3(1X,I0))') 'CLAMPS', nclamp_alpha, nclamp_ratio, nclamp_pressure
+    nstep = istep
   end subroutine TRAJECTORY
+
+  ! The recorded trajectory, as the listing prints it: a STEP line per step, DIST's report after
+  ! the step it was made at, the clamp counts.
+  subroutine PRINT_TRAJECTORY()
+    integer :: istep
+    do istep = 0, nstep
+      write (*, FMT_STEP) 'STEP', istep, rec(:, istep)
+      if (istep == dist_step) write (*, '(A,2(1X,ES24.16E3),1X,I1)') 'DISTIN', dist_time, &
+           dist_in, dist_located
+    end do
+    write (*, '(A,3(1X,I0))') 'CLAMPS', nclamp_alpha, nclamp_ratio, nclamp_pressure
+  end subroutine PRINT_TRAJECTORY
 
   ! Read the deck: 42 numbers in Table 1 order, list-directed, comment lines skipped.
   subroutine READ_DECK(path)
@@ -559,17 +559,17 @@ program nosecap
 
   if (ntime == 0) then
     write (*, '(A)') '# NOSECAP reference: STEP k TIME X1 Z1 TH1 TH1D U1 W1 (ft, rad, s)'
-    call TRAJECTORY()
+    call TRAJECTORY(.true.)
+    call PRINT_TRAJECTORY()
   else
-    emit = .false.
     checksum = 0._dp
     ! Warm-up, then the timed runs.
     do i = 1, min(ntime, 1000)
-      call TRAJECTORY()
+      call TRAJECTORY(.false.)
     end do
     call system_clock(t0, rate)
     do i = 1, ntime
-      call TRAJECTORY()
+      call TRAJECTORY(.false.)
       checksum = checksum + X1 + Z1
     end do
     call system_clock(t1)
