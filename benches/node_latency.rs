@@ -21,6 +21,12 @@
 //! - Cyclone DDS's C `ddsperf` ping/pong (Debian `cyclonedds-tools`), the floor of this machine,
 //!   and Cyclone's Python round trip (tests/peers/cyclonedds_peer.py).
 //!
+//! - with `NODE_BENCH_PERF=1`, syscalls and context switches counted by `perf stat`
+//!   (`raw_syscalls:sys_enter`, `context-switches`, every thread): in the node per command
+//!   (less its idle rate) and in the relay per echo over 300 echoes back to back; counts, unlike
+//!   times, stay comparable on a shared machine. `NODE_BENCH_NODE_EXE` runs another build of the
+//!   node (before/after comparisons).
+//!
 //! Everything stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST semantics on both ends).
 
 use futures::StreamExt;
@@ -103,7 +109,10 @@ fn cpu_s(pid: u32) -> f64 {
 }
 
 fn spawn_node(time_scale: &str) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_nosecap"))
+    // NODE_BENCH_NODE_EXE: another build of the node (a before/after comparison of counts).
+    let exe = std::env::var_os("NODE_BENCH_NODE_EXE")
+        .unwrap_or_else(|| env!("CARGO_BIN_EXE_nosecap").into());
+    Command::new(exe)
         .args([
             "node",
             "--ros-args",
@@ -228,6 +237,69 @@ fn spawn_relay() -> Child {
         .stderr(Stdio::inherit())
         .spawn()
         .expect("start the relay")
+}
+
+/// `perf stat` counting syscalls (`raw_syscalls:sys_enter`) and context switches on every
+/// thread of a process, from `start` until `stop` (`NODE_BENCH_PERF=1`; needs `perf` and
+/// tracefs). The counts, not times, are what a shared machine leaves comparable.
+struct PerfCount {
+    child: Child,
+    out: std::path::PathBuf,
+    started: Instant,
+}
+
+impl PerfCount {
+    fn start(pid: u32, tag: &str) -> Option<PerfCount> {
+        let out = std::env::temp_dir().join(format!("node_latency_perf_{tag}_{pid}.csv"));
+        let child = Command::new("perf")
+            .args([
+                "stat",
+                "-x,",
+                "-e",
+                "raw_syscalls:sys_enter,context-switches",
+                "-p",
+            ])
+            .arg(pid.to_string())
+            .arg("-o")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        // perf attaches in a few ms; do not count its start-up as part of the interval.
+        std::thread::sleep(Duration::from_millis(200));
+        Some(PerfCount {
+            child,
+            out,
+            started: Instant::now(),
+        })
+    }
+
+    /// (syscalls, context switches, seconds counted).
+    fn stop(mut self) -> Option<(f64, f64, f64)> {
+        let secs = self.started.elapsed().as_secs_f64();
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe { libc::kill(self.child.id() as libc::pid_t, libc::SIGINT) };
+        let _ = self.child.wait();
+        let text = std::fs::read_to_string(&self.out).ok()?;
+        let _ = std::fs::remove_file(&self.out);
+        let count = |event: &str| -> Option<f64> {
+            text.lines()
+                .find(|l| l.contains(event))?
+                .split(',')
+                .next()?
+                .parse()
+                .ok()
+        };
+        Some((count("raw_syscalls")?, count("context-switches")?, secs))
+    }
+}
+
+/// Counts per event: the busy interval's counts less the idle rate over its length.
+fn per_event(busy: (f64, f64, f64), idle: (f64, f64, f64), events: u32) -> (f64, f64) {
+    let n = f64::from(events.max(1));
+    let scale = busy.2 / idle.2;
+    ((busy.0 - idle.0 * scale) / n, (busy.1 - idle.1 * scale) / n)
 }
 
 /// Cyclone's C `ddsperf` ping/pong on loopback for `secs` s: the medians of its per-second
@@ -428,6 +500,21 @@ async fn main() {
     let mut full_run = Vec::new();
     let mut echo = Vec::new();
     let mut relay_switches = 0u64;
+    let counting = std::env::var("NODE_BENCH_PERF").as_deref() == Ok("1");
+    let mut back_to_back = None;
+    // The node over the interleaved loop, less its idle rate (3 s counted before the loop). The
+    // relay is counted in its own phase below: over this loop it also reads the node's
+    // multicast traffic (every participant on the host gets it), which is no part of an echo.
+    let idle_count = counting
+        .then(|| {
+            let n = PerfCount::start(child.id(), "node_idle");
+            std::thread::sleep(Duration::from_secs(3));
+            n.and_then(PerfCount::stop)
+        })
+        .flatten();
+    let busy_count = counting
+        .then(|| PerfCount::start(child.id(), "node"))
+        .flatten();
     {
         let poses = pose_sub.async_stream();
         let statuses = status_sub.async_stream();
@@ -473,7 +560,30 @@ async fn main() {
             relay_switches += ctx_switches(relay_child.id()).saturating_sub(cs0);
             tokio::time::sleep(Duration::from_millis(5)).await;
         }
+        // NODE_BENCH_PERF=1: echoes back to back, the relay alone counted (no idle time in
+        // the interval to subtract).
+        if counting {
+            let n = 300u32;
+            let count = PerfCount::start(relay_child.id(), "relay_back_to_back");
+            for id in runs + 1..=runs + n {
+                relay_in.publish(command(id)).unwrap();
+                loop {
+                    match tokio::time::timeout(Duration::from_secs(5), echoes.next()).await {
+                        Ok(Some(Ok((c, _)))) if c.id == id => break,
+                        Ok(Some(_)) => continue,
+                        _ => panic!("no echo of {id} from the relay"),
+                    }
+                }
+            }
+            back_to_back = count
+                .and_then(PerfCount::stop)
+                .map(|(sys, cs, _)| (sys / f64::from(n), cs / f64::from(n)));
+        }
     }
+    let node_counts = busy_count
+        .and_then(PerfCount::stop)
+        .zip(idle_count)
+        .map(|(b, i)| per_event(b, i, runs));
     stop(&mut relay_child);
     if let Ok(path) = std::env::var("NODE_BENCH_SAMPLES") {
         let rows: String = sent_at
@@ -496,6 +606,18 @@ async fn main() {
         "| thread context switches in the relay per echo | {:.1} | | | |",
         relay_switches as f64 / f64::from(runs.max(1))
     );
+    if let Some((sys, cs)) = back_to_back {
+        println!("| perf stat: syscalls / context switches in the relay per echo, 300 back to back | {sys:.1} / {cs:.2} | | | |");
+    }
+    if counting {
+        match node_counts {
+            Some((sys, cs)) => println!("| perf stat: syscalls / context switches in the node per command (a 41-step run at time_scale 0) | {sys:.1} / {cs:.2} | | | |"),
+            None => println!("| perf stat: syscalls / context switches in the node | not counted (perf stat failed) | | | |"),
+        }
+        if back_to_back.is_none() {
+            println!("| perf stat: syscalls / context switches in the relay | not counted (perf stat failed) | | | |");
+        }
+    }
     match &floor {
         Ok((p50, p99, n, cs)) => println!(
             "| Cyclone DDS C round trip (ddsperf ping/pong 1 kHz, 10 s; medians of its per-second percentiles) | {p50:.1} us | {p99:.1} us | | {n} |\n| thread context switches in ddsperf pong per round trip | {cs:.1} | | | |"

@@ -7,6 +7,7 @@
 # echo (this bench binary with --relay) and ddsperf ping/pong, interleaved or back to back.
 #   benches/node_latency.sh            # 200 runs
 #   NODE_BENCH_RUNS=1000 benches/node_latency.sh
+#   NODE_BENCH_PERF=1 benches/node_latency.sh   # also syscalls and switches per round trip (perf)
 set -eu
 cd "$(dirname "$0")/.."
 cargo bench --bench node_latency --no-run
