@@ -14,6 +14,7 @@
 #   NODE_BENCH_RUNS=1000 benches/node_latency.sh
 #   NODE_BENCH_PARTS=rclpy NOSECAP_BIN=target/ci/jazzy/ws/install/nosecap/lib/nosecap/nosecap \
 #     NODE_BENCH_RUNS=50 benches/node_latency.sh   # the rclpy part alone, on that binary
+#   NODE_BENCH_PERF=1 benches/node_latency.sh   # also syscalls and switches per round trip (perf)
 set -eu
 cd "$(dirname "$0")/.."
 parts=${NODE_BENCH_PARTS:-all}
