@@ -1,27 +1,55 @@
 //! `~/separate`: the `nosecap_msgs/action/Separate` action server. It runs on a task of its own
-//! (ros2-client's `AsyncActionServer`, whose result reply waits for the client's
-//! `get_result` request) and hands every goal and cancel request to the node loop, which drives
-//! the one engine the topics drive too: a goal becomes the `SeparationCommand` of its fields
-//! and is accepted or rejected exactly as that command would be (a second separation while one
-//! runs is rejected, and its REJECTED status published, by either path). The loop sends back
-//! the run's feedback (each published step) and its end.
+//! and hands every goal and cancel request to the node loop, which drives the one engine the
+//! topics drive too: a goal becomes the `SeparationCommand` of its fields and is accepted or
+//! rejected exactly as that command would be (a second separation while one runs is rejected,
+//! and its REJECTED status published, by either path). The loop sends back the run's feedback
+//! (each published step) and its end.
 //!
-//! On the wire, as rclcpp's action server (rmw naming): services
+//! On the wire, as rcl_action's server (rmw naming): services
 //! `rq/<node>/separate/_action/send_goalRequest` / `rr/.../send_goalReply`, `.../cancel_goal...`,
-//! `.../get_result...`, topics `rt/<node>/separate/_action/feedback` and `.../status`.
+//! `.../get_result...`, topics `rt/<node>/separate/_action/feedback` and `.../status`. The
+//! three services answer each request in the mapping its client used (sample identity for
+//! rmw_fastrtps_cpp, the request header for rmw_cyclonedds_cpp: [`super::service`]), so the
+//! goal bookkeeping is the node's own, as rcl_action's (`action_server.c`) does it:
+//!
+//! - `send_goal`: a goal id already known is rejected; otherwise the node loop accepts or
+//!   rejects the goal. An accepted goal is ACCEPTED, then EXECUTING (each published on
+//!   `status`), and the reply carries its acceptance stamp.
+//! - `cancel_goal` (`rcl_action_process_cancel_request`): a goal id with a zero stamp cancels
+//!   that goal (ERROR_UNKNOWN_GOAL_ID when unknown, ERROR_GOAL_TERMINATED when it is no longer
+//!   cancelable); otherwise every cancelable goal accepted at or before the stamp (all of them
+//!   for a zero id and stamp) and the one named. The node loop then stops the run; when it
+//!   refuses every goal asked for, the answer is ERROR_REJECTED with no goal (rclcpp's rule).
+//!   A canceled goal is CANCELING until its run ends (CANCELED).
+//! - `get_result`: answered when the goal has ended (at once if it has), with its terminal
+//!   status (SUCCEEDED for a run that ended CLEARED or CONTACT, CANCELED for a canceled one);
+//!   a goal id the server does not know is answered at once with STATUS_UNKNOWN and an empty
+//!   result, as rclpy's server answers it.
+//! - Results are kept for [`RESULT_TIMEOUT`] after the goal ends, and at most [`KEPT_GOALS`]
+//!   ended goals (the oldest go first), then forgotten (their `get_result` is then
+//!   STATUS_UNKNOWN). `status` lists every goal kept (reliable, transient local, keep last 1,
+//!   rcl_action's status QoS), so a late client sees the latest array.
+//!
+//! Goal, reply and status stamps are the system clock's, as before.
 
+use super::service::{decode_request, Endpoints, Framing, Incoming};
+use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::nosecap_msgs::{
     ClearanceStatus, SeparateFeedback, SeparateGoal, SeparateResult, SeparationCommand,
 };
-use ros2_client::action::{ActionServerQosPolicies, AsyncActionServer, ExecutingGoalHandle};
-use ros2_client::{ActionTypeName, Name, Node, ServiceMapping};
-use std::time::Duration;
+use ros2_client::{Node, Publisher, RmwRequestId};
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, oneshot};
 
 /// The action's name under the node (`~/separate`).
 pub const SEPARATE: &str = "separate";
-/// How long a finished goal's result waits for the client's `get_result` request.
-const RESULT_WAIT: Duration = Duration::from_secs(30);
+/// How long an ended goal's result is kept for `get_result`: rcl_action's `result_timeout`
+/// of 15 minutes.
+pub const RESULT_TIMEOUT: Duration = Duration::from_secs(900);
+/// How many ended goals are kept at most (one separation runs at a time, so this is the last
+/// 64 runs' results).
+pub const KEPT_GOALS: usize = 64;
 
 /// What the action server asks of the node loop.
 #[derive(Debug)]
@@ -100,17 +128,215 @@ pub fn result(s: &ClearanceStatus, sum: Summary) -> SeparateResult {
     }
 }
 
-/// rcl_action's default QoS: services reliable, volatile, keep last 10; feedback the same;
-/// status reliable, transient local, keep last 1.
-fn qos() -> ActionServerQosPolicies {
-    let service = super::qos::services();
-    ActionServerQosPolicies {
-        goal_service: service.clone(),
-        result_service: service.clone(),
-        cancel_service: service,
-        feedback_publisher: super::qos::services(),
-        status_publisher: super::qos::of(&crate::engine::topics::CLEARANCE_STATUS),
+/// A goal's id (`unique_identifier_msgs/UUID`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+pub struct GoalId(pub [u8; 16]);
+
+/// `action_msgs/GoalInfo`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct GoalInfo {
+    pub goal_id: GoalId,
+    /// When the goal was accepted.
+    pub stamp: Time,
+}
+
+/// `action_msgs/GoalStatus` values.
+pub mod status {
+    pub const UNKNOWN: i8 = 0;
+    pub const ACCEPTED: i8 = 1;
+    pub const EXECUTING: i8 = 2;
+    pub const CANCELING: i8 = 3;
+    pub const SUCCEEDED: i8 = 4;
+    pub const CANCELED: i8 = 5;
+}
+
+/// `action_msgs/srv/CancelGoal` return codes.
+pub mod cancel {
+    pub const ERROR_NONE: i8 = 0;
+    pub const ERROR_REJECTED: i8 = 1;
+    pub const ERROR_UNKNOWN_GOAL_ID: i8 = 2;
+    pub const ERROR_GOAL_TERMINATED: i8 = 3;
+}
+
+/// `action_msgs/GoalStatus`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalStatus {
+    pub goal_info: GoalInfo,
+    pub status: i8,
+}
+
+/// `action_msgs/GoalStatusArray`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalStatusArray {
+    pub status_list: Vec<GoalStatus>,
+}
+
+/// `Separate_SendGoal` request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SendGoalRequest {
+    pub goal_id: GoalId,
+    pub goal: SeparateGoal,
+}
+
+/// `Separate_SendGoal` response.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SendGoalResponse {
+    pub accepted: bool,
+    pub stamp: Time,
+}
+
+/// `Separate_GetResult` request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GetResultRequest {
+    pub goal_id: GoalId,
+}
+
+/// `Separate_GetResult` response.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GetResultResponse {
+    pub status: i8,
+    pub result: SeparateResult,
+}
+
+/// `action_msgs/srv/CancelGoal` request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CancelGoalRequest {
+    pub goal_info: GoalInfo,
+}
+
+/// `action_msgs/srv/CancelGoal` response.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CancelGoalResponse {
+    pub return_code: i8,
+    pub goals_canceling: Vec<GoalInfo>,
+}
+
+/// `Separate_FeedbackMessage`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FeedbackMessage {
+    pub goal_id: GoalId,
+    pub feedback: SeparateFeedback,
+}
+
+/// The system clock as a ROS stamp.
+fn now() -> Time {
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    Time {
+        sec: d.as_secs().min(i32::MAX as u64) as i32,
+        nanosec: d.subsec_nanos(),
     }
+}
+
+/// One goal the server knows.
+#[derive(Debug)]
+struct Goal {
+    info: GoalInfo,
+    status: i8,
+    /// Its result, once it ended, and when.
+    result: Option<(SeparateResult, Instant)>,
+    /// `get_result` requests waiting for its end.
+    waiting: Vec<(RmwRequestId, Framing)>,
+}
+
+impl Goal {
+    fn cancelable(&self) -> bool {
+        matches!(self.status, status::ACCEPTED | status::EXECUTING)
+    }
+}
+
+/// The goals the server knows, oldest first, with the rcl_action rules over them.
+#[derive(Debug, Default)]
+pub struct Goals {
+    goals: Vec<Goal>,
+}
+
+impl Goals {
+    fn get_mut(&mut self, id: &GoalId) -> Option<&mut Goal> {
+        self.goals.iter_mut().find(|g| g.info.goal_id == *id)
+    }
+
+    /// The status array published on `status`.
+    pub fn status_array(&self) -> GoalStatusArray {
+        GoalStatusArray {
+            status_list: self
+                .goals
+                .iter()
+                .map(|g| GoalStatus {
+                    goal_info: g.info,
+                    status: g.status,
+                })
+                .collect(),
+        }
+    }
+
+    /// The goals `req` asks to cancel and the return code so far
+    /// (`rcl_action_process_cancel_request`).
+    pub fn to_cancel(&self, req: &GoalInfo) -> (Vec<GoalId>, i8) {
+        let zero_id = req.goal_id == GoalId::default();
+        let zero_stamp = req.stamp == Time::default();
+        if !zero_id && zero_stamp {
+            return match self.goals.iter().find(|g| g.info.goal_id == req.goal_id) {
+                None => (vec![], cancel::ERROR_UNKNOWN_GOAL_ID),
+                Some(g) if g.cancelable() => (vec![g.info.goal_id], cancel::ERROR_NONE),
+                Some(_) => (vec![], cancel::ERROR_GOAL_TERMINATED),
+            };
+        }
+        let all = zero_id && zero_stamp;
+        let ids = self
+            .goals
+            .iter()
+            .filter(|g| {
+                g.cancelable()
+                    && (all || g.info.stamp <= req.stamp || g.info.goal_id == req.goal_id)
+            })
+            .map(|g| g.info.goal_id)
+            .collect();
+        (ids, cancel::ERROR_NONE)
+    }
+
+    /// Forget ended goals older than `timeout` at `t`, and the oldest ended ones beyond `kept`;
+    /// true when one was forgotten.
+    pub fn expire(&mut self, t: Instant, timeout: Duration, kept: usize) -> bool {
+        let before = self.goals.len();
+        self.goals.retain(|g| {
+            g.result
+                .as_ref()
+                .is_none_or(|(_, end)| t.saturating_duration_since(*end) <= timeout)
+        });
+        let mut ended = self.goals.iter().filter(|g| g.result.is_some()).count();
+        self.goals.retain(|g| {
+            if ended > kept && g.result.is_some() {
+                ended -= 1;
+                false
+            } else {
+                true
+            }
+        });
+        self.goals.len() != before
+    }
+}
+
+/// The node's `~/separate` endpoints.
+struct Server {
+    send_goal: Endpoints,
+    cancel_goal: Endpoints,
+    get_result: Endpoints,
+    feedback: Publisher<FeedbackMessage>,
+    status: Publisher<GoalStatusArray>,
+}
+
+/// rcl_action's default QoS: services reliable, volatile, keep last 10
+/// (`rmw_qos_profile_services_default`); feedback the same (`rmw_qos_profile_default`);
+/// status reliable, transient local, keep last 1 (`rcl_action_qos_profile_status_default`).
+fn status_qos() -> ros2_client::QosProfile {
+    use crate::engine::topics;
+    super::qos::dds(&topics::Qos {
+        reliability: topics::Reliability::Reliable,
+        durability: topics::Durability::TransientLocal,
+        depth: 1,
+    })
 }
 
 /// The requests of the action server, its events, and its task.
@@ -120,21 +346,69 @@ pub type Started = (
     tokio::task::JoinHandle<()>,
 );
 
-/// Create `~/separate` on `node` and start its task; the node loop keeps the request receiver
-/// and the notifier.
-pub fn start(node: &mut Node) -> Result<Started, String> {
-    let name = Name::new(&node.fully_qualified_name(), SEPARATE).map_err(|e| e.to_string())?;
-    let server = node
-        .create_action_server::<SeparateGoal, SeparateResult, SeparateFeedback>(
-            ServiceMapping::Enhanced,
-            &name,
-            &ActionTypeName::new("nosecap_msgs", "Separate"),
-            qos(),
-        )
+/// Create `~/separate` on `node` (on `participant`, the node's) and start its task; the node
+/// loop keeps the request receiver and the notifier.
+pub fn start(node: &mut Node, participant: &rustdds::DomainParticipant) -> Result<Started, String> {
+    let ty = |s: &str| format!("nosecap_msgs::action::dds_::Separate_{s}");
+    let base = format!("{SEPARATE}/_action");
+    let send_goal = Endpoints::new(
+        node,
+        participant,
+        &format!("{base}/send_goal"),
+        &ty("SendGoal_Request_"),
+        &ty("SendGoal_Response_"),
+    )?;
+    let cancel_goal = Endpoints::new(
+        node,
+        participant,
+        &format!("{base}/cancel_goal"),
+        "action_msgs::srv::dds_::CancelGoal_Request_",
+        "action_msgs::srv::dds_::CancelGoal_Response_",
+    )?;
+    let get_result = Endpoints::new(
+        node,
+        participant,
+        &format!("{base}/get_result"),
+        &ty("GetResult_Request_"),
+        &ty("GetResult_Response_"),
+    )?;
+    let fqn = node.fully_qualified_name();
+    let topic_base = format!("rt{}/{base}", fqn.trim_end_matches('/'));
+    let publisher = |topic: &str, type_name: String, qos: ros2_client::QosProfile| {
+        let dds_qos: rustdds::QosPolicies = (&qos).into();
+        participant
+            .create_topic(
+                format!("{topic_base}/{topic}"),
+                type_name,
+                &dds_qos,
+                rustdds::TopicKind::NoKey,
+            )
+            .map_err(|e| format!("~/{SEPARATE}: {e}"))
+            .map(|t| (t, qos))
+    };
+    let (feedback_topic, feedback_qos) =
+        publisher("feedback", ty("FeedbackMessage_"), super::qos::services())?;
+    let (status_topic, status_qos) = publisher(
+        "status",
+        "action_msgs::msg::dds_::GoalStatusArray_".to_string(),
+        status_qos(),
+    )?;
+    let feedback = node
+        .create_publisher(&feedback_topic, Some(feedback_qos))
         .map_err(|e| format!("~/{SEPARATE}: {e:?}"))?;
+    let status = node
+        .create_publisher(&status_topic, Some(status_qos))
+        .map_err(|e| format!("~/{SEPARATE}: {e:?}"))?;
+    let server = Server {
+        send_goal,
+        cancel_goal,
+        get_result,
+        feedback,
+        status,
+    };
     let (req_tx, req_rx) = mpsc::unbounded_channel();
     let (ev_tx, ev_rx) = mpsc::unbounded_channel();
-    let task = tokio::spawn(serve(AsyncActionServer::new(server), req_tx, ev_rx));
+    let task = tokio::spawn(serve(server, req_tx, ev_rx));
     Ok((
         req_rx,
         ActionNotify {
@@ -145,82 +419,194 @@ pub fn start(node: &mut Node) -> Result<Started, String> {
     ))
 }
 
-type Server = AsyncActionServer<SeparateGoal, SeparateResult, SeparateFeedback>;
+impl Server {
+    fn publish_status(&self, goals: &Goals) {
+        let _ = self.status.publish(goals.status_array());
+    }
+
+    /// A `send_goal` request: accepted or rejected by the node loop (false: the loop is gone).
+    async fn send_goal(
+        &self,
+        goals: &mut Goals,
+        current: &mut Option<GoalId>,
+        requests: &mpsc::UnboundedSender<Request>,
+        r: Incoming,
+    ) -> bool {
+        let Ok((framing, req)) = decode_request::<SendGoalRequest>(&r.raw) else {
+            return true;
+        };
+        let accepted = if goals.get_mut(&req.goal_id).is_some() {
+            // rcl_action_accept_new_goal: "goal ID already exists".
+            false
+        } else {
+            let (reply, answer) = oneshot::channel();
+            let command = req.goal.command();
+            if requests.send(Request::Goal { command, reply }).is_err() {
+                return false;
+            }
+            matches!(answer.await, Ok(Ok(())))
+        };
+        let stamp = now();
+        if accepted {
+            goals.goals.push(Goal {
+                info: GoalInfo {
+                    goal_id: req.goal_id,
+                    stamp,
+                },
+                status: status::ACCEPTED,
+                result: None,
+                waiting: vec![],
+            });
+            *current = Some(req.goal_id);
+            self.publish_status(goals);
+        }
+        let _ = self
+            .send_goal
+            .reply(r.id, framing, &SendGoalResponse { accepted, stamp })
+            .await;
+        if accepted {
+            if let Some(g) = goals.get_mut(&req.goal_id) {
+                g.status = status::EXECUTING;
+            }
+            self.publish_status(goals);
+        }
+        true
+    }
+
+    /// A `cancel_goal` request (false: the node loop is gone).
+    async fn cancel_goal(
+        &self,
+        goals: &mut Goals,
+        current: &Option<GoalId>,
+        requests: &mpsc::UnboundedSender<Request>,
+        r: Incoming,
+    ) -> bool {
+        let Ok((framing, req)) = decode_request::<CancelGoalRequest>(&r.raw) else {
+            return true;
+        };
+        let (asked, mut code) = goals.to_cancel(&req.goal_info);
+        let mut canceling = Vec::new();
+        for id in &asked {
+            // Only the goal whose run is on can be stopped.
+            let stopped = if *current == Some(*id) {
+                let (reply, answer) = oneshot::channel();
+                if requests.send(Request::Cancel { reply }).is_err() {
+                    return false;
+                }
+                answer.await.unwrap_or(false)
+            } else {
+                false
+            };
+            if let (true, Some(g)) = (stopped, goals.get_mut(id)) {
+                // The run may have ended (CANCELED) already; its end is taken next.
+                if g.cancelable() {
+                    g.status = status::CANCELING;
+                }
+                canceling.push(g.info);
+            }
+        }
+        if !asked.is_empty() && canceling.is_empty() {
+            code = cancel::ERROR_REJECTED;
+        }
+        if !canceling.is_empty() {
+            self.publish_status(goals);
+        }
+        let resp = CancelGoalResponse {
+            return_code: code,
+            goals_canceling: canceling,
+        };
+        let _ = self.cancel_goal.reply(r.id, framing, &resp).await;
+        true
+    }
+
+    /// A `get_result` request: answered now if its goal ended or is unknown, else when it ends.
+    async fn get_result(&self, goals: &mut Goals, r: Incoming) {
+        let Ok((framing, req)) = decode_request::<GetResultRequest>(&r.raw) else {
+            return;
+        };
+        let resp = match goals.get_mut(&req.goal_id) {
+            None => GetResultResponse {
+                status: status::UNKNOWN,
+                result: SeparateResult::default(),
+            },
+            Some(g) => match &g.result {
+                Some((result, _)) => GetResultResponse {
+                    status: g.status,
+                    result: result.clone(),
+                },
+                None => {
+                    g.waiting.push((r.id, framing));
+                    return;
+                }
+            },
+        };
+        let _ = self.get_result.reply(r.id, framing, &resp).await;
+    }
+
+    /// The end of the current goal's run.
+    async fn finished(&self, goals: &mut Goals, current: &mut Option<GoalId>, r: SeparateResult) {
+        let Some(id) = current.take() else { return };
+        let Some(g) = goals.get_mut(&id) else { return };
+        g.status = if r.outcome == ClearanceStatus::CANCELED {
+            status::CANCELED
+        } else {
+            status::SUCCEEDED
+        };
+        g.result = Some((r.clone(), Instant::now()));
+        let resp = GetResultResponse {
+            status: g.status,
+            result: r,
+        };
+        let waiting = std::mem::take(&mut g.waiting);
+        for (rid, framing) in waiting {
+            let _ = self.get_result.reply(rid, framing, &resp).await;
+        }
+        self.publish_status(goals);
+    }
+}
 
 async fn serve(
     server: Server,
     requests: mpsc::UnboundedSender<Request>,
     mut events: mpsc::UnboundedReceiver<Event>,
 ) {
-    use ros2_client::action::GoalEndStatus;
-    let mut current: Option<ExecutingGoalHandle<SeparateGoal>> = None;
-    let mut canceling = false;
+    let mut goals = Goals::default();
+    let mut current: Option<GoalId> = None;
+    let mut expiry = tokio::time::interval(Duration::from_secs(1));
+    expiry.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     loop {
         tokio::select! {
-            // Both receive futures complete without a further await once a request is read, so
+            // Each `next` completes without a further await once a request is taken, so
             // dropping one when another branch wins loses nothing.
-            g = server.receive_new_goal() => {
-                let Ok(handle) = g else { continue };
-                let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
-                let (reply, answer) = oneshot::channel();
-                if requests.send(Request::Goal { command: goal.command(), reply }).is_err() {
+            r = server.send_goal.next() => {
+                if !server.send_goal(&mut goals, &mut current, &requests, r).await {
                     return;
                 }
-                match answer.await {
-                    Ok(Ok(())) => {
-                        let Ok(accepted) = server.accept_goal(handle).await else { continue };
-                        if let Ok(h) = server.start_executing_goal(accepted).await {
-                            current = Some(h);
-                            canceling = false;
-                        }
-                    }
-                    _ => {
-                        let _ = server.reject_goal(handle).await;
-                    }
+            }
+            r = server.cancel_goal.next() => {
+                if !server.cancel_goal(&mut goals, &current, &requests, r).await {
+                    return;
                 }
             }
-            c = server.receive_cancel_request() => {
-                let Ok(cancel) = c else { continue };
-                let ours: Vec<_> = cancel
-                    .goals()
-                    .filter(|g| current.as_ref().is_some_and(|h| h.goal_id() == *g))
-                    .collect();
-                let mut stopping = Vec::new();
-                if !ours.is_empty() && !canceling {
-                    let (reply, answer) = oneshot::channel();
-                    if requests.send(Request::Cancel { reply }).is_err() {
-                        return;
-                    }
-                    if answer.await.unwrap_or(false) {
-                        canceling = true;
-                        stopping = ours;
-                    }
-                }
-                let _ = server.respond_to_cancel_requests(&cancel, stopping.into_iter()).await;
-            }
+            r = server.get_result.next() => server.get_result(&mut goals, r).await,
             e = events.recv() => match e {
                 None => return,
-                Some(Event::Feedback(f)) => {
-                    if let Some(h) = &current {
-                        let _ = server.publish_feedback(h.clone(), f).await;
+                Some(Event::Feedback(feedback)) => {
+                    let executing = current
+                        .and_then(|id| goals.get_mut(&id))
+                        .filter(|g| g.status == status::EXECUTING);
+                    if let Some(g) = executing {
+                        let goal_id = g.info.goal_id;
+                        let _ = server.feedback.publish(FeedbackMessage { goal_id, feedback });
                     }
                 }
-                Some(Event::Finished(r)) => {
-                    if let Some(h) = current.take() {
-                        let status = if r.outcome == ClearanceStatus::CANCELED {
-                            GoalEndStatus::Canceled
-                        } else {
-                            GoalEndStatus::Succeeded
-                        };
-                        // Waits for the client's get_result request (normally already there).
-                        let _ = tokio::time::timeout(
-                            RESULT_WAIT,
-                            server.send_result_response(h, status, r),
-                        )
-                        .await;
-                    }
-                }
+                Some(Event::Finished(r)) => server.finished(&mut goals, &mut current, r).await,
             },
+            _ = expiry.tick() => {
+                if goals.expire(Instant::now(), RESULT_TIMEOUT, KEPT_GOALS) {
+                    server.publish_status(&goals);
+                }
+            }
         }
     }
 }

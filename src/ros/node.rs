@@ -482,7 +482,7 @@ pub async fn run(
     let type_description =
         super::introspection::serve_type_description(&mut node).map_err(NodeError::Dds)?;
     let (action_requests, action_notify, action_task) =
-        super::action::start(&mut node).map_err(NodeError::Dds)?;
+        super::action::start(&mut node, &context.domain_participant()).map_err(NodeError::Dds)?;
     let machine = super::lifecycle::Machine::new();
     let (lifecycle_requests, lifecycle_tasks) = if setup.managed {
         let (rx, tasks) = super::lifecycle::serve(&mut node, &machine).map_err(NodeError::Dds)?;

@@ -228,6 +228,125 @@ where
     }))
 }
 
+/// The id a reply goes back under: the request's sample identity as rmw_fastrtps_cpp's client
+/// sets it (its related sample identity; the request's own identity when it has none, and the
+/// request's sequence number where the client left it unknown), as ros2-client's `Enhanced`
+/// server takes it.
+fn request_id(mi: &ros2_client::MessageInfo) -> ros2_client::RmwRequestId {
+    let mut id = mi
+        .related_request_id()
+        .unwrap_or(ros2_client::RmwRequestId {
+            writer_gid: mi.publisher_gid(),
+            sequence_number: mi.sequence_number(),
+        });
+    if id.sequence_number == i64::from(rustdds::SequenceNumber::UNKNOWN) {
+        id.sequence_number = mi.sequence_number();
+    }
+    id
+}
+
+/// One request as taken by an [`Endpoints`] service: where its reply goes, the mapping it came
+/// in, and its payload.
+#[derive(Debug, Clone)]
+pub struct Incoming {
+    pub id: ros2_client::RmwRequestId,
+    pub raw: Raw,
+}
+
+/// A service whose endpoints the node makes itself, for services whose DDS type names
+/// ros2-client's `create_server` cannot name (an action's `send_goal` and `get_result`, types
+/// `pkg::action::dds_::Type_SendGoal_Request_` ...): the request reader is the node's (so the
+/// graph lists the server under the node), the reply writer is RustDDS's, which writes the
+/// related sample identity the rmw_fastrtps_cpp client matches its replies by. Both carry the
+/// type hash of the service type in USER_DATA, as every endpoint of the node does.
+pub struct Endpoints {
+    requests: ros2_client::Subscription<Raw>,
+    replies: rustdds::no_key::DataWriter<Raw, rustdds::CDRSerializerAdapter<Raw>>,
+    /// `~/<relative>` (for logs).
+    pub name: String,
+}
+
+impl Endpoints {
+    /// The endpoints of service `<node>/<relative>` with DDS type names `request_type` and
+    /// `reply_type`, on the node's participant.
+    pub fn new(
+        node: &mut Node,
+        participant: &rustdds::DomainParticipant,
+        relative: &str,
+        request_type: &str,
+        reply_type: &str,
+    ) -> Result<Self, String> {
+        let fqn = node.fully_qualified_name();
+        let base = format!("{}/{relative}", fqn.trim_end_matches('/'));
+        let qos = super::qos::services();
+        let dds_qos: rustdds::QosPolicies = (&qos).into();
+        let err = |e: rustdds::dds::CreateError| format!("~/{relative}: {e}");
+        let rq = participant
+            .create_topic(
+                format!("rq{base}Request"),
+                request_type.to_string(),
+                &dds_qos,
+                rustdds::TopicKind::NoKey,
+            )
+            .map_err(err)?;
+        let rr = participant
+            .create_topic(
+                format!("rr{base}Reply"),
+                reply_type.to_string(),
+                &dds_qos,
+                rustdds::TopicKind::NoKey,
+            )
+            .map_err(err)?;
+        let requests = node
+            .create_subscription::<Raw>(&rq, Some(qos.clone()))
+            .map_err(|e| format!("~/{relative}: {e:?}"))?;
+        let writer_qos = match crate::msgs::type_hash_of_dds_name(reply_type) {
+            Some(hash) => dds_qos.with_user_data(ros2_client::dds::type_hash_user_data(hash)),
+            None => dds_qos,
+        };
+        let replies = participant
+            .create_publisher(&writer_qos)
+            .and_then(|p| p.create_datawriter_no_key(&rr, Some(writer_qos.clone())))
+            .map_err(err)?;
+        Ok(Endpoints {
+            requests,
+            replies,
+            name: format!("~/{relative}"),
+        })
+    }
+
+    /// The next request (an unreadable sample is skipped: it has nothing to answer).
+    pub async fn next(&self) -> Incoming {
+        loop {
+            if let Ok((raw, mi)) = self.requests.async_take().await {
+                return Incoming {
+                    id: request_id(&mi),
+                    raw,
+                };
+            }
+        }
+    }
+
+    /// Answer request `id`, which came in `framing`, with `resp`.
+    pub async fn reply<T: Serialize>(
+        &self,
+        id: ros2_client::RmwRequestId,
+        framing: Framing,
+        resp: &T,
+    ) -> Result<(), String> {
+        let raw = encode_reply(framing, resp)?;
+        let options = rustdds::WriteOptionsBuilder::new()
+            .source_timestamp(rustdds::Timestamp::now())
+            .related_sample_identity(rustdds::rpc::SampleIdentity::from(id))
+            .build();
+        self.replies
+            .async_write_with_options(raw, options)
+            .await
+            .map(|_| ())
+            .map_err(|e| format!("{}: {e:?}", self.name))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -270,6 +270,42 @@ async fn cyclone_drives_the_separate_action_goal_feedback_result_and_cancel() {
     );
     let got = cyclone.run("action", &["--id", "300"]).await;
     node.stop().await;
+    assert_eq!(got["framing"], "plain");
+    assert_action_walk(&got);
+}
+
+/// The same walk through `~/separate` from a client framed as rmw_cyclonedds_cpp frames its
+/// requests (`cdds_request_header_t` {guid, seq} ahead of each send_goal, cancel_goal and
+/// get_result request, ros2/rmw_cyclonedds `serdata.hpp`): every reply carries that header
+/// back (the peer takes a reply only when its guid is the request writer's instance handle
+/// and its seq the request's), and the goals, feedback, result, rejection and cancel are the
+/// same as for the sample-identity client, checked against the batch runner.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn cyclone_framed_action_client_gets_goal_feedback_result_rejection_and_cancel() {
+    let Some(cyclone) = Cyclone::start() else {
+        return;
+    };
+    let node = start_node(
+        cyclone.domain,
+        setup(&["--ros-args", "-p", "time_scale:=0.1"]),
+    );
+    let got = cyclone
+        .run("action", &["--id", "300", "--framing", "cyclone"])
+        .await;
+    node.stop().await;
+    assert_eq!(got["framing"], "cyclone");
+    // 3 goals, 4 results, 3 cancels: every reply behind its own request's header.
+    assert_eq!(got["requests"], 10, "{got}");
+    assert_eq!(got["headers_echoed"], got["requests"], "{got}");
+    assert_action_walk(&got);
+}
+
+/// What the action scenario of the Cyclone peer saw, against the batch runner's run of the
+/// same inputs and action_msgs' codes: GoalStatus STATUS_UNKNOWN 0, STATUS_SUCCEEDED 4,
+/// STATUS_CANCELED 5; CancelGoal ERROR_NONE 0, ERROR_UNKNOWN_GOAL_ID 2, ERROR_GOAL_TERMINATED 3
+/// (rcl_action's `rcl_action_process_cancel_request`).
+fn assert_action_walk(got: &serde_json::Value) {
     let want = builtin_case("run0464_sled").unwrap().run().unwrap();
     assert_eq!(got["accepted_1"], true, "{got}");
     assert_eq!(got["accepted_2"], false, "{got}");
@@ -300,6 +336,20 @@ async fn cyclone_drives_the_separate_action_goal_feedback_result_and_cancel() {
         f(&got["final_status_1"], "min_clearance"),
         want.min_clearance_m
     );
+    // The ended goal's result is kept; it can no longer be canceled; an unknown goal id.
+    assert_eq!(got["result_1_again"]["status"], 4, "{got}");
+    assert_eq!(
+        got["result_1_again"]["min_clearance_bits"],
+        r1["min_clearance_bits"]
+    );
+    assert_eq!(got["cancel_ended_return_code"], 3, "{got}");
+    assert_eq!(
+        got["cancel_unknown"],
+        serde_json::json!({"return_code": 2, "goals": 0}),
+        "{got}"
+    );
+    // The rejected goal was never the server's.
+    assert_eq!(got["result_2_status"], 0, "{got}");
     // Cancel.
     assert_eq!(got["accepted_3"], true, "{got}");
     assert!(got["feedback_3_before_cancel"].as_u64().unwrap() >= 1);

@@ -700,9 +700,11 @@ def scenario_services(args):
     print(json.dumps(out))
 
 
-def action_types():
+def action_types(header=False):
     """The IDL structs of nosecap_msgs/action/Separate as rosidl expands it (Goal, Result,
-    Feedback; SendGoal and GetResult requests and responses; FeedbackMessage)."""
+    Feedback; SendGoal and GetResult requests and responses; FeedbackMessage); with `header`,
+    the service requests and responses as rmw_cyclonedds_cpp serializes them (its request header
+    `cdds_request_header_t`, uint64 guid and int64 seq, ahead of the fields)."""
     with open(os.path.join(ROOT, "msg", "action", "Separate.action"), encoding="utf-8") as f:
         goal, result, feedback = re.split(r"^---\s*$", f.read(), flags=re.M)
     ns = "nosecap_msgs::action::dds_::Separate_"
@@ -721,35 +723,69 @@ def action_types():
     }
     out = dict(part)
     for name, fields in t.items():
-        if name == "SendGoal_Response":
-            fields = {"accepted": types.uint8, "stamp": Time}
-        out[name] = make_idl_struct(f"Separate_{name}_", f"{ns}{name}_", fields)
+        framed = header and name != "FeedbackMessage"
+        if framed:
+            fields = {"header_guid": types.uint64, "header_seq": types.int64, **fields}
+        out[name] = make_idl_struct(f"Separate_{name}" + ("_h_" if framed else "_"), f"{ns}{name}_", fields)
     return out, UUID
 
 
+class ActionService:
+    """One of an action client's three service endpoints, framed as `framing`'s rmw frames its
+    requests (see `Client`): `send` writes a request and returns its sequence number; `reply`
+    takes the next reply meant for this client, and for the cyclone framing checks that it
+    echoes the request header of request `seq`."""
+
+    def __init__(self, dp, base, name, req, resp, framing):
+        self.framing, self.name, self.Req = framing, f"{base}/{name}", req
+        self.writer = DataWriter(dp, Topic(dp, f"rq{base}/{name}Request", req), qos=qos(depth=100))
+        self.reader = DataReader(dp, Topic(dp, f"rr{base}/{name}Reply", resp), qos=qos(depth=100))
+        self.guid = int(self.writer.instance_handle) & 0xFFFFFFFFFFFFFFFF
+        self.seq = 0
+        self.headers_echoed = 0
+        wait_matched(self.writer, self.name)
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end and self.reader.get_subscription_matched_status().current_count == 0:
+            time.sleep(0.01)
+
+    def send(self, **fields):
+        self.seq += 1
+        if self.framing == "cyclone":
+            fields = dict(header_guid=self.guid, header_seq=self.seq, **fields)
+        self.writer.write(self.Req(**fields))
+        return self.seq
+
+    def reply(self, seq, timeout=20.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for r in self.reader.take(N=1):
+                if self.framing == "cyclone":
+                    if int(r.header_guid) != self.guid:
+                        continue  # another client's reply
+                    if int(r.header_seq) != seq:
+                        raise SystemExit(f"FAIL: {self.name}: reply to seq {r.header_seq}, waited for {seq}")
+                    self.headers_echoed += 1
+                return r
+            time.sleep(0.005)
+        raise SystemExit(f"FAIL: no reply from {self.name} ({self.framing} framing) to request {seq} within {timeout} s")
+
+
 def scenario_action(args):
-    """Drive ~/separate as a ROS 2 action client does (see the module docstring)."""
+    """Drive ~/separate as a ROS 2 action client does (see the module docstring), its service
+    requests framed as `--framing`'s rmw frames them."""
     import uuid as uuidlib
 
     dp = DomainParticipant(args.domain)
     node = args.node
     base = f"{node}/separate/_action"
-    A, UUID = action_types()
-    CancelReq, CancelResp = TYPES.srv("action_msgs", "CancelGoal")
+    framed = args.framing == "cyclone"
+    A, UUID = action_types(header=framed)
+    CancelReq, CancelResp = TYPES.srv("action_msgs", "CancelGoal", header=framed)
     GoalInfo = TYPES.get("action_msgs", "GoalInfo")
 
-    def service(name, req, resp):
-        w = DataWriter(dp, Topic(dp, f"rq{base}/{name}Request", req), qos=qos(depth=100))
-        r = DataReader(dp, Topic(dp, f"rr{base}/{name}Reply", resp), qos=qos(depth=100))
-        wait_matched(w, f"{base}/{name}")
-        end = time.monotonic() + 5.0
-        while time.monotonic() < end and r.get_subscription_matched_status().current_count == 0:
-            time.sleep(0.01)
-        return w, r
-
-    send_w, send_r = service("send_goal", A["SendGoal_Request"], A["SendGoal_Response"])
-    res_w, res_r = service("get_result", A["GetResult_Request"], A["GetResult_Response"])
-    can_w, can_r = service("cancel_goal", CancelReq, CancelResp)
+    send = ActionService(dp, base, "send_goal", A["SendGoal_Request"], A["SendGoal_Response"], args.framing)
+    res = ActionService(dp, base, "get_result", A["GetResult_Request"], A["GetResult_Response"], args.framing)
+    can = ActionService(dp, base, "cancel_goal", CancelReq, CancelResp, args.framing)
     fb_r = DataReader(dp, Topic(dp, f"rt{base}/feedback", A["FeedbackMessage"]), qos=qos(depth=1000))
     bw, _, sr = endpoints(dp, args.ns)
     wait_matched(bw, "booster_state")
@@ -763,21 +799,14 @@ def scenario_action(args):
     def key(u):
         return bytes(u.uuid)
 
-    def reply(reader, what, timeout=20.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            got = reader.take(N=1)
-            if got:
-                return got[0]
-            time.sleep(0.005)
-        raise SystemExit(f"FAIL: no reply to {what} within {timeout} s")
-
     def goal(cid, free_flight):
         g = A["Goal"](header=header(time.time_ns()), id=cid, delta_v=23.1648,
                       free_flight=free_flight, duration=0.0)
         u = new_uuid()
-        send_w.write(A["SendGoal_Request"](goal_id=u, goal=g))
-        return u, reply(send_r, f"send_goal {cid}")
+        return u, send.reply(send.send(goal_id=u, goal=g))
+
+    def cancel(u):
+        return can.reply(can.send(goal_info=GoalInfo(goal_id=u, stamp=stamp(0))))
 
     feedback = {}
 
@@ -790,16 +819,16 @@ def scenario_action(args):
     def drain_status():
         statuses.extend(sr.take(N=1000))
 
-    out = {}
+    out = {"framing": args.framing}
     cid = args.id
     # Goal 1 accepted; its result requested at once, as rclpy's ActionClient does.
     u1, r1 = goal(cid, True)
     out["accepted_1"] = bool(r1.accepted)
-    res_w.write(A["GetResult_Request"](goal_id=u1))
+    res1_seq = res.send(goal_id=u1)
     # Goal 2 while 1 runs: rejected, with the REJECTED status of the topics path.
     u2, r2 = goal(cid + 1, True)
     out["accepted_2"] = bool(r2.accepted)
-    res1 = reply(res_r, "get_result 1", timeout=60.0)
+    res1 = res.reply(res1_seq, timeout=60.0)
     drain_feedback()
     drain_status()
     out["result_1"] = {
@@ -815,27 +844,36 @@ def scenario_action(args):
     out["rejected_status_2"] = rejected[0].detail if rejected else None
     final1 = [s for s in statuses if int(s.command_id) == cid and int(s.phase) in (2, 3)]
     out["final_status_1"] = status_dict(final1[-1]) if final1 else None
+    # The ended goal's result again (kept), a cancel of it (terminated), and of a goal the
+    # server never saw; the rejected goal's result (unknown to the server).
+    again = res.reply(res.send(goal_id=u1))
+    out["result_1_again"] = {"status": int(again.status), "min_clearance_bits": bits(again.result.min_clearance)}
+    out["cancel_ended_return_code"] = int(cancel(u1).return_code)
+    unknown = cancel(new_uuid())
+    out["cancel_unknown"] = {"return_code": int(unknown.return_code), "goals": len(unknown.goals_canceling)}
+    out["result_2_status"] = int(res.reply(res.send(goal_id=u2)).status)
 
     # Goal 3: canceled after its first feedback.
     u3, r3 = goal(cid + 2, False)
     out["accepted_3"] = bool(r3.accepted)
-    res_w.write(A["GetResult_Request"](goal_id=u3))
+    res3_seq = res.send(goal_id=u3)
     end = time.monotonic() + 20.0
     while time.monotonic() < end and not feedback.get(key(u3)):
         drain_feedback()
         time.sleep(0.002)
     out["feedback_3_before_cancel"] = len(feedback.get(key(u3), []))
-    can_w.write(CancelReq(goal_info=GoalInfo(goal_id=u3, stamp=stamp(0))))
-    cr = reply(can_r, "cancel_goal 3")
+    cr = cancel(u3)
     out["cancel_return_code"] = int(cr.return_code)
     out["cancel_goals"] = [key(g.goal_id) == key(u3) for g in cr.goals_canceling]
-    res3 = reply(res_r, "get_result 3", timeout=30.0)
+    res3 = res.reply(res3_seq, timeout=30.0)
     out["result_3"] = {"status": int(res3.status), "outcome": int(res3.result.outcome),
                        "min_clearance": res3.result.min_clearance}
     time.sleep(0.3)
     drain_status()
     final3 = [s for s in statuses if int(s.command_id) == cid + 2 and int(s.phase) not in (0, 1)]
     out["final_status_3"] = status_dict(final3[-1]) if final3 else None
+    out["headers_echoed"] = send.headers_echoed + res.headers_echoed + can.headers_echoed
+    out["requests"] = send.seq + res.seq + can.seq
     print(json.dumps(out))
 
 
@@ -1001,7 +1039,7 @@ def main():
     ap.add_argument("--seconds", type=float, default=3.0, help="graph: how long to listen")
     ap.add_argument("--node", default="/nosecap", help="introspect: the node's full name")
     ap.add_argument("--framing", choices=["plain", "cyclone"], default="plain",
-                    help="services: rmw_fastrtps_cpp's payload (plain) or rmw_cyclonedds_cpp's header")
+                    help="services, action: rmw_fastrtps_cpp's payload (plain) or rmw_cyclonedds_cpp's header")
     ap.add_argument("--bad-vehicle", action="store_true", help="lifecycle: the first configure fails")
     args = ap.parse_args()
     {
