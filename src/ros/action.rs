@@ -610,3 +610,167 @@ async fn serve(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn goal(n: u8, sec: i32, status: i8, ended: Option<Instant>) -> Goal {
+        Goal {
+            info: GoalInfo {
+                goal_id: GoalId([n; 16]),
+                stamp: Time { sec, nanosec: 0 },
+            },
+            status,
+            result: ended.map(|t| (SeparateResult::default(), t)),
+            waiting: vec![],
+        }
+    }
+
+    fn req(n: u8, sec: i32) -> GoalInfo {
+        GoalInfo {
+            goal_id: GoalId([n; 16]),
+            stamp: Time { sec, nanosec: 0 },
+        }
+    }
+
+    /// The four cases of `rcl_action_process_cancel_request` (rcl_action `action_server.c`).
+    #[test]
+    fn cancel_requests_follow_rcl_actions_rules() {
+        let t = Instant::now();
+        let goals = Goals {
+            goals: vec![
+                goal(1, 10, status::SUCCEEDED, Some(t)),
+                goal(2, 20, status::EXECUTING, None),
+                goal(3, 30, status::CANCELING, None),
+            ],
+        };
+        let id = |n: u8| GoalId([n; 16]);
+        // One goal by id: cancelable, ended, canceling (not cancelable), unknown.
+        assert_eq!(
+            goals.to_cancel(&req(2, 0)),
+            (vec![id(2)], cancel::ERROR_NONE)
+        );
+        assert_eq!(
+            goals.to_cancel(&req(1, 0)),
+            (vec![], cancel::ERROR_GOAL_TERMINATED)
+        );
+        assert_eq!(
+            goals.to_cancel(&req(3, 0)),
+            (vec![], cancel::ERROR_GOAL_TERMINATED)
+        );
+        assert_eq!(
+            goals.to_cancel(&req(9, 0)),
+            (vec![], cancel::ERROR_UNKNOWN_GOAL_ID)
+        );
+        // Zero id and stamp: every cancelable goal.
+        assert_eq!(
+            goals.to_cancel(&req(0, 0)),
+            (vec![id(2)], cancel::ERROR_NONE)
+        );
+        // Zero id, a stamp: those accepted at or before it.
+        assert_eq!(goals.to_cancel(&req(0, 19)), (vec![], cancel::ERROR_NONE));
+        assert_eq!(
+            goals.to_cancel(&req(0, 20)),
+            (vec![id(2)], cancel::ERROR_NONE)
+        );
+        // An id and a stamp: that goal and those at or before the stamp.
+        assert_eq!(
+            goals.to_cancel(&req(2, 5)),
+            (vec![id(2)], cancel::ERROR_NONE)
+        );
+    }
+
+    #[test]
+    fn ended_goals_expire_after_the_timeout_and_beyond_the_bound() {
+        let t0 = Instant::now();
+        let timeout = Duration::from_secs(900);
+        let mut goals = Goals {
+            goals: vec![
+                goal(1, 1, status::SUCCEEDED, Some(t0)),
+                goal(2, 2, status::CANCELED, Some(t0 + Duration::from_secs(100))),
+                goal(3, 3, status::EXECUTING, None),
+            ],
+        };
+        assert!(!goals.expire(t0 + timeout, timeout, 64));
+        assert_eq!(goals.goals.len(), 3);
+        // 1 is older than the timeout; the running goal stays whatever its age.
+        assert!(goals.expire(t0 + timeout + Duration::from_secs(1), timeout, 64));
+        let left: Vec<u8> = goals.goals.iter().map(|g| g.info.goal_id.0[0]).collect();
+        assert_eq!(left, [2, 3]);
+        // A bound of 0 ended goals keeps only the running one.
+        assert!(goals.expire(t0, timeout, 0));
+        assert_eq!(goals.goals.len(), 1);
+        assert_eq!(
+            goals.status_array().status_list[0].status,
+            status::EXECUTING
+        );
+    }
+
+    /// The service payloads as rosidl lays them out: a UUID is 16 octets, a GoalInfo 24, a
+    /// SendGoal response 12 (bool, padding, Time).
+    #[test]
+    fn action_payloads_have_rosidls_layout() {
+        let mut out = Vec::new();
+        cdr_encoding::to_writer::<_, byteorder::LittleEndian, _>(
+            &mut out,
+            &GetResultRequest {
+                goal_id: GoalId([7; 16]),
+            },
+        )
+        .unwrap();
+        assert_eq!(out, [7; 16]);
+        out.clear();
+        cdr_encoding::to_writer::<_, byteorder::LittleEndian, _>(
+            &mut out,
+            &CancelGoalRequest {
+                goal_info: req(1, 2),
+            },
+        )
+        .unwrap();
+        assert_eq!(out.len(), 24);
+        assert_eq!(&out[16..20], &2i32.to_le_bytes());
+        out.clear();
+        cdr_encoding::to_writer::<_, byteorder::LittleEndian, _>(
+            &mut out,
+            &SendGoalResponse {
+                accepted: true,
+                stamp: Time { sec: 3, nanosec: 4 },
+            },
+        )
+        .unwrap();
+        assert_eq!(out, [1, 0, 0, 0, 3, 0, 0, 0, 4, 0, 0, 0]);
+    }
+
+    /// A send_goal request behind rmw_cyclonedds_cpp's header is read as such, not as a goal
+    /// whose id is the header (the hazard of one server for both mappings).
+    #[test]
+    fn a_framed_goal_is_not_misread_as_a_bare_one() {
+        let goal = SendGoalRequest {
+            goal_id: GoalId(*b"\x9e\x11goal-id-bytes!"),
+            goal: SeparateGoal {
+                id: 7,
+                delta_v: 23.1648,
+                free_flight: true,
+                ..SeparateGoal::default()
+            },
+        };
+        let mut body = Vec::new();
+        cdr_encoding::to_writer::<_, byteorder::LittleEndian, _>(&mut body, &goal).unwrap();
+        let raw = |bytes: Vec<u8>| super::super::service::Raw {
+            bytes,
+            big_endian: false,
+        };
+        let (f, got) = decode_request::<SendGoalRequest>(&raw(body.clone())).unwrap();
+        assert_eq!((f, &got), (Framing::Plain, &goal));
+        let guid = 0x0110_f00d_cafe_0001u64;
+        let framed = [
+            guid.to_le_bytes().to_vec(),
+            5i64.to_le_bytes().to_vec(),
+            body,
+        ]
+        .concat();
+        let (f, got) = decode_request::<SendGoalRequest>(&raw(framed)).unwrap();
+        assert_eq!((f, &got), (Framing::Cyclone { guid, seq: 5 }, &goal));
+    }
+}
