@@ -44,9 +44,10 @@ use tokio::sync::{mpsc, oneshot};
 
 /// The action's name under the node (`~/separate`).
 pub const SEPARATE: &str = "separate";
-/// How long an ended goal's result is kept for `get_result`: rcl_action's `result_timeout`
-/// of 15 minutes.
-pub const RESULT_TIMEOUT: Duration = Duration::from_secs(900);
+/// How long an ended goal's result is kept for `get_result`: rcl_action's default
+/// `result_timeout` in Jazzy, 10 s (`rcl_action_server_get_default_options`, rcl 9.2; it was
+/// 15 minutes up to Humble, reduced in ros2/rcl#1012).
+pub const RESULT_TIMEOUT: Duration = Duration::from_secs(10);
 /// How many ended goals are kept at most (one separation runs at a time, so this is the last
 /// 64 runs' results).
 pub const KEPT_GOALS: usize = 64;
@@ -684,11 +685,11 @@ mod tests {
     #[test]
     fn ended_goals_expire_after_the_timeout_and_beyond_the_bound() {
         let t0 = Instant::now();
-        let timeout = Duration::from_secs(900);
+        let timeout = RESULT_TIMEOUT;
         let mut goals = Goals {
             goals: vec![
                 goal(1, 1, status::SUCCEEDED, Some(t0)),
-                goal(2, 2, status::CANCELED, Some(t0 + Duration::from_secs(100))),
+                goal(2, 2, status::CANCELED, Some(t0 + Duration::from_secs(5))),
                 goal(3, 3, status::EXECUTING, None),
             ],
         };

@@ -22,7 +22,9 @@
 //!
 //! On top of ros2-client, whose servers hold one mapping: the server is its `Enhanced` one
 //! (sample identities, as before) carrying undecoded payloads ([`Raw`]), decoded and encoded
-//! here.
+//! here. For services whose DDS type names ros2-client's `create_server` cannot make (an
+//! action's `send_goal` and `get_result`), [`Endpoints`] is the same pair made by the node,
+//! taking requests and sending replies for a caller that keeps its own state (the action).
 
 use futures::StreamExt;
 use ros2_client::{Message, Name, Node, ServiceMapping, ServiceTypeName};
