@@ -67,10 +67,10 @@ pub enum Request {
 /// What the node loop tells the action server about the goal's run.
 #[derive(Debug, Clone)]
 pub enum Event {
-    /// One published step.
-    Feedback(SeparateFeedback),
-    /// The run ended (CLEARED, CONTACT or CANCELED).
-    Finished(SeparateResult),
+    /// One published step of separation `command_id`.
+    Feedback(u32, SeparateFeedback),
+    /// Separation `command_id` ended (CLEARED, CONTACT or CANCELED).
+    Finished(u32, SeparateResult),
 }
 
 /// The node loop's end of the action's events: which run a goal started, and where its
@@ -91,11 +91,13 @@ impl ActionNotify {
         }
         match summary {
             None => {
-                let _ = self.events.send(Event::Feedback(feedback(s)));
+                let _ = self.events.send(Event::Feedback(command_id, feedback(s)));
             }
             Some(sum) => {
                 self.active = None;
-                let _ = self.events.send(Event::Finished(result(s, sum)));
+                let _ = self
+                    .events
+                    .send(Event::Finished(command_id, result(s, sum)));
             }
         }
     }
@@ -234,6 +236,8 @@ fn now() -> Time {
 #[derive(Debug)]
 struct Goal {
     info: GoalInfo,
+    /// The separation it started (its goal's `id`).
+    command_id: u32,
     status: i8,
     /// Its result, once it ended, and when.
     result: Option<(SeparateResult, Instant)>,
@@ -256,6 +260,26 @@ pub struct Goals {
 impl Goals {
     fn get_mut(&mut self, id: &GoalId) -> Option<&mut Goal> {
         self.goals.iter_mut().find(|g| g.info.goal_id == *id)
+    }
+
+    /// The goal an event of separation `command_id` is about: the oldest goal of that
+    /// separation that has not ended (runs go one at a time, and the events of a run all come
+    /// before those of the next, so a goal accepted before the end of the previous run was
+    /// taken is not mistaken for it).
+    fn running(&mut self, command_id: u32) -> Option<&mut Goal> {
+        self.goals
+            .iter_mut()
+            .find(|g| g.result.is_none() && g.command_id == command_id)
+    }
+
+    /// The goal whose run is on, once every event told so far is taken: the newest that has
+    /// not ended.
+    fn current(&self) -> Option<GoalId> {
+        self.goals
+            .iter()
+            .rev()
+            .find(|g| g.result.is_none())
+            .map(|g| g.info.goal_id)
     }
 
     /// The status array published on `status`.
@@ -429,7 +453,6 @@ impl Server {
     async fn send_goal(
         &self,
         goals: &mut Goals,
-        current: &mut Option<GoalId>,
         requests: &mpsc::UnboundedSender<Request>,
         r: Incoming,
     ) -> bool {
@@ -454,11 +477,11 @@ impl Server {
                     goal_id: req.goal_id,
                     stamp,
                 },
+                command_id: req.goal.id,
                 status: status::ACCEPTED,
                 result: None,
                 waiting: vec![],
             });
-            *current = Some(req.goal_id);
             self.publish_status(goals);
         }
         let _ = self
@@ -478,18 +501,23 @@ impl Server {
     async fn cancel_goal(
         &self,
         goals: &mut Goals,
-        current: &Option<GoalId>,
+        events: &mut mpsc::UnboundedReceiver<Event>,
         requests: &mpsc::UnboundedSender<Request>,
         r: Incoming,
     ) -> bool {
         let Ok((framing, req)) = decode_request::<CancelGoalRequest>(&r.raw) else {
             return true;
         };
+        // What the node loop has told so far (a run that ended is no longer cancelable).
+        while let Ok(e) = events.try_recv() {
+            self.event(goals, e).await;
+        }
+        let current = goals.current();
         let (asked, mut code) = goals.to_cancel(&req.goal_info);
         let mut canceling = Vec::new();
         for id in &asked {
             // Only the goal whose run is on can be stopped.
-            let stopped = if *current == Some(*id) {
+            let stopped = if current == Some(*id) {
                 let (reply, answer) = oneshot::channel();
                 if requests.send(Request::Cancel { reply }).is_err() {
                     return false;
@@ -544,25 +572,40 @@ impl Server {
         let _ = self.get_result.reply(r.id, framing, &resp).await;
     }
 
-    /// The end of the current goal's run.
-    async fn finished(&self, goals: &mut Goals, current: &mut Option<GoalId>, r: SeparateResult) {
-        let Some(id) = current.take() else { return };
-        let Some(g) = goals.get_mut(&id) else { return };
-        g.status = if r.outcome == ClearanceStatus::CANCELED {
-            status::CANCELED
-        } else {
-            status::SUCCEEDED
-        };
-        g.result = Some((r.clone(), Instant::now()));
-        let resp = GetResultResponse {
-            status: g.status,
-            result: r,
-        };
-        let waiting = std::mem::take(&mut g.waiting);
-        for (rid, framing) in waiting {
-            let _ = self.get_result.reply(rid, framing, &resp).await;
+    /// What the node loop tells of the running goal: its feedback (published while it
+    /// executes) and its end (result and status, waiting `get_result` requests answered).
+    async fn event(&self, goals: &mut Goals, e: Event) {
+        match e {
+            Event::Feedback(command_id, feedback) => {
+                let executing = goals
+                    .running(command_id)
+                    .filter(|g| g.status == status::EXECUTING);
+                if let Some(g) = executing {
+                    let goal_id = g.info.goal_id;
+                    let _ = self.feedback.publish(FeedbackMessage { goal_id, feedback });
+                }
+            }
+            Event::Finished(command_id, r) => {
+                let Some(g) = goals.running(command_id) else {
+                    return;
+                };
+                g.status = if r.outcome == ClearanceStatus::CANCELED {
+                    status::CANCELED
+                } else {
+                    status::SUCCEEDED
+                };
+                g.result = Some((r.clone(), Instant::now()));
+                let resp = GetResultResponse {
+                    status: g.status,
+                    result: r,
+                };
+                let waiting = std::mem::take(&mut g.waiting);
+                for (rid, framing) in waiting {
+                    let _ = self.get_result.reply(rid, framing, &resp).await;
+                }
+                self.publish_status(goals);
+            }
         }
-        self.publish_status(goals);
     }
 }
 
@@ -572,7 +615,6 @@ async fn serve(
     mut events: mpsc::UnboundedReceiver<Event>,
 ) {
     let mut goals = Goals::default();
-    let mut current: Option<GoalId> = None;
     let mut expiry = tokio::time::interval(Duration::from_secs(1));
     expiry.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     loop {
@@ -580,28 +622,19 @@ async fn serve(
             // Each `next` completes without a further await once a request is taken, so
             // dropping one when another branch wins loses nothing.
             r = server.send_goal.next() => {
-                if !server.send_goal(&mut goals, &mut current, &requests, r).await {
+                if !server.send_goal(&mut goals, &requests, r).await {
                     return;
                 }
             }
             r = server.cancel_goal.next() => {
-                if !server.cancel_goal(&mut goals, &current, &requests, r).await {
+                if !server.cancel_goal(&mut goals, &mut events, &requests, r).await {
                     return;
                 }
             }
             r = server.get_result.next() => server.get_result(&mut goals, r).await,
             e = events.recv() => match e {
                 None => return,
-                Some(Event::Feedback(feedback)) => {
-                    let executing = current
-                        .and_then(|id| goals.get_mut(&id))
-                        .filter(|g| g.status == status::EXECUTING);
-                    if let Some(g) = executing {
-                        let goal_id = g.info.goal_id;
-                        let _ = server.feedback.publish(FeedbackMessage { goal_id, feedback });
-                    }
-                }
-                Some(Event::Finished(r)) => server.finished(&mut goals, &mut current, r).await,
+                Some(e) => server.event(&mut goals, e).await,
             },
             _ = expiry.tick() => {
                 if goals.expire(Instant::now(), RESULT_TIMEOUT, KEPT_GOALS) {
@@ -622,6 +655,7 @@ mod tests {
                 goal_id: GoalId([n; 16]),
                 stamp: Time { sec, nanosec: 0 },
             },
+            command_id: n.into(),
             status,
             result: ended.map(|t| (SeparateResult::default(), t)),
             waiting: vec![],
