@@ -808,4 +808,25 @@ mod tests {
         let (f, got) = decode_request::<SendGoalRequest>(&raw(framed)).unwrap();
         assert_eq!((f, &got), (Framing::Cyclone { guid, seq: 5 }, &goal));
     }
+
+    /// A goal accepted before the previous run's end was taken: each event goes to its own
+    /// separation's goal, the older first; a cancel is for the newest open goal.
+    #[test]
+    fn events_go_to_their_own_separations_goal() {
+        let mut goals = Goals {
+            goals: vec![
+                goal(1, 1, status::EXECUTING, None),
+                goal(2, 2, status::EXECUTING, None),
+            ],
+        };
+        assert_eq!(goals.running(1).unwrap().info.goal_id, GoalId([1; 16]));
+        assert_eq!(goals.running(2).unwrap().info.goal_id, GoalId([2; 16]));
+        assert!(goals.running(3).is_none());
+        assert_eq!(goals.current(), Some(GoalId([2; 16])));
+        // The same separation id twice: the older goal's run is the one that ends first.
+        goals.goals[1].command_id = 1;
+        assert_eq!(goals.running(1).unwrap().info.goal_id, GoalId([1; 16]));
+        goals.goals[0].result = Some((SeparateResult::default(), Instant::now()));
+        assert_eq!(goals.running(1).unwrap().info.goal_id, GoalId([2; 16]));
+    }
 }
