@@ -32,7 +32,9 @@ float64 elapsed
 # pack, negative inside (booster frame, pitch plane).
 float64 clearance
 
-# Smallest `clearance` since clearance checks started in this run, m.
+# Smallest clearance of the outlines over the contact check's window (from the vehicle's
+# check_after_s on, continuously between the steps), m: it never rises once the window has
+# started. Before the window (CapState.checking false) it is the current `clearance`.
 float64 min_clearance
 
 # Axial separation of the cap from its mated position along the booster axis, m.

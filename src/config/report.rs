@@ -241,6 +241,13 @@ pub fn summary_json(case: &Case, s: &crate::model::RunSummary) -> serde_json::Va
         })),
         "min_clearance": s.min_clearance_m,
         "min_clearance_elapsed": s.min_clearance_elapsed_s,
+        "pre_check": s.pre_check.map(|p| json!({
+            "until": p.until_s,
+            "min_clearance": p.min_clearance_m,
+            "elapsed": p.elapsed_s,
+            "point_name": p.point_name(&case.vehicle),
+            "pack_feature": p.pack_feature_name(&case.vehicle),
+        })),
         "final": {
             "elapsed": f.elapsed_s,
             "x": f.booster.x_m,
@@ -311,9 +318,11 @@ pub const CSV_COLUMNS: &[&str] = &[
     "corner_across_m",
     "u1_mps",
     "w1_mps",
+    "checking",
 ];
 
-/// The CSV time history.
+/// The CSV time history. The last column, `checking`, is 1 inside the contact check's window
+/// and 0 before it (rows whose clearance is tracked, not checked).
 pub fn csv(samples: &[Sample]) -> String {
     use crate::model::dynamics::idx;
     let mut out = CSV_COLUMNS.join(",");
@@ -347,7 +356,7 @@ pub fn csv(samples: &[Sample]) -> String {
         ];
         let cells: Vec<String> = row.iter().map(|v| format!("{v:.12e}")).collect();
         out.push_str(&cells.join(","));
-        out.push('\n');
+        out.push_str(if s.checking { ",1\n" } else { ",0\n" });
     }
     out
 }

@@ -194,9 +194,14 @@ pub struct ContactCheck {
     cap_radius_m: f64,
     /// The running bounds are used (off only to check that they change nothing).
     running_bounds: bool,
+    /// Only the minimum clearance is tracked, no contact is raised (the clearance before the
+    /// vehicle's check window).
+    track_only: bool,
     started: bool,
     pub min_clearance_m: f64,
     pub min_clearance_elapsed_s: f64,
+    /// The point of the minimum clearance: its mover and its position in its check's frame.
+    min_at: Option<(Mover, Vector2<f64>)>,
     pub contact: Option<ContactEvent>,
     /// Steps in which some point was searched (for the benchmarks' and tests' insight).
     pub searched_steps: u64,
@@ -302,15 +307,18 @@ impl ContactCheck {
             .collect();
         let cap_radius_m = slots.iter().map(|s| s.1).fold(0.0, f64::max);
         Self {
-            lower: vec![f64::INFINITY; slots.len()],
+            // No running bound before the first step: every point is bounded on its lines.
+            lower: vec![f64::NEG_INFINITY; slots.len()],
             witness: vec![NO_WITNESS; slots.len()],
             slots,
             travel: Travel::ZERO,
             cap_radius_m,
             running_bounds: true,
+            track_only: false,
             started: false,
             min_clearance_m: f64::INFINITY,
             min_clearance_elapsed_s: 0.0,
+            min_at: None,
             contact: None,
             searched_steps: 0,
         }
@@ -330,6 +338,26 @@ impl ContactCheck {
     pub fn without_running_bounds(mut self) -> Self {
         self.running_bounds = false;
         self
+    }
+
+    /// Track the minimum clearance only, raising no contact: the clearance before the check
+    /// window, where the outlines may overlap (reported, not a contact).
+    pub fn tracking_only(mut self) -> Self {
+        self.track_only = true;
+        self
+    }
+
+    /// The features of the minimum clearance: the cap's and the pack's, nearest to each other
+    /// there (None before any step).
+    pub fn min_features(&self, vehicle: &Vehicle) -> Option<(Feature, Feature)> {
+        let (mover, p) = self.min_at?;
+        Some(match mover {
+            Mover::Cap(i) => (
+                Feature::Vertex(i),
+                vehicle.envelope.outline().nearest(p).feature,
+            ),
+            Mover::Pack(i) => (vehicle.cap.nearest(p).feature, Feature::Vertex(i)),
+        })
     }
 
     /// The running lower bound of `slot`'s clearance at the current step's start, m.
@@ -388,19 +416,34 @@ impl ContactCheck {
         best
     }
 
-    /// Check one step. `refine(tau)` gives the integrator's own state `tau` into the step (a
+    /// Check one step over the part `span` of it (fractions of the step, `0 <= from < to <= 1`:
+    /// the whole step but where the check window starts or, for [`Self::tracking_only`], ends
+    /// inside it). `refine(tau)` gives the integrator's own state `tau` into the step (a
     /// partial RK4 step) where the trajectory is refined; `None`: the Hermite curve is final
     /// (the `legacy` integrator). Returns the contact, once, in the step it happens.
+    ///
+    /// Every bound is taken over the whole step (a lower bound over any part of it); the
+    /// search runs on the step's Hermite curve restricted to `span` (the same cubic, on the
+    /// part). At the first step a point already inside the other outline at `span.0` is a
+    /// contact there, not located. After a span ending inside the step the running bounds hold
+    /// at its end, not the step's: such a span is a run's last for this check.
     pub fn step(
         &mut self,
         vehicle: &Vehicle,
         frames: &Frames,
         step: &Step<'_>,
         refine: Option<&dyn Fn(f64) -> Kinematics>,
+        span: (f64, f64),
     ) -> Option<ContactEvent> {
+        let (from, to) = span;
+        let width = to - from;
+        let mut at_start = None;
         if !self.started {
             self.started = true;
-            return self.first_check(vehicle, frames, step);
+            if !self.track_only {
+                self.inside_at_start(vehicle, frames, step, refine, from);
+                at_start = self.contact;
+            }
         }
         let (k0, k1, h) = (step.start, step.end, step.h);
         let speed = k0.velocity.norm().max(k1.velocity.norm()) + (k1.velocity - k0.velocity).norm();
@@ -437,7 +480,7 @@ impl ContactCheck {
         let mut searched = false;
         // Before the contact a point is searched where it may cross zero or go below the run's
         // minimum; after it, only where it may go below the minimum.
-        let detect = self.contact.is_none();
+        let detect = self.contact.is_none() && !self.track_only;
         let threshold_of = |min: f64| if detect { min.max(0.0) } else { min };
         let mut threshold = threshold_of(self.min_clearance_m);
         for slot in 0..self.slots.len() {
@@ -477,6 +520,11 @@ impl ContactCheck {
             // the search's samples and their Lipschitz bounds.
             let sag = h * h / 8.0 * (accel + angular * radius + rate * rate * radius + coriolis);
             let curve = Hermite::new(p0, v0 * h, p1, v1 * h);
+            let (part, part_sag) = if span == (0.0, 1.0) {
+                (curve, sag)
+            } else {
+                (curve.part(from, to), sag * width * width)
+            };
             // The line bounds are bounds on the curve itself, which strays from its chord by at
             // most its own sag.
             let curve_sag = curve.sag();
@@ -490,7 +538,12 @@ impl ContactCheck {
                 self.set_lower(slot, end_line.max(bound));
                 continue;
             }
-            let found = match end_minimum(other, p1, curve.m1, curve_sag, detect) {
+            let part_curve_sag = if span == (0.0, 1.0) {
+                curve_sag
+            } else {
+                part.sag()
+            };
+            let found = match end_minimum(other, part.p1, part.m1, part_curve_sag, detect) {
                 Some(end) => Found {
                     min: end,
                     s_min: 1.0,
@@ -499,67 +552,57 @@ impl ContactCheck {
                 },
                 None => {
                     searched = true;
-                    search(other, &curve, self.min_clearance_m, detect, sag)
+                    search(other, &part, self.min_clearance_m, detect, part_sag)
                 }
             };
+            // Fractions of the part as fractions of the step.
+            let of_step = |s: f64| if s == 1.0 { to } else { from + s * width };
             self.set_lower(slot, found.end);
             if found.min < self.min_clearance_m {
                 self.min_clearance_m = found.min;
-                self.min_clearance_elapsed_s = step.t0 + found.s_min * h;
+                self.min_clearance_elapsed_s = step.t0 + of_step(found.s_min) * h;
+                self.min_at = Some((mover, part.at(found.s_min)));
                 threshold = threshold_of(self.min_clearance_m);
             }
-            if let (None, Some((left, at))) = (self.contact, found.negative) {
+            let negative = found.negative.map(|(l, a)| (of_step(l), of_step(a)));
+            if let (None, Some((left, at)), true) = (self.contact, negative, detect) {
                 if candidate.is_none_or(|c| left < c.0) {
                     candidate = Some((left, at, mover));
                 }
             }
         }
         self.searched_steps += u64::from(searched);
-        let (left, at, mover) = candidate?;
+        let Some((left, at, mover)) = candidate else {
+            return at_start;
+        };
         let event = self.locate(vehicle, frames, step, refine, mover, left, at);
         self.contact = event;
         event
     }
 
-    /// The first checked step: the clearance at its end only (nothing before it is checked).
-    fn first_check(
+    /// The window's first instant, `from` into the first checked step: a point already inside
+    /// the other outline there is a contact at that instant (not located; the deepest point's).
+    fn inside_at_start(
         &mut self,
         vehicle: &Vehicle,
         frames: &Frames,
         step: &Step<'_>,
-    ) -> Option<ContactEvent> {
-        let k = step.end;
-        let mut inside: Option<(f64, Mover)> = None;
-        let pack = vehicle.envelope.outline();
-        let witnessed = matches!(pack.parts(), [lines] if lines.len() <= MAX_WITNESS_LINES);
-        for (slot, mover) in movers(vehicle).enumerate() {
-            let p = mover_point(vehicle, frames, mover, k).0;
-            if let (Mover::Cap(_), true) = (mover, witnessed) {
-                // Against a convex pack the line bound is a lower bound everywhere: a vertex
-                // whose bound is positive and not below the least clearance so far is neither
-                // inside nor the least; its bound is its running bound.
-                let (_, bound, line) = pack.segment_and_end_bounds(p, p);
-                self.set_witness(slot, line, bound);
-                if self.running_bounds && bound > 0.0 && bound >= self.min_clearance_m {
-                    self.set_lower(slot, bound);
-                    continue;
-                }
-            }
-            let d = other_outline(vehicle, mover).signed_distance(p);
-            self.set_lower(slot, d);
-            if d < self.min_clearance_m {
-                self.min_clearance_m = d;
-                self.min_clearance_elapsed_s = step.t0 + step.h;
-            }
-            if d <= 0.0 && inside.is_none_or(|(best, _)| d < best) {
-                inside = Some((d, mover));
-            }
+        refine: Option<&dyn Fn(f64) -> Kinematics>,
+        from: f64,
+    ) {
+        let k = match (refine, from) {
+            (_, 0.0) => *step.start,
+            (Some(refine), _) => refine(from * step.h),
+            (None, _) => interpolate(step.start, step.end, from),
+        };
+        let deepest = movers(vehicle)
+            .map(|m| (mover_distance(vehicle, frames, m, &k), m))
+            .filter(|((d, _), _)| *d <= 0.0)
+            .min_by(|a, b| a.0 .0.total_cmp(&b.0 .0));
+        if let Some(((_, p), mover)) = deepest {
+            let at = step.t0 + from * step.h;
+            self.contact = Some(contact_event(vehicle, frames, mover, &k, (p, p), at, false));
         }
-        let (_, mover) = inside?;
-        let p = mover_point(vehicle, frames, mover, k).0;
-        let event = contact_event(vehicle, frames, mover, k, (p, p), step.t0 + step.h, false);
-        self.contact = Some(event);
-        Some(event)
     }
 
     /// Locate the first instant of a contact of `mover` in the step: its clearance on the
@@ -788,6 +831,17 @@ struct Hermite {
 impl Hermite {
     fn new(p0: Vector2<f64>, m0: Vector2<f64>, p1: Vector2<f64>, m1: Vector2<f64>) -> Self {
         Self { p0, m0, p1, m1 }
+    }
+
+    /// The same cubic on `[a, b]` (fractions), as a curve of its own over [0, 1].
+    fn part(&self, a: f64, b: f64) -> Self {
+        let w = b - a;
+        Self::new(
+            self.at(a),
+            self.velocity(a) * w,
+            self.at(b),
+            self.velocity(b) * w,
+        )
     }
 
     #[inline]

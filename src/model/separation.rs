@@ -13,6 +13,7 @@ use super::dynamics::{
     body_to_inertial_from, idx, inertial_to_body, Conditions, Dynamics, Forces, State, StateVector,
 };
 use super::envelope::{side_of, Envelope, PointFix};
+use super::geometry::Feature;
 use super::integrator::{advance_from, rk4_state, Integrator};
 use super::roots::newton_root;
 use super::tables::Table1;
@@ -27,6 +28,11 @@ pub const DEFAULT_STEP_S: f64 = 0.003_906_25;
 pub const DEFAULT_DURATION_S: f64 = 0.16;
 /// Most steps one run may take.
 pub const MAX_STEPS: u64 = 10_000_000;
+/// DIST is called at the step ends after this elapsed time, s, for every vehicle: the report's
+/// `IF(TIME .LE. 0.0195313) GO TO 201` (the envelope-line crossing and DISTIN are its
+/// quantities). The whole-outline contact check has the vehicle's own window
+/// (`envelope.check_after_s`).
+pub const DIST_FIRST_CALL_S: f64 = 0.0195313;
 
 /// How a run is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,7 +101,7 @@ impl Case {
     pub fn run(&self) -> Result<RunSummary, ModelError> {
         let mut run = Run::new(self)?;
         while run.advance(self)?.is_some() {}
-        Ok(run.summary(run.sample(self)))
+        Ok(run.summary(self, run.sample(self)))
     }
 
     /// [`Self::run`] with the contact check's running bounds off: every point of the outlines
@@ -104,8 +110,9 @@ impl Case {
     pub fn run_without_running_bounds(&self) -> Result<RunSummary, ModelError> {
         let mut run = Run::new(self)?;
         run.check = run.check.without_running_bounds();
+        run.pre = run.pre.map(ContactCheck::without_running_bounds);
         while run.advance(self)?.is_some() {}
-        Ok(run.summary(run.sample(self)))
+        Ok(run.summary(self, run.sample(self)))
     }
 }
 
@@ -148,9 +155,10 @@ pub struct Sample {
     pub booster: BoosterFrame,
     /// The first tracked point (the thruster-post corner) against the envelope.
     pub corner: PointFix,
-    /// Smallest signed clearance of any tracked point, m (positive outside the pack).
+    /// Smallest signed clearance of the outlines, m (positive outside the pack).
     pub clearance_m: f64,
-    /// Whether clearance checks have started (elapsed > the envelope's `check_after_s`).
+    /// Whether the contact check's window has started (elapsed >= the vehicle's
+    /// `envelope.check_after_s`; from t = 0 when that is 0).
     pub checking: bool,
 }
 
@@ -194,15 +202,44 @@ pub struct ClampCounts {
     pub pressure: u64,
 }
 
+/// The clearance before the contact check's window: tracked continuously as in the window, but
+/// an overlap there is no contact (it is reported here).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreCheck {
+    /// The window's start (the vehicle's `envelope.check_after_s`), s.
+    pub until_s: f64,
+    /// Smallest clearance of the outlines before it, m (negative: they overlap).
+    pub min_clearance_m: f64,
+    /// When it happened, s.
+    pub elapsed_s: f64,
+    /// The cap's and the pack's features there (nearest to each other).
+    pub cap_feature: Feature,
+    pub pack_feature: Feature,
+}
+
+impl PreCheck {
+    /// The name of the cap's feature (the `point_name` of the outputs).
+    pub fn point_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
+        vehicle.cap.feature_name(self.cap_feature)
+    }
+
+    /// The name of the pack's feature.
+    pub fn pack_feature_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
+        vehicle.envelope.outline().feature_name(self.pack_feature)
+    }
+}
+
 /// A finished run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
     pub outcome: Outcome,
     pub crossing: Option<CrossingEvent>,
     pub contact: Option<ContactEvent>,
-    /// Smallest clearance while checking, m.
+    /// Smallest clearance over the check window, m (from `envelope.check_after_s` on).
     pub min_clearance_m: f64,
     pub min_clearance_elapsed_s: f64,
+    /// The clearance before the window (None when the window starts at 0).
+    pub pre_check: Option<PreCheck>,
     pub final_sample: Sample,
     pub clamps: ClampCounts,
 }
@@ -287,10 +324,10 @@ impl Separation {
 
     /// The summary so far (final once the run is finished).
     pub fn summary(&self) -> RunSummary {
-        self.run.summary(self.current)
+        self.run.summary(&self.case, self.current)
     }
 
-    /// The smallest clearance seen while checking, m (infinite before checks start).
+    /// The smallest clearance over the check window, m (infinite before it starts).
     pub fn min_clearance_m(&self) -> f64 {
         self.run.check.min_clearance_m
     }
@@ -312,8 +349,11 @@ struct Run {
     /// Each tracked point's DIST `across` at the previous check (None before the first).
     prev: Vec<Option<f64>>,
     crossing: Option<CrossingEvent>,
-    /// The continuous contact check of the outlines (the contact, the run's minimum clearance).
+    /// The continuous contact check of the outlines over the window (the contact, the run's
+    /// minimum clearance).
     check: ContactCheck,
+    /// The same before the window (its minimum only; None when the window starts at 0).
+    pre: Option<ContactCheck>,
     /// The cap's kinematics at `y`, once the checks have started.
     kinematics: Option<Kinematics>,
     clamps: ClampCounts,
@@ -345,6 +385,8 @@ impl Run {
             prev: vec![None; n],
             crossing: None,
             check: ContactCheck::new(&case.vehicle),
+            pre: (case.vehicle.envelope.check_after_s > 0.0)
+                .then(|| ContactCheck::new(&case.vehicle).tracking_only()),
             kinematics: None,
             clamps: ClampCounts::default(),
         })
@@ -380,50 +422,58 @@ impl Run {
         self.clamps.separation_ratio += u64::from(f1.coefficients.ratio_below_table);
         self.clamps.pressure += u64::from(f1.pressure_clamped);
 
-        let checking = elapsed > case.vehicle.envelope.check_after_s;
+        // The window starts at exactly `check_after_s` on the continuous trajectory: the step
+        // containing that instant is checked from there; before it, the clearance is tracked.
+        let t0 = elapsed - h;
+        let (window, pre) = spans(case.vehicle.envelope.check_after_s, t0, h);
         let mut events: StepEvents = (None, None);
-        if checking {
-            let step_ends = StepEnds {
-                y0: &y0,
-                f0: &f0,
-                y1: &y1,
-                near: Dynamics::reference(&y0, &f0),
-                elapsed,
-            };
+        let step_ends = StepEnds {
+            y0: &y0,
+            f0: &f0,
+            y1: &y1,
+            near: Dynamics::reference(&y0, &f0),
+            elapsed,
+        };
+        if elapsed > DIST_FIRST_CALL_S {
             let to_inertial = body_to_inertial_from(f1.attitude_sin_cos);
             for i in 0..case.vehicle.data.tracked_points.len() {
                 let across = self.across_with(case, i, &y1, &to_inertial);
                 let crossing = self.check_crossing(case, i, &step_ends, across);
                 events.0 = events.0.or(crossing);
             }
-            let end = self.kinematics_of(&y1, &f1);
-            let start = match self.kinematics {
-                Some(k) => k,
-                None => self.kinematics_of(&y0, &f0),
-            };
-            let frames = Frames {
-                to_mated: self.to_mated,
-            };
-            let step = Step {
-                start: &start,
-                end: &end,
-                t0: elapsed - h,
-                h,
-            };
-            events.1 = match case.options.integrator {
-                Integrator::Rk4 => {
-                    let dynamics = &self.dynamics;
-                    let refine = |tau: f64| {
-                        let y = rk4_state(dynamics, &y0, tau, &f0);
-                        kinematics_at(dynamics, &y, &step_ends.rotation(&y))
-                    };
-                    self.check
-                        .step(&case.vehicle, &frames, &step, Some(&refine))
-                }
-                Integrator::Legacy => self.check.step(&case.vehicle, &frames, &step, None),
-            };
-            self.kinematics = Some(end);
         }
+        let end = self.kinematics_of(&y1, &f1);
+        let start = match self.kinematics {
+            Some(k) => k,
+            None => self.kinematics_of(&y0, &f0),
+        };
+        let frames = Frames {
+            to_mated: self.to_mated,
+        };
+        let step_view = Step {
+            start: &start,
+            end: &end,
+            t0,
+            h,
+        };
+        let dynamics = &self.dynamics;
+        let refine = |tau: f64| {
+            let y = rk4_state(dynamics, &y0, tau, &f0);
+            kinematics_at(dynamics, &y, &step_ends.rotation(&y))
+        };
+        let refine: Option<&dyn Fn(f64) -> Kinematics> = match case.options.integrator {
+            Integrator::Rk4 => Some(&refine),
+            Integrator::Legacy => None,
+        };
+        if let (Some(span), Some(pre)) = (pre, self.pre.as_mut()) {
+            pre.step(&case.vehicle, &frames, &step_view, refine, span);
+        }
+        if let Some(span) = window {
+            events.1 = self
+                .check
+                .step(&case.vehicle, &frames, &step_view, refine, span);
+        }
+        self.kinematics = Some(end);
         self.y = y1;
         self.forces = f1;
         self.step = step;
@@ -511,12 +561,12 @@ impl Run {
             },
             corner,
             clearance_m,
-            checking: elapsed > case.vehicle.envelope.check_after_s,
+            checking: elapsed >= case.vehicle.envelope.check_after_s,
         }
     }
 
     /// The summary so far, ending at `final_sample` (the sample at the current state).
-    fn summary(&self, final_sample: Sample) -> RunSummary {
+    fn summary(&self, case: &Case, final_sample: Sample) -> RunSummary {
         debug_assert_eq!(final_sample.step, self.step);
         RunSummary {
             outcome: if self.check.contact.is_some() {
@@ -532,6 +582,16 @@ impl Run {
                 final_sample.clearance_m
             },
             min_clearance_elapsed_s: self.check.min_clearance_elapsed_s,
+            pre_check: self.pre.as_ref().and_then(|pre| {
+                let (cap_feature, pack_feature) = pre.min_features(&case.vehicle)?;
+                Some(PreCheck {
+                    until_s: case.vehicle.envelope.check_after_s,
+                    min_clearance_m: pre.min_clearance_m,
+                    elapsed_s: pre.min_clearance_elapsed_s,
+                    cap_feature,
+                    pack_feature,
+                })
+            }),
             final_sample,
             clamps: self.clamps,
         }
@@ -718,6 +778,22 @@ impl Run {
         // d/dt of R(-theta) r_b = -theta_dot J R r_b, with J = [[0, -1], [1, 0]].
         let spin = Vector2::new(r.y, -r.x) * y[idx::THETA_DOT];
         self.dynamics.relative_velocity(y, to_inertial) + spin
+    }
+}
+
+/// The parts of the step `[t0, t0 + h]` (fractions of it) the contact check covers and the
+/// clearance before the window is tracked over, for a window starting at `check_after_s`: the
+/// step containing that instant is split there (the window from it; with `check_after_s = 0`
+/// the first step is the window's whole).
+fn spans(check_after_s: f64, t0: f64, h: f64) -> (Option<(f64, f64)>, Option<(f64, f64)>) {
+    if check_after_s <= t0 {
+        return (Some((0.0, 1.0)), None);
+    }
+    let from = (check_after_s - t0) / h;
+    if from >= 1.0 {
+        (None, Some((0.0, 1.0)))
+    } else {
+        (Some((from, 1.0)), Some((0.0, from)))
     }
 }
 
