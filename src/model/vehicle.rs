@@ -4,7 +4,7 @@
 use super::aero::{AeroData, AeroTables};
 use super::envelope::Envelope;
 pub use super::envelope::EnvelopeData;
-use super::geometry::{Outline, OutlinePoint};
+use super::geometry::{Feature, Outline, OutlinePoint};
 use super::{require_finite, require_positive, require_range, ModelError};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -213,6 +213,23 @@ impl Vehicle {
         } else {
             Outline::new("cap_outline", &data.cap_outline)?
         };
+        if data.envelope.check_after_s == 0.0 {
+            if let Some(o) = withdrawal_overlap(&cap, envelope.outline()) {
+                return Err(ModelError::InvalidTable {
+                    table: "cap_outline and pack_outline".into(),
+                    rule: format!(
+                        "with envelope.check_after_s = 0 the outlines must not overlap at mating \
+                         nor anywhere along a pure axial withdrawal, but cap `{}` and pack `{}` \
+                         overlap by {:.4} m at {:.4} m of axial travel; correct the outlines or \
+                         start the check window later (check_after_s > 0)",
+                        cap.feature_name(o.cap_feature),
+                        envelope.outline().feature_name(o.pack_feature),
+                        o.depth_m,
+                        o.travel_m
+                    ),
+                });
+            }
+        }
         Ok(Self {
             data,
             aero,
@@ -389,6 +406,124 @@ fn validate_scalars(data: &VehicleData) -> Result<(), ModelError> {
     require_finite("aero_scale.ca", s.ca)?;
     require_finite("aero_scale.cm", s.cm)?;
     Ok(())
+}
+
+/// The deepest overlap of the outlines on a pure axial withdrawal (see [`withdrawal_overlap`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WithdrawalOverlap {
+    pub cap_feature: Feature,
+    pub pack_feature: Feature,
+    /// How deep the outlines overlap there, m (positive).
+    pub depth_m: f64,
+    /// The cap's axial travel from mating there, m.
+    pub travel_m: f64,
+}
+
+/// Sample spacing of the withdrawal's travel, m.
+const WITHDRAWAL_SPACING_M: f64 = 1e-3;
+
+/// The outlines' deepest overlap, if any, with the cap at mating and then moved straight forward
+/// along its axis (+x1; the mated frame is the body frame) until it is wholly ahead of the pack:
+/// every vertex of each outline against the other, as the contact check. The travel is sampled
+/// every [`WITHDRAWAL_SPACING_M`]; a signed distance moves no faster than the travel, so an
+/// interval whose samples' smaller value less half its width is not above zero may hold an
+/// overlap, and is searched for its least value (golden section); none is missed that is wider
+/// than the search's tolerance (some 1e-9 m).
+pub fn withdrawal_overlap(cap: &Outline, pack: &Outline) -> Option<WithdrawalOverlap> {
+    let cap_min = cap
+        .vertices()
+        .iter()
+        .map(|v| v.x)
+        .fold(f64::INFINITY, f64::min);
+    let pack_max = pack
+        .vertices()
+        .iter()
+        .map(|v| v.x)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let travel = (pack_max - cap_min).max(0.0) + WITHDRAWAL_SPACING_M;
+    let n = (travel / WITHDRAWAL_SPACING_M).ceil() as usize;
+    let ds = travel / n as f64;
+    let shift = |d: f64| nalgebra::Vector2::new(d, 0.0);
+    // Each mover: its position at travel d, in the frame of the outline it is checked against.
+    let caps = cap
+        .vertices()
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (true, i, *v));
+    let packs = cap.is_region().then(|| {
+        pack.vertices()
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (false, i, *v))
+    });
+    let mut worst: Option<(f64, f64, bool, usize)> = None;
+    for (is_cap, i, v) in caps.chain(packs.into_iter().flatten()) {
+        let g = |d: f64| {
+            if is_cap {
+                pack.signed_distance(v + shift(d))
+            } else {
+                cap.signed_distance(v - shift(d))
+            }
+        };
+        let mut prev = (0.0, g(0.0));
+        let mut consider = |d: f64, value: f64| {
+            if value < 0.0 && worst.is_none_or(|w| value < w.0) {
+                worst = Some((value, d, is_cap, i));
+            }
+        };
+        consider(prev.0, prev.1);
+        for j in 1..=n {
+            let d = j as f64 * ds;
+            let value = g(d);
+            consider(d, value);
+            if prev.1.min(value) - 0.5 * ds <= 0.0 {
+                let (at, least) = golden_least(&g, prev.0, d);
+                consider(at, least);
+            }
+            prev = (d, value);
+        }
+    }
+    let (value, d, is_cap, i) = worst?;
+    let (cap_feature, pack_feature) = if is_cap {
+        (
+            Feature::Vertex(i),
+            pack.nearest(cap.vertices()[i] + shift(d)).feature,
+        )
+    } else {
+        (
+            cap.nearest(pack.vertices()[i] - shift(d)).feature,
+            Feature::Vertex(i),
+        )
+    };
+    Some(WithdrawalOverlap {
+        cap_feature,
+        pack_feature,
+        depth_m: -value,
+        travel_m: d,
+    })
+}
+
+/// The least of `g` on [a, b] by golden section, ends included.
+fn golden_least(g: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+    const R: f64 = 0.618_033_988_749_894_9;
+    let ends = [(a, g(a)), (b, g(b))];
+    let (mut a, mut b) = (a, b);
+    let (mut c, mut d) = (b - R * (b - a), a + R * (b - a));
+    let (mut gc, mut gd) = (g(c), g(d));
+    for _ in 0..40 {
+        if gc < gd {
+            (b, d, gd) = (d, c, gc);
+            c = b - R * (b - a);
+            gc = g(c);
+        } else {
+            (a, c, gc) = (c, d, gd);
+            d = a + R * (b - a);
+            gd = g(d);
+        }
+    }
+    let inner = if gc < gd { (c, gc) } else { (d, gd) };
+    ends.into_iter()
+        .fold(inner, |m, x| if x.1 < m.1 { x } else { m })
 }
 
 /// The report's (x1, z1) as REP-103 (x, z): z up is -z1.

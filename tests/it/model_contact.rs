@@ -17,11 +17,12 @@ fn root() -> &'static Path {
 
 /// The built-in vehicle's text with its outlines replaced: a cap of one point at body
 /// (`x1`, `z1`) and a pack diamond (a square turned 45 deg) whose +z1 vertex is at
-/// (`xv`, `zv`), half-diagonal `r`; checks from t = 0.
+/// (`xv`, `zv`), half-diagonal `r`; checks from 1e-12 s (a vehicle checked from exactly 0 whose
+/// point passes into the pack on an axial withdrawal, as this one's does, is refused).
 fn grazing_vehicle(x1: f64, z1: f64, xv: f64, zv: f64, r: f64) -> Vehicle {
     let text = std::fs::read_to_string(root().join("config/vehicles/srb_nose_cap_dist.toml"))
         .unwrap()
-        .replace("check_after_s = 0.0195313", "check_after_s = 0.0");
+        .replace("check_after_s = 0.0195313", "check_after_s = 1e-12");
     let (head, tail) = text.split_at(text.find("[aero]").unwrap());
     let head = head.replace(
         "x1_m = -0.7778748984\n# ZZ1 = +2.505367 ft. READ AS: the listing prints `2.5%5367`; `%` is a slashed zero.\nz1_m = 0.7636358616",
@@ -149,8 +150,9 @@ fn a_pass_that_dips_into_a_pack_corner_between_step_ends_is_found_at_its_instant
     assert!((s.min_clearance_elapsed_s - (xv - x1) / dv).abs() < 1e-6);
 }
 
-/// Hand-worked geometry of the built-in vehicle's outlines: the pack trapezoid of the report's
-/// constants and the cap outline of the vehicle file, both sides of the axis, every feature.
+/// Hand-worked geometry of the built-in vehicle's outlines: the pack of the report's constants
+/// (its trapezoid, the base corners relieved to 2.80 in inside the post corners) and the cap
+/// outline of the vehicle file, both sides of the axis, every feature.
 #[test]
 fn outlines_signed_distances_and_features_by_hand() {
     let v = fixtures::case("run0464_proximity").vehicle;
@@ -159,6 +161,10 @@ fn outlines_signed_distances_and_features_by_hand() {
     let (s, c) = 0.3131086f64.sin_cos();
     let base = Vector2::new(-0.6477, 0.7670801016);
     let top = base + Vector2::new(c, -s) * 1.64592;
+    // Its base corners relieved: ZZ1 - 2.80 in off the axis, straight forward to the side.
+    let relieved = Vector2::new(-0.6477, 0.7636358616 - 2.80 * 0.0254);
+    let foot = Vector2::new(base.x + (base.y - relieved.y) / s * c, relieved.y);
+    assert_eq!(pack.vertices().len(), 6);
     for side in [1.0, -1.0] {
         let m = |p: Vector2<f64>| Vector2::new(p.x, p.y * side);
         // Outside the side, 1 cm along its outward normal from its middle.
@@ -184,9 +190,22 @@ fn outlines_signed_distances_and_features_by_hand() {
             "top_corner_minus_z1"
         };
         assert_eq!(pack.feature_name(n.feature), want);
-        // Behind the base corner.
-        let n = pack.nearest(m(base) + Vector2::new(-0.02, 0.0));
+        // Behind the (relieved) base corner.
+        let n = pack.nearest(m(relieved) + Vector2::new(-0.02, 0.0));
         assert!((n.distance_m - 0.02).abs() < 1e-12 && matches!(n.feature, Feature::Vertex(_)));
+        // Outside the relief, 1 cm off its middle; DIST's foot is outside the pack by the
+        // relief's depth; the side foot is on the side.
+        let n = pack.nearest(m((relieved + foot) * 0.5 + Vector2::new(0.0, 0.01)));
+        let want = if side > 0.0 {
+            "base_relief_plus_z1"
+        } else {
+            "base_relief_minus_z1"
+        };
+        assert!((n.distance_m - 0.01).abs() < 1e-12, "{n:?}");
+        assert_eq!(pack.feature_name(n.feature), want);
+        assert!((pack.signed_distance(m(base)) - (base.y - relieved.y)).abs() < 1e-12);
+        let on_side = (foot - base).dot(&Vector2::new(s, c));
+        assert!(on_side.abs() < 1e-12, "{on_side}");
     }
     // The top, 2 cm ahead of its middle; the base, 2 cm behind and 2 cm inside it.
     let n = pack.nearest(Vector2::new(top.x + 0.02, 0.0));
@@ -229,16 +248,17 @@ fn outlines_signed_distances_and_features_by_hand() {
         let i = (0..vs.len()).find(|&i| cap.vertex_name(i) == name).unwrap();
         assert_eq!(vs[i], Vector2::new(x, z), "{name}");
     }
-    // The pack's base corner against the post's inner face (corner to the inner surface at the
-    // base plane), by hand: the face runs from (-0.77787, 0.76364) to (-0.6477, 0.83820).
+    // The pack's (relieved) base corner against the post's inner face (corner to the inner
+    // surface at the base plane), by hand: the face runs from (-0.77787, 0.76364) to
+    // (-0.6477, 0.83820).
     let (fa, fb) = (
         Vector2::new(-0.7778748984, 0.7636358616),
         Vector2::new(-0.6477, 0.838198984),
     );
     let u = (fb - fa).normalize();
-    let rel = base - fa;
+    let rel = relieved - fa;
     let by_hand = (rel - u * rel.dot(&u)).norm();
-    let n = cap.nearest(base);
+    let n = cap.nearest(relieved);
     assert!(
         (n.distance_m - by_hand).abs() < 1e-12,
         "{} {by_hand}",
