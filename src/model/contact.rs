@@ -476,7 +476,9 @@ impl ContactCheck {
         self.travel.speed_m += h_speed;
         self.travel.turn_rad += h_rate;
         self.travel.settle(self.cap_radius_m);
-        let mut candidate: Option<(f64, f64, Mover)> = None;
+        // The earliest contact located in the step (each point's first dip is located: the
+        // point whose dip starts first need not be the first to touch).
+        let mut first: Option<ContactEvent> = None;
         let mut searched = false;
         // Before the contact a point is searched where it may cross zero or go below the run's
         // minimum; after it, only where it may go below the minimum.
@@ -566,18 +568,21 @@ impl ContactCheck {
             }
             let negative = found.negative.map(|(l, a)| (of_step(l), of_step(a)));
             if let (None, Some((left, at)), true) = (self.contact, negative, detect) {
-                if candidate.is_none_or(|c| left < c.0) {
-                    candidate = Some((left, at, mover));
+                if first.is_none_or(|e| step.t0 + left * h < e.elapsed_s) {
+                    if let Some(e) = self.locate(vehicle, frames, step, refine, mover, left, at) {
+                        if first.is_none_or(|f| e.elapsed_s < f.elapsed_s) {
+                            first = Some(e);
+                        }
+                    }
                 }
             }
         }
         self.searched_steps += u64::from(searched);
-        let Some((left, at, mover)) = candidate else {
+        if first.is_none() {
             return at_start;
-        };
-        let event = self.locate(vehicle, frames, step, refine, mover, left, at);
-        self.contact = event;
-        event
+        }
+        self.contact = first;
+        first
     }
 
     /// The window's first instant, `from` into the first checked step: a point already inside

@@ -28,6 +28,7 @@ mod hardening_physics;
 mod hardening_security;
 mod model_analytic;
 mod model_contact;
+mod model_envelope;
 mod model_properties;
 mod msgs_cdr;
 mod msgs_drift;
