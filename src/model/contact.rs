@@ -44,6 +44,13 @@
 //!    to a union is the least distance to its parts): where it is positive and above what the
 //!    search looks for, the search is not run.
 //!
+//! The check runs over a window starting at an exact instant (the vehicle's `check_after_s`):
+//! the step containing it is checked from there on the same curve restricted to that part
+//! ([`ContactCheck::step`]'s `span`), its bounds still taken over the whole step; a point inside
+//! the other outline at the window's first instant is a contact there. Every point that dips
+//! into the other outline in a step is located, and the earliest is the contact. Before the
+//! window a second check ([`ContactCheck::tracking_only`]) tracks the minimum clearance only.
+//!
 //! The speed and acceleration bounds, and the witness lines' rates, take the larger of the two
 //! ends' values plus their change over the step: they assume the accelerations do not reverse
 //! inside a step, which holds when the forces vary on the time scale of the flow (tens of ms)

@@ -40,7 +40,9 @@ pub struct EnvelopeData {
     pub side_length_m: f64,
     /// Width of the pack's flat top across the axis, m (TLEN).
     pub top_width_m: f64,
-    /// Clearance checks start after this elapsed time, s (DIST's first call).
+    /// The whole-outline contact check starts at exactly this elapsed time, s, on the
+    /// continuous trajectory (0: from separation); before it the clearance is tracked and
+    /// reported (`pre_check`). DIST keeps the report's own 0.0195313 s gate.
     pub check_after_s: f64,
 }
 

@@ -781,11 +781,14 @@ impl Run {
     }
 }
 
+/// A part of a step, as fractions of it (from, to).
+type Span = (f64, f64);
+
 /// The parts of the step `[t0, t0 + h]` (fractions of it) the contact check covers and the
 /// clearance before the window is tracked over, for a window starting at `check_after_s`: the
 /// step containing that instant is split there (the window from it; with `check_after_s = 0`
 /// the first step is the window's whole).
-fn spans(check_after_s: f64, t0: f64, h: f64) -> (Option<(f64, f64)>, Option<(f64, f64)>) {
+fn spans(check_after_s: f64, t0: f64, h: f64) -> (Option<Span>, Option<Span>) {
     if check_after_s <= t0 {
         return (Some((0.0, 1.0)), None);
     }

@@ -71,8 +71,9 @@ fn trajectory_figure_draws_the_pack_the_cap_and_the_clearance() {
     assert_eq!(root.attribute("width"), Some("1400"));
     assert_eq!(root.attribute("height"), Some("760"));
     let lines = elements(&doc, "polyline");
-    // The pack outline: a closed trapezoid, 5 points, drawn filled and edged.
-    assert!(lines.iter().any(|n| points(n).len() == 5));
+    // The pack outline (closed: its vertices and the first again), drawn filled and edged.
+    let pack = case.vehicle.envelope.outline().vertices().len() + 1;
+    assert!(lines.iter().any(|n| points(n).len() == pack));
     assert!(!elements(&doc, "polygon").is_empty());
     // The base line P-Q at each drawn instant: 2-point polylines, at least SNAPSHOTS of them.
     let two = lines.iter().filter(|n| points(n).len() == 2).count();

@@ -210,3 +210,62 @@ fn bad_input_gets_a_message_and_exit_status_2() {
     refused(&["simulate", "--step", "nan"], &["step = NaN"]);
     refused(&["simulate", "--integrator", "euler"], &["euler"]);
 }
+
+/// The clearance before the check window (issue 21): `pre_check` is null for the built-in
+/// vehicle (checked from t = 0) and, for the report's DIST vehicle (window from 0.0195313 s),
+/// the overlap its corner makes with the pack before the window, named; the CSV's `checking`
+/// column is 0 on the rows before the window and 1 from it.
+#[test]
+fn pre_check_in_json_and_csv_marks_the_rows_before_the_window() {
+    let dist = "config/vehicles/srb_nose_cap_dist.toml";
+    for mode in ["--proximity", "--free-flight"] {
+        let v = json(&[
+            "simulate",
+            "--dcap",
+            "config/dcap/run0464.dcap",
+            mode,
+            "--format",
+            "json",
+        ]);
+        assert!(v["pre_check"].is_null(), "{mode}: {}", v["pre_check"]);
+        let v = json(&[
+            "simulate",
+            "--dcap",
+            "config/dcap/run0464.dcap",
+            mode,
+            "--vehicle",
+            dist,
+            "--format",
+            "json",
+        ]);
+        let p = &v["pre_check"];
+        assert_eq!(p["until"].as_f64(), Some(0.0195313), "{p}");
+        let (min, at) = (
+            p["min_clearance"].as_f64().unwrap(),
+            p["elapsed"].as_f64().unwrap(),
+        );
+        assert!(min < -1e-3 && at > 0.0 && at < 0.0195313, "{p}");
+        assert_eq!(p["point_name"], "thruster_post_corner");
+        assert_eq!(p["pack_feature"], "side_plus_z1");
+        // The window's minimum is in the window.
+        assert!(
+            v["min_clearance_elapsed"].as_f64().unwrap() >= 0.0195313,
+            "{v}"
+        );
+    }
+    let out = nosecap(&["simulate", "--vehicle", dist, "--format", "csv"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().ends_with(",checking"));
+    let mut before = 0;
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let elapsed: f64 = cells[0].parse().unwrap();
+        let want = if elapsed >= 0.0195313 { "1" } else { "0" };
+        before += usize::from(want == "0");
+        assert_eq!(cells.last().copied(), Some(want), "{line}");
+    }
+    // Steps 0..5 at 2^-8 s (t = 0 .. 0.01953125 s) are before the window.
+    assert_eq!(before, 6);
+}

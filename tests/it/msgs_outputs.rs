@@ -228,9 +228,9 @@ fn phases_and_contact_events_follow_the_run_summary() {
                 assert_eq!(e.header.frame_id, "booster");
                 // The contact point lies on the pack outline (booster frame, y = 0).
                 let outline = r.sep.envelope().outline().vertices();
-                let d = (0..4)
+                let d = (0..outline.len())
                     .map(|i| {
-                        let (a, b) = (outline[i], outline[(i + 1) % 4]);
+                        let (a, b) = (outline[i], outline[(i + 1) % outline.len()]);
                         let (ax, az, bx, bz) = (a.x, -a.y, b.x, -b.y);
                         let (px, pz) = (e.point.x, e.point.z);
                         let (dx, dz) = (bx - ax, bz - az);
@@ -278,18 +278,32 @@ fn markers_outline_the_pack_and_the_cap() {
     let pack = m.iter().find(|m| m.ns == outputs::MARKER_NS_PACK).unwrap();
     assert_eq!(pack.r#type, Marker::LINE_STRIP);
     assert_eq!(pack.header.frame_id, "booster");
-    assert_eq!(pack.points.len(), 5);
-    assert_eq!(pack.points[0], pack.points[4]);
-    // Both sides of the pack have the vehicle's side length, and the pack is symmetric about
-    // the booster axis.
+    // The vehicle's pack outline (closed), in the booster frame (z = -z1): DIST's trapezoid
+    // with its base corners relieved.
+    let n = case.vehicle.envelope.outline().vertices().len();
+    assert_eq!(n, 6);
+    assert_eq!(pack.points.len(), n + 1);
+    assert_eq!(pack.points[0], pack.points[n]);
+    for (p, v) in pack
+        .points
+        .iter()
+        .zip(case.vehicle.envelope.outline().vertices())
+    {
+        assert_eq!((p.x, p.z), (v.x, -v.y));
+    }
+    // Both sides of the pack run along DIST's side (at its angle to the axis), and the pack is
+    // symmetric about the booster axis.
     let e = &case.vehicle.data.envelope;
     let sides = pack
         .points
         .windows(2)
-        .filter(|w| ((w[1].x - w[0].x).hypot(w[1].z - w[0].z) - e.side_length_m).abs() < 1e-12)
+        .filter(|w| {
+            let angle = (w[1].z - w[0].z).abs().atan2((w[1].x - w[0].x).abs());
+            (angle - e.side_angle_rad).abs() < 1e-9
+        })
         .count();
     assert_eq!(sides, 2);
-    let z_sum: f64 = pack.points[..4].iter().map(|p| p.z).sum();
+    let z_sum: f64 = pack.points[..n].iter().map(|p| p.z).sum();
     assert!(z_sum.abs() < 1e-12);
     let cap = m.iter().find(|m| m.ns == outputs::MARKER_NS_CAP).unwrap();
     assert_eq!(cap.header.frame_id, "nose_cap");
