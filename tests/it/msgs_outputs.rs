@@ -349,3 +349,39 @@ fn status_without_a_sample() {
         (4, 5, "no booster_state yet")
     );
 }
+
+/// The check window in the published messages (issue 21), with the report's DIST vehicle
+/// (window from 0.0195313 s): `CapState.checking` is false on every message before it and
+/// true from it; `ClearanceStatus.min_clearance` is the current clearance before it and, from
+/// its start, the window's minimum: never rising, never above the current clearance, and at
+/// the end the run's `min_clearance`. The built-in vehicle checks from t = 0.
+#[test]
+fn checking_and_min_clearance_follow_the_check_window() {
+    let mut case = run0464();
+    case.vehicle = config::load_vehicle(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("config/vehicles/srb_nose_cap_dist.toml"),
+    )
+    .unwrap();
+    let c = case.vehicle.envelope.check_after_s;
+    let r = run(&case, 1);
+    assert!(!r.initial.cap_state.checking);
+    let mut last_min = f64::INFINITY;
+    let mut before = 0;
+    for m in &r.steps {
+        let (s, st) = (&m.cap_state, &m.clearance_status);
+        assert_eq!(s.checking, s.elapsed >= c, "{}", s.elapsed);
+        if s.checking {
+            assert!(st.min_clearance <= last_min, "rose at {}", s.elapsed);
+            assert!(st.min_clearance <= st.clearance + 1e-12, "{}", s.elapsed);
+            last_min = st.min_clearance;
+        } else {
+            before += 1;
+            assert_eq!(st.min_clearance, st.clearance);
+        }
+    }
+    assert_eq!(before, 5);
+    assert_eq!(last_min, r.sep.summary().min_clearance_m);
+    let r = run(&run0464(), 1);
+    assert!(r.initial.cap_state.checking && r.steps.iter().all(|m| m.cap_state.checking));
+}
