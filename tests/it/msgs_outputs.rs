@@ -228,9 +228,9 @@ fn phases_and_contact_events_follow_the_run_summary() {
                 assert_eq!(e.header.frame_id, "booster");
                 // The contact point lies on the pack outline (booster frame, y = 0).
                 let outline = r.sep.envelope().outline().vertices();
-                let d = (0..4)
+                let d = (0..outline.len())
                     .map(|i| {
-                        let (a, b) = (outline[i], outline[(i + 1) % 4]);
+                        let (a, b) = (outline[i], outline[(i + 1) % outline.len()]);
                         let (ax, az, bx, bz) = (a.x, -a.y, b.x, -b.y);
                         let (px, pz) = (e.point.x, e.point.z);
                         let (dx, dz) = (bx - ax, bz - az);
@@ -278,18 +278,32 @@ fn markers_outline_the_pack_and_the_cap() {
     let pack = m.iter().find(|m| m.ns == outputs::MARKER_NS_PACK).unwrap();
     assert_eq!(pack.r#type, Marker::LINE_STRIP);
     assert_eq!(pack.header.frame_id, "booster");
-    assert_eq!(pack.points.len(), 5);
-    assert_eq!(pack.points[0], pack.points[4]);
-    // Both sides of the pack have the vehicle's side length, and the pack is symmetric about
-    // the booster axis.
+    // The vehicle's pack outline (closed), in the booster frame (z = -z1): DIST's trapezoid
+    // with its base corners relieved.
+    let n = case.vehicle.envelope.outline().vertices().len();
+    assert_eq!(n, 6);
+    assert_eq!(pack.points.len(), n + 1);
+    assert_eq!(pack.points[0], pack.points[n]);
+    for (p, v) in pack
+        .points
+        .iter()
+        .zip(case.vehicle.envelope.outline().vertices())
+    {
+        assert_eq!((p.x, p.z), (v.x, -v.y));
+    }
+    // Both sides of the pack run along DIST's side (at its angle to the axis), and the pack is
+    // symmetric about the booster axis.
     let e = &case.vehicle.data.envelope;
     let sides = pack
         .points
         .windows(2)
-        .filter(|w| ((w[1].x - w[0].x).hypot(w[1].z - w[0].z) - e.side_length_m).abs() < 1e-12)
+        .filter(|w| {
+            let angle = (w[1].z - w[0].z).abs().atan2((w[1].x - w[0].x).abs());
+            (angle - e.side_angle_rad).abs() < 1e-9
+        })
         .count();
     assert_eq!(sides, 2);
-    let z_sum: f64 = pack.points[..4].iter().map(|p| p.z).sum();
+    let z_sum: f64 = pack.points[..n].iter().map(|p| p.z).sum();
     assert!(z_sum.abs() < 1e-12);
     let cap = m.iter().find(|m| m.ns == outputs::MARKER_NS_CAP).unwrap();
     assert_eq!(cap.header.frame_id, "nose_cap");
@@ -334,4 +348,40 @@ fn status_without_a_sample() {
         (s.phase, s.command_id, s.detail.as_str()),
         (4, 5, "no booster_state yet")
     );
+}
+
+/// The check window in the published messages (issue 21), with the report's DIST vehicle
+/// (window from 0.0195313 s): `CapState.checking` is false on every message before it and
+/// true from it; `ClearanceStatus.min_clearance` is the current clearance before it and, from
+/// its start, the window's minimum: never rising, never above the current clearance, and at
+/// the end the run's `min_clearance`. The built-in vehicle checks from t = 0.
+#[test]
+fn checking_and_min_clearance_follow_the_check_window() {
+    let mut case = run0464();
+    case.vehicle = config::load_vehicle(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("config/vehicles/srb_nose_cap_dist.toml"),
+    )
+    .unwrap();
+    let c = case.vehicle.envelope.check_after_s;
+    let r = run(&case, 1);
+    assert!(!r.initial.cap_state.checking);
+    let mut last_min = f64::INFINITY;
+    let mut before = 0;
+    for m in &r.steps {
+        let (s, st) = (&m.cap_state, &m.clearance_status);
+        assert_eq!(s.checking, s.elapsed >= c, "{}", s.elapsed);
+        if s.checking {
+            assert!(st.min_clearance <= last_min, "rose at {}", s.elapsed);
+            assert!(st.min_clearance <= st.clearance + 1e-12, "{}", s.elapsed);
+            last_min = st.min_clearance;
+        } else {
+            before += 1;
+            assert_eq!(st.min_clearance, st.clearance);
+        }
+    }
+    assert_eq!(before, 5);
+    assert_eq!(last_min, r.sep.summary().min_clearance_m);
+    let r = run(&run0464(), 1);
+    assert!(r.initial.cap_state.checking && r.steps.iter().all(|m| m.cap_state.checking));
 }
