@@ -532,7 +532,7 @@ fn sweep_minimum_dv_is_step_independent_across_the_envelope() {
 
 #[test]
 #[ignore = "the sweeps at 2^-14 s (some minutes in debug)"]
-fn sweep_minimum_dv_is_step_independent_across_the_envelope_at_2_14() {
+fn sweep_minimum_dv_is_step_independent_across_the_envelope_at_2_14_large() {
     sweep_step_independence("0.00006103515625", "2^-14 s");
 }
 
