@@ -277,8 +277,20 @@ pub fn recover(
                         }
                     }
                     Record::Chunk { header, data } => {
+                        let plain = match chunk_content(&header, &data) {
+                            Ok(plain) => plain,
+                            Err(why) => {
+                                stopped = Some(format!("chunk at byte {consumed}: {why}"));
+                                break;
+                            }
+                        };
+                        let header = mcap::records::ChunkHeader {
+                            compression: String::new(),
+                            compressed_size: plain.len() as u64,
+                            ..header
+                        };
                         let records: Result<Vec<_>, _> =
-                            match mcap::read::ChunkReader::new(header, &data) {
+                            match mcap::read::ChunkReader::new(header, &plain) {
                                 Ok(r) => r.collect(),
                                 Err(e) => Err(e),
                             };
@@ -335,4 +347,57 @@ pub fn recover(
         was_complete,
         summary,
     })
+}
+
+/// A chunk's records as stored, decompressed when the chunk is, with every record's length
+/// checked against the bytes that remain. The MCAP crate's chunk reader reads a chunk with no
+/// record-length limit, and a damaged length (up to 2^64 - 1) overflows its arithmetic; so
+/// recovery hands it only content whose record lengths fit.
+fn chunk_content<'a>(
+    header: &mcap::records::ChunkHeader,
+    data: &'a [u8],
+) -> Result<std::borrow::Cow<'a, [u8]>, String> {
+    let plain: std::borrow::Cow<'a, [u8]> = match header.compression.as_str() {
+        "" => std::borrow::Cow::Borrowed(data),
+        "zstd" => {
+            // Read at most one byte more than the header promises: a damaged size neither
+            // allocates up front nor lets a damaged frame run on.
+            let mut out = Vec::new();
+            zstd::stream::read::Decoder::new(data)
+                .and_then(|d| {
+                    d.take(header.uncompressed_size.saturating_add(1))
+                        .read_to_end(&mut out)
+                })
+                .map_err(|e| format!("zstd chunk does not decompress: {e}"))?;
+            if out.len() as u64 != header.uncompressed_size {
+                return Err(format!(
+                    "zstd chunk decompresses to {} bytes, its header says {}",
+                    out.len(),
+                    header.uncompressed_size
+                ));
+            }
+            std::borrow::Cow::Owned(out)
+        }
+        other => return Err(format!("unsupported chunk compression `{other}`")),
+    };
+    let mut at = 0usize;
+    while at < plain.len() {
+        let rest = plain.len() - at;
+        if rest < 9 {
+            return Err(format!(
+                "record at byte {at} of the chunk is cut off ({rest} bytes left, 9 needed)"
+            ));
+        }
+        let mut len_bytes = [0u8; 8];
+        len_bytes.copy_from_slice(&plain[at + 1..at + 9]);
+        let len = u64::from_le_bytes(len_bytes);
+        if len > (rest - 9) as u64 {
+            return Err(format!(
+                "record at byte {at} of the chunk claims {len} bytes, {} remain",
+                rest - 9
+            ));
+        }
+        at += 9 + len as usize;
+    }
+    Ok(plain)
 }

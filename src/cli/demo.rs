@@ -174,8 +174,10 @@ fn phase(p: u8) -> &'static str {
 fn how_to(b: &BoosterState, c: &SeparationCommand) -> String {
     format!(
         r#"
-# The same from ROS 2 Jazzy (nosecap_msgs built with colcon from msg/, or any shell that knows it):
-#   colcon build --packages-select nosecap_msgs && source install/setup.bash
+# The same from ROS 2 Jazzy (nosecap_msgs built with colcon as the README's quick start does,
+# the clone in ws/src/nosecap and a link ws/src/nosecap_msgs -> nosecap/msg):
+#   colcon build --packages-select nosecap_msgs nosecap --cargo-args --release
+#   source install/setup.bash
 #   export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST      # keep it on this machine
 #   nosecap node --ros-args -p time_scale:=1.0          # terminal 1 (or: nosecap demo --keep-running)
 #   ros2 topic echo /clearance_status                   # terminal 2: a late echo sees the current phase

@@ -82,3 +82,41 @@ fn placeholder_chunk_length_is_not_a_crash() {
     assert_eq!(rep.messages, 0);
     assert!(rep.stopped.is_some());
 }
+
+/// Regression (found by `mutated_mcap_never_panics`): a damaged length of a record inside a
+/// chunk (here 2^64 - 1) overflowed the MCAP crate's chunk reader, which reads with no record
+/// limit; the reader must refuse the bag and recovery must stop at that chunk, keeping what
+/// came before it.
+#[test]
+fn damaged_record_length_inside_a_chunk_is_not_a_crash() {
+    let orig = std::fs::read(data().join("several/several_0.mcap")).unwrap();
+    let mut at = 8;
+    let mut chunk_at = None;
+    while at + 9 <= orig.len() {
+        let len = u64::from_le_bytes(orig[at + 1..at + 9].try_into().unwrap()) as usize;
+        if orig[at] == 0x06 {
+            chunk_at = Some(at);
+            break;
+        }
+        at += 9 + len;
+    }
+    let c = chunk_at.expect("a chunk");
+    // Chunk body: start, end, uncompressed size (8 each), CRC (4), compression string
+    // (u32 length + bytes), records length (8), then the records.
+    let h = c + 9;
+    let compression_len = u32::from_le_bytes(orig[h + 28..h + 32].try_into().unwrap()) as usize;
+    assert_eq!(
+        compression_len, 0,
+        "the committed bag's chunks are uncompressed"
+    );
+    let first_record = h + 32 + compression_len + 8;
+    let mut bytes = orig.clone();
+    bytes[first_record + 1..first_record + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+    let tmp = tempfile::tempdir().unwrap();
+    let f = tmp.path().join("damaged.mcap");
+    std::fs::write(&f, &bytes).unwrap();
+    read_all(&f);
+    let rep = recover(&f, &tmp.path().join("rec"), WriterOptions::default()).unwrap();
+    let why = rep.stopped.expect("recovery stops at the damaged chunk");
+    assert!(why.contains("claims 18446744073709551615 bytes"), "{why}");
+}
