@@ -102,20 +102,27 @@ async fn each_run_starts_with_deleteall_and_a_late_subscriber_gets_the_pack() {
         .expect("the pack");
     assert_eq!(pack.header.frame_id, "booster");
     assert_eq!(pack.r#type, Marker::LINE_STRIP);
-    // The pack outline as the vehicle data give it: closed, two sides of the pack's side
-    // length, symmetric about the booster axis.
+    // The vehicle's pack outline, closed, in the booster frame (z = -z1); both sides along
+    // DIST's side (at its angle to the axis), symmetric about the booster axis.
     let v = Vehicle::srb_nose_cap();
     let e = &v.data.envelope;
-    let n = pack.points.len();
-    assert!(n >= 4);
-    assert_eq!(pack.points[0], pack.points[n - 1]);
+    let outline = v.envelope.outline().vertices();
+    let n = outline.len();
+    assert_eq!(pack.points.len(), n + 1);
+    assert_eq!(pack.points[0], pack.points[n]);
+    for (p, q) in pack.points.iter().zip(outline) {
+        assert_eq!((p.x, p.z), (q.x, -q.y));
+    }
     let sides = pack
         .points
         .windows(2)
-        .filter(|w| ((w[1].x - w[0].x).hypot(w[1].z - w[0].z) - e.side_length_m).abs() < 1e-12)
+        .filter(|w| {
+            let angle = (w[1].z - w[0].z).abs().atan2((w[1].x - w[0].x).abs());
+            (angle - e.side_angle_rad).abs() < 1e-9
+        })
         .count();
     assert_eq!(sides, 2);
-    let z_sum: f64 = pack.points[..n - 1].iter().map(|p| p.z).sum();
+    let z_sum: f64 = pack.points[..n].iter().map(|p| p.z).sum();
     assert!(z_sum.abs() < 1e-12);
     let cap = a
         .markers

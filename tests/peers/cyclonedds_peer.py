@@ -604,9 +604,16 @@ def scenario_lifecycle(args):
     gw = DataWriter(dp, Topic(dp, f"rq{base}/send_goalRequest", A["SendGoal_Request"]), qos=qos(depth=100))
     gr = DataReader(dp, Topic(dp, f"rr{base}/send_goalReply", A["SendGoal_Response"]), qos=qos(depth=100))
     wait_matched(gw, f"{base}/send_goal")
-    end = time.monotonic() + 5.0
+    # The reply is volatile: the node's reply writer must have matched this reader before the
+    # request goes out, or the answer is lost (discovery takes seconds on a loaded machine).
+    end = time.monotonic() + 20.0
     while time.monotonic() < end and gr.get_subscription_matched_status().current_count == 0:
         time.sleep(0.01)
+    if gr.get_subscription_matched_status().current_count == 0:
+        print(f"{base}/send_goal: no reply writer matched within 20 s", file=sys.stderr)
+    # Discovery runs each way on its own: the node's writer may learn of this reader a moment
+    # after this reader learned of it.
+    time.sleep(1.0)
     gid = args.id + 10
     g = A["Goal"](header=header(time.time_ns()), id=gid, delta_v=23.1648, free_flight=True, duration=0.0)
     gw.write(A["SendGoal_Request"](goal_id=UUID(uuid=list(uuidlib.uuid4().bytes)), goal=g))
