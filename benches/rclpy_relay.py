@@ -24,22 +24,17 @@ import time
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(ROOT, "tests", "jazzy"))
 
+from support import NodeCase  # noqa: E402 (tests/jazzy, put on the path above)
+
 DOMAIN = 78
 
-
-def qos(reliable=True, transient_local=False, depth=10):
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE,
-    )
+# The same QoS profiles the rclpy suite uses.
+qos = NodeCase.qos
 
 
 def relay():
