@@ -18,6 +18,8 @@ import time
 import tomllib
 import unittest
 
+from rihs01 import rihs01  # noqa: F401 (re-exported for the tests)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASES = os.path.join(ROOT, "config", "cases")
 
@@ -211,34 +213,3 @@ class NodeCase(unittest.TestCase):
         got = []
         sub = self.node.create_subscription(msg_type, topic, got.append, qos)
         return sub, got
-
-
-def rihs01(description):
-    """RIHS01 of a served `type_description_interfaces/TypeDescription`, computed as
-    rosidl_generator_type_description does (JSON of the fields without defaults, `, `/`: `
-    separators, SHA-256)."""
-    import hashlib
-
-    def individual(t):
-        return {
-            "type_name": t.type_name,
-            "fields": [
-                {
-                    "name": f.name,
-                    "type": {
-                        "type_id": int(f.type.type_id),
-                        "capacity": int(f.type.capacity),
-                        "string_capacity": int(f.type.string_capacity),
-                        "nested_type_name": f.type.nested_type_name,
-                    },
-                }
-                for f in t.fields
-            ],
-        }
-
-    d = {
-        "type_description": individual(description.type_description),
-        "referenced_type_descriptions": [individual(t) for t in description.referenced_type_descriptions],
-    }
-    text = json.dumps(d, ensure_ascii=True, separators=(", ", ": "))
-    return "RIHS01_" + hashlib.sha256(text.encode("utf-8")).hexdigest()

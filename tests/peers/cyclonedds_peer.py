@@ -54,6 +54,9 @@ import sys
 import threading
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "jazzy"))
+from rihs01 import rihs01  # noqa: E402 (the hash the rclpy suite computes too)
+
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import make_idl_struct, types
@@ -394,36 +397,6 @@ def scenario_graph(args):
                 }
         time.sleep(0.05)
     print(json.dumps({"endpoints": sorted(seen.values(), key=lambda e: (e["topic"], e["kind"]))}))
-
-
-def rihs01(description):
-    """RIHS01 of a served TypeDescription, computed here as rosidl_generator_type_description
-    does (JSON without default values, `, `/`: ` separators, SHA-256)."""
-    import hashlib
-
-    def individual(t):
-        return {
-            "type_name": t.type_name,
-            "fields": [
-                {
-                    "name": f.name,
-                    "type": {
-                        "type_id": int(f.type.type_id),
-                        "capacity": int(f.type.capacity),
-                        "string_capacity": int(f.type.string_capacity),
-                        "nested_type_name": f.type.nested_type_name,
-                    },
-                }
-                for f in t.fields
-            ],
-        }
-
-    d = {
-        "type_description": individual(description.type_description),
-        "referenced_type_descriptions": [individual(t) for t in description.referenced_type_descriptions],
-    }
-    text = json.dumps(d, ensure_ascii=True, separators=(", ", ": "), sort_keys=False)
-    return "RIHS01_" + hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def call(dp, node, service, pkg, srv, request_fields, want, timeout=20.0):
