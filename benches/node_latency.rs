@@ -552,13 +552,7 @@ async fn main() {
             let cs0 = ctx_switches(relay_child.id());
             let t = Instant::now();
             relay_in.publish(command(id)).unwrap();
-            loop {
-                match tokio::time::timeout(Duration::from_secs(5), echoes.next()).await {
-                    Ok(Some(Ok((c, _)))) if c.id == id => break,
-                    Ok(Some(_)) => continue,
-                    _ => panic!("no echo of {id} from the relay"),
-                }
-            }
+            echo_of(&mut echoes, id).await;
             echo.push(t.elapsed().as_secs_f64() * 1e6);
             relay_switches += ctx_switches(relay_child.id()).saturating_sub(cs0);
             tokio::time::sleep(Duration::from_millis(5)).await;
@@ -570,13 +564,7 @@ async fn main() {
             let count = PerfCount::start(relay_child.id(), "relay_back_to_back");
             for id in runs + 1..=runs + n {
                 relay_in.publish(command(id)).unwrap();
-                loop {
-                    match tokio::time::timeout(Duration::from_secs(5), echoes.next()).await {
-                        Ok(Some(Ok((c, _)))) if c.id == id => break,
-                        Ok(Some(_)) => continue,
-                        _ => panic!("no echo of {id} from the relay"),
-                    }
-                }
+                echo_of(&mut echoes, id).await;
             }
             back_to_back = count
                 .and_then(PerfCount::stop)
@@ -863,5 +851,19 @@ async fn main() {
                 .unwrap_or("")
         ),
         Err(e) => println!("| Cyclone DDS round trip | not run: {e} | | | |"),
+    }
+}
+
+/// Wait for the relay's echo of command `id` (earlier samples are skipped).
+async fn echo_of<S, E, I>(echoes: &mut S, id: u32)
+where
+    S: futures::Stream<Item = Result<(SeparationCommand, I), E>> + Unpin,
+{
+    loop {
+        match tokio::time::timeout(Duration::from_secs(5), echoes.next()).await {
+            Ok(Some(Ok((c, _)))) if c.id == id => break,
+            Ok(Some(_)) => continue,
+            _ => panic!("no echo of {id} from the relay"),
+        }
     }
 }
