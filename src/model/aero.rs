@@ -242,6 +242,22 @@ impl AeroTables {
         })
     }
 
+    /// The separation ratios dX/D at which the proximity coefficients have a kink (the curves'
+    /// ratios, where there are two or more curves; none otherwise).
+    pub fn separation_ratio_breakpoints(&self) -> &[f64] {
+        if self.cells.is_empty() {
+            &[]
+        } else {
+            self.ratios.points()
+        }
+    }
+
+    /// The angles of attack |alpha|, rad, at which the coefficients have a kink (the alpha
+    /// breakpoints).
+    pub fn alpha_breakpoints_rad(&self) -> &[f64] {
+        self.alpha_rad.points()
+    }
+
     /// The data these tables were built from.
     pub fn data(&self) -> &AeroData {
         &self.data

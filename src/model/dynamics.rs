@@ -265,6 +265,64 @@ impl Dynamics {
         y[idx::X] * c0 - y[idx::Z] * s0
     }
 
+    /// The rate of the axial separation, m/s, at state `y` with forces `f` there.
+    #[inline(always)]
+    pub fn axial_separation_rate_mps(&self, y: &StateVector, f: &Forces) -> f64 {
+        let (s0, c0) = self.theta0_sin_cos;
+        let d = self.derivative_with(y, f);
+        d[idx::X] * c0 - d[idx::Z] * s0
+    }
+
+    /// The axial separations, m, ascending, at which the right-hand side has a kink: the dX/D
+    /// ratios of the proximity curves (times D) and the pressure table's breakpoints. None with
+    /// the aerodynamics off; the ratios only with the afterbody present.
+    pub fn axial_breakpoints_m(&self) -> Vec<f64> {
+        let mut b = Vec::new();
+        if !self.aero_on {
+            return b;
+        }
+        if self.mode == AeroMode::Proximity {
+            let d = self.reference_diameter_m;
+            b.extend(
+                self.vehicle
+                    .aero
+                    .separation_ratio_breakpoints()
+                    .iter()
+                    .map(|r| r * d),
+            );
+        }
+        if !self.pressure.is_zero() {
+            b.extend_from_slice(self.pressure.x());
+        }
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
+    }
+
+    /// The rate of |alpha|, rad/s, at state `y` with forces `f` there: d/dt atan2(W1, U1) with
+    /// the sign of alpha.
+    #[inline(always)]
+    pub fn alpha_abs_rate_rad_s(&self, y: &StateVector, f: &Forces) -> f64 {
+        let d = self.derivative_with(y, f);
+        let (u1, w1) = (y[idx::U1], y[idx::W1]);
+        let rate = (u1 * d[idx::W1] - w1 * d[idx::U1]) / (u1 * u1 + w1 * w1);
+        if f.alpha_rad < 0.0 {
+            -rate
+        } else {
+            rate
+        }
+    }
+
+    /// The angles of attack |alpha|, rad, ascending, at which the coefficients have a kink (none
+    /// with the aerodynamics off).
+    pub fn alpha_breakpoints_rad(&self) -> Vec<f64> {
+        if self.aero_on {
+            self.vehicle.aero.alpha_breakpoints_rad().to_vec()
+        } else {
+            Vec::new()
+        }
+    }
+
     /// The quantities the legacy step holds: dX/D and FP at the state's position.
     #[inline(always)]
     pub fn held(&self, y: &StateVector) -> Held {

@@ -18,6 +18,7 @@
 pub mod aero;
 pub mod angles;
 pub mod atmosphere;
+pub mod breakpoints;
 pub mod contact;
 pub mod dynamics;
 pub mod envelope;

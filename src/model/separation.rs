@@ -7,6 +7,7 @@
 //! interpolation between the step ends for `legacy`.
 
 use super::angles::Reference;
+use super::breakpoints::{rk4_across_breakpoints, Breakpoints, Knot};
 pub use super::contact::ContactEvent;
 use super::contact::{ContactCheck, Frames, Kinematics, Step};
 use super::dynamics::{
@@ -327,6 +328,13 @@ impl Separation {
         self.run.summary(&self.case, self.current)
     }
 
+    /// The states inside the last step where `rk4` split it at a table breakpoint (see
+    /// [`super::breakpoints`]), as samples (`step` is the steps taken before them), in order;
+    /// empty for most steps. With the step's ends they are the pieces the contact check covers.
+    pub fn knot_samples(&self) -> Vec<Sample> {
+        self.run.knot_samples(&self.case)
+    }
+
     /// The smallest clearance over the check window, m (infinite before it starts).
     pub fn min_clearance_m(&self) -> f64 {
         self.run.check.min_clearance_m
@@ -357,6 +365,11 @@ struct Run {
     /// The cap's kinematics at `y`, once the checks have started.
     kinematics: Option<Kinematics>,
     clamps: ClampCounts,
+    /// Where the right-hand side has a kink (`rk4` only: its steps are split there; see
+    /// [`super::breakpoints`]).
+    breakpoints: Breakpoints,
+    /// Where the last step was split (its interior knots, in order; empty for most steps).
+    knots: Vec<Knot>,
 }
 
 /// The events of one step.
@@ -375,6 +388,10 @@ impl Run {
         );
         let n = case.vehicle.data.tracked_points.len();
         let forces = dynamics.forces(&state.y, None);
+        let breakpoints = match case.options.integrator {
+            Integrator::Rk4 => Breakpoints::of(&dynamics),
+            Integrator::Legacy => Breakpoints::default(),
+        };
         Ok(Self {
             to_mated: inertial_to_body(dynamics.theta0_rad),
             dynamics,
@@ -389,6 +406,8 @@ impl Run {
                 .then(|| ContactCheck::new(&case.vehicle).tracking_only()),
             kinematics: None,
             clamps: ClampCounts::default(),
+            breakpoints,
+            knots: Vec::new(),
         })
     }
 
@@ -404,6 +423,21 @@ impl Run {
         let h = case.options.step_s;
         let (y0, f0) = (self.y, self.forces);
         let (y1, f1) = advance_from(case.options.integrator, &self.dynamics, &y0, h, &f0);
+        // Kept apart from `self` for the step (its checks borrow both), and put back after.
+        let mut knots = std::mem::take(&mut self.knots);
+        knots.clear();
+        let (y1, f1) = if self.breakpoints.is_empty() {
+            (y1, f1)
+        } else {
+            rk4_across_breakpoints(
+                &self.dynamics,
+                &self.breakpoints,
+                (&y0, &f0),
+                h,
+                (y1, f1),
+                &mut knots,
+            )
+        };
         let step = self.step + 1;
         let elapsed = step as f64 * h;
         if !y1.iter().all(|v| v.is_finite()) {
@@ -431,6 +465,7 @@ impl Run {
             y0: &y0,
             f0: &f0,
             y1: &y1,
+            knots: &knots,
             near: Dynamics::reference(&y0, &f0),
             elapsed,
         };
@@ -442,37 +477,58 @@ impl Run {
                 events.0 = events.0.or(crossing);
             }
         }
+        // The contact check, piece by piece where the step was split (each piece smooth).
         let end = self.kinematics_of(&y1, &f1);
-        let start = match self.kinematics {
+        let mut start = match self.kinematics {
             Some(k) => k,
             None => self.kinematics_of(&y0, &f0),
         };
         let frames = Frames {
             to_mated: self.to_mated,
         };
-        let step_view = Step {
-            start: &start,
-            end: &end,
-            t0,
-            h,
-        };
         let dynamics = &self.dynamics;
-        let refine = |tau: f64| {
-            let y = rk4_state(dynamics, &y0, tau, &f0);
-            kinematics_at(dynamics, &y, &step_ends.rotation(&y))
-        };
-        let refine: Option<&dyn Fn(f64) -> Kinematics> = match case.options.integrator {
-            Integrator::Rk4 => Some(&refine),
-            Integrator::Legacy => None,
-        };
-        if let (Some(span), Some(pre)) = (pre, self.pre.as_mut()) {
-            pre.step(&case.vehicle, &frames, &step_view, refine, span);
+        let mut from = (0.0, &y0, &f0);
+        for i in 0..=knots.len() {
+            let (tau1, piece_end) = match knots.get(i) {
+                Some(k) => (k.tau_s, self.kinematics_of(&k.y, &k.forces)),
+                None => (h, end),
+            };
+            let (tau0, ya, fa) = from;
+            let (piece_t0, piece_h) = (t0 + tau0, tau1 - tau0);
+            let (window, pre) = if knots.is_empty() {
+                (window, pre)
+            } else {
+                spans(case.vehicle.envelope.check_after_s, piece_t0, piece_h)
+            };
+            let step_view = Step {
+                start: &start,
+                end: &piece_end,
+                t0: piece_t0,
+                h: piece_h,
+            };
+            let refine = |tau: f64| {
+                let y = rk4_state(dynamics, ya, tau, fa);
+                kinematics_at(dynamics, &y, &step_ends.rotation(&y))
+            };
+            let refine: Option<&dyn Fn(f64) -> Kinematics> = match case.options.integrator {
+                Integrator::Rk4 => Some(&refine),
+                Integrator::Legacy => None,
+            };
+            if let (Some(span), Some(pre)) = (pre, self.pre.as_mut()) {
+                pre.step(&case.vehicle, &frames, &step_view, refine, span);
+            }
+            if let Some(span) = window {
+                let contact = self
+                    .check
+                    .step(&case.vehicle, &frames, &step_view, refine, span);
+                events.1 = events.1.or(contact);
+            }
+            start = piece_end;
+            if let Some(k) = knots.get(i) {
+                from = (k.tau_s, &k.y, &k.forces);
+            }
         }
-        if let Some(span) = window {
-            events.1 = self
-                .check
-                .step(&case.vehicle, &frames, &step_view, refine, span);
-        }
+        self.knots = knots;
         self.kinematics = Some(end);
         self.y = y1;
         self.forces = f1;
@@ -499,19 +555,19 @@ impl Run {
         kinematics_at(&self.dynamics, y, rotation)
     }
 
-    /// The first tracked point's fix and the smallest clearance of the outlines, at the current
-    /// state.
-    fn fixes(&self, case: &Case) -> (PointFix, f64) {
-        let to_inertial = body_to_inertial_from(self.forces.attitude_sin_cos);
+    /// The first tracked point's fix and the smallest clearance of the outlines, at state `y`
+    /// with forces `forces` there.
+    fn fixes(&self, case: &Case, y: &StateVector, forces: &Forces) -> (PointFix, f64) {
+        let to_inertial = body_to_inertial_from(forces.attitude_sin_cos);
         let first = if case.vehicle.data.tracked_points.is_empty() {
             PointFix::default()
         } else {
-            self.fix_with(case, 0, &self.y, &to_inertial)
+            self.fix_with(case, 0, y, &to_inertial)
         };
         let frames = Frames {
             to_mated: self.to_mated,
         };
-        let k = self.kinematics_at(&self.y, &to_inertial);
+        let k = self.kinematics_at(y, &to_inertial);
         (first, self.check.clearance_now(&case.vehicle, &frames, &k))
     }
 
@@ -529,9 +585,33 @@ impl Run {
 
     /// The sample at the current state.
     fn sample(&self, case: &Case) -> Sample {
-        let y = &self.y;
+        let elapsed = self.step as f64 * case.options.step_s;
+        self.sample_of(case, &self.y, &self.forces, self.step, elapsed)
+    }
+
+    /// The samples at the knots inside the last step (where it was split), in order.
+    fn knot_samples(&self, case: &Case) -> Vec<Sample> {
+        let t0 = self.step.saturating_sub(1) as f64 * case.options.step_s;
+        self.knots
+            .iter()
+            .map(|k| {
+                let step = self.step.saturating_sub(1);
+                self.sample_of(case, &k.y, &k.forces, step, t0 + k.tau_s)
+            })
+            .collect()
+    }
+
+    /// The sample at state `y` (forces `forces` there), `step` steps and `elapsed` s in.
+    fn sample_of(
+        &self,
+        case: &Case,
+        y: &StateVector,
+        forces: &Forces,
+        step: u64,
+        elapsed: f64,
+    ) -> Sample {
         let theta = y[idx::THETA];
-        let to_inertial = body_to_inertial_from(self.forces.attitude_sin_cos);
+        let to_inertial = body_to_inertial_from(forces.attitude_sin_cos);
         let inertial = self.dynamics.inertial_velocity(y, &to_inertial);
         let relative = inertial - self.dynamics.booster_velocity;
         let g = &case.vehicle.data.geometry;
@@ -540,13 +620,12 @@ impl Run {
         let point_q = cg + to_inertial * Vector2::new(-g.base_offset_m, g.base_half_width_m);
         let pos = self.to_mated * cg;
         let vel = self.to_mated * relative;
-        let elapsed = self.step as f64 * case.options.step_s;
-        let (corner, clearance_m) = self.fixes(case);
+        let (corner, clearance_m) = self.fixes(case, y, forces);
         Sample {
-            step: self.step,
+            step,
             elapsed_s: elapsed,
             y: *y,
-            forces: self.forces,
+            forces: *forces,
             inertial_velocity: inertial,
             relative_velocity: relative,
             flight_path_angle_rad: (-inertial.y).atan2(inertial.x),
@@ -697,7 +776,10 @@ impl Run {
     fn state_at(&self, case: &Case, ends: &StepEnds<'_>, tau: f64) -> StateVector {
         let h = case.options.step_s;
         match case.options.integrator {
-            Integrator::Rk4 => rk4_state(&self.dynamics, ends.y0, tau, ends.f0),
+            Integrator::Rk4 => match ends.knots.iter().rev().find(|k| k.tau_s <= tau) {
+                Some(k) => rk4_state(&self.dynamics, &k.y, tau - k.tau_s, &k.forces),
+                None => rk4_state(&self.dynamics, ends.y0, tau, ends.f0),
+            },
             Integrator::Legacy => ends.y0 + (ends.y1 - ends.y0) * (tau / h),
         }
     }
@@ -857,6 +939,8 @@ struct StepEnds<'a> {
     y0: &'a StateVector,
     f0: &'a Forces,
     y1: &'a StateVector,
+    /// Where the step was split (see [`super::breakpoints`]).
+    knots: &'a [Knot],
     /// The step's start as the reference for the attitude's sine and cosine inside the step.
     near: Reference,
     /// Elapsed time at the step's end, s.

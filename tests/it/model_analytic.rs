@@ -203,3 +203,40 @@ fn analytic_tables_are_exact_at_the_seed_breakpoints() {
     let c = aero.coefficients(37.5f64.to_radians(), 1.0, Proximity);
     assert!((c.cn - 0.81).abs() < 1e-12, "{}", c.cn);
 }
+
+/// With the built-in vehicle's tables (CN, CA, CM linear between 15 deg alpha breakpoints and
+/// between the dX/D curves), `rk4` is still fourth order: each step is split where |alpha| or
+/// the axial separation crosses a breakpoint (`model::breakpoints`). Unsplit, a step across a
+/// kink is of lower order and the error depends on where the kink falls (at alpha 50 deg,
+/// 400 lb/ft^2, DV 40 m/s with the afterbody, the position error at 2^-8 s was 5.2e-4 m, against
+/// 1.5e-7 m split). Run 0464 and that case, 2^-8..2^-11 s against 2^-14 s.
+#[test]
+fn convergence_rk4_is_fourth_order_through_the_tables_breakpoints() {
+    let mut far = builtin_case("run0464_proximity").unwrap();
+    far.conditions.angle_of_attack_rad = 50f64.to_radians();
+    far.conditions.dynamic_pressure_pa = 400.0 * nosecap::model::units::PA_PER_PSF;
+    far.conditions.delta_v_mps = 40.0;
+    for (name, case) in [
+        ("run 0464", builtin_case("run0464_proximity").unwrap()),
+        ("alpha 50 deg, q 400 lb/ft^2, DV 40 m/s", far),
+    ] {
+        let at = |k: i32| {
+            let mut c = case.clone();
+            c.options.step_s = 2f64.powi(-k);
+            c.options.duration_s = 0.15625;
+            c.run().unwrap().final_sample
+        };
+        let reference = at(14);
+        let errors: Vec<f64> = (8..=11)
+            .map(|k| {
+                let s = at(k);
+                assert_eq!(s.elapsed_s, reference.elapsed_s);
+                (s.y[idx::X] - reference.y[idx::X]).hypot(s.y[idx::Z] - reference.y[idx::Z])
+            })
+            .collect();
+        let order = (errors[0] / errors[3]).log2() / 3.0;
+        println!("{name}: rk4 position error at 2^-8..2^-11 s {errors:?} m, order {order:.2}");
+        assert!(errors[0] < 1e-6, "{name}: {errors:?}");
+        assert!(order > 3.4, "{name}: observed order {order} ({errors:?})");
+    }
+}

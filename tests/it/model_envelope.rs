@@ -5,8 +5,9 @@
 //! - step independence: rk4's `min_clearance` at the default step within 1 mm of 2^-14 s and
 //!   the same outcome wherever the fine-step minimum is more than 5 mm from zero;
 //! - completeness against brute force: the check's trajectory representation (per point, the
-//!   cubic Hermite curve through its positions and velocities at the step ends, rebuilt here
-//!   from the printed states) sampled 256 times per step for every vertex of both outlines; the
+//!   cubic Hermite curve through its positions and velocities at the step ends, and at the
+//!   knots where rk4 split a step at a table breakpoint, rebuilt here from the printed and knot
+//!   states) sampled 256 times per step or piece for every vertex of both outlines; the
 //!   check's minimum is never above the sampled minimum by more than 1e-6 m nor below it by more
 //!   than the sampling bound (a sampled minimum is above the curve's by at most half a sample
 //!   interval times the curve's speed bound there: the signed distance moves no faster than the
@@ -235,13 +236,13 @@ struct Brute {
     first_depth: f64,
 }
 
-/// Sample every point of both outlines along the run's steps, 256 times per step, over
-/// [`from_s`, `until_s`] (the part of a step inside it from its exact instants).
+/// Sample every point of both outlines along the run's steps (and the pieces of a step split at
+/// a table breakpoint), 256 times per step or piece, over [`from_s`, `until_s`] (the part of a
+/// step inside it from its exact instants).
 fn brute_force(
     vehicle: &Vehicle,
     theta0: f64,
     samples: &[nosecap::model::Sample],
-    h: f64,
     (from_s, until_s): (f64, f64),
 ) -> Brute {
     let to_mated = inertial_to_body(theta0);
@@ -266,6 +267,8 @@ fn brute_force(
     for pair in samples.windows(2) {
         let (a, b) = (Motion::of(&pair[0]), Motion::of(&pair[1]));
         let t0 = pair[0].elapsed_s;
+        // A step, or a piece of one where it was split.
+        let h = pair[1].elapsed_s - t0;
         if t0 + h < from_s || t0 >= until_s {
             continue;
         }
@@ -304,6 +307,8 @@ fn run_samples(case: &Case) -> (Vec<nosecap::model::Sample>, nosecap::model::Run
     let mut sep = case.start().unwrap();
     let mut samples = vec![*sep.current()];
     while let Some(out) = sep.step().unwrap() {
+        // Where rk4 split the step at a table breakpoint, its pieces are what the check covers.
+        samples.extend(sep.knot_samples());
         samples.push(out.sample);
     }
     let theta0 = sep.theta0_rad();
@@ -314,15 +319,16 @@ fn run_samples(case: &Case) -> (Vec<nosecap::model::Sample>, nosecap::model::Run
 /// minimum over the brute force, worst shortfall below it, the largest sampling bound).
 fn completeness(seed: u64, n: usize, vehicle: &Arc<Vehicle>) -> (f64, f64, f64) {
     let (mut above, mut below, mut bound, mut overlaps) = (0.0f64, 0.0f64, 0.0f64, 0);
+    let mut knots = 0;
     let c = vehicle.envelope.check_after_s;
     for integrator in [Integrator::Rk4, Integrator::Legacy] {
         for k in 0..n {
             let mut case = envelope_case(seed, k, integrator);
             case.vehicle = vehicle.clone();
-            let h = case.options.step_s;
             let (samples, s, theta0) = run_samples(&case);
+            knots += samples.len() - 1 - s.final_sample.step as usize;
             let end = samples.last().unwrap().elapsed_s;
-            let brute = brute_force(&case.vehicle, theta0, &samples, h, (c, end));
+            let brute = brute_force(&case.vehicle, theta0, &samples, (c, end));
             let name = format!("{} {integrator:?} {:?}", case.name, case.options.aero_mode);
             assert!(
                 s.min_clearance_m <= brute.min + 1e-6,
@@ -357,7 +363,7 @@ fn completeness(seed: u64, n: usize, vehicle: &Arc<Vehicle>) -> (f64, f64, f64) 
             }
             if c > 0.0 {
                 let pre = s.pre_check.expect("a window after 0 has a pre_check");
-                let b = brute_force(&case.vehicle, theta0, &samples, h, (0.0, c.min(end)));
+                let b = brute_force(&case.vehicle, theta0, &samples, (0.0, c.min(end)));
                 assert!(
                     pre.min_clearance_m <= b.min + 1e-6
                         && pre.min_clearance_m >= b.min - b.bound - 1e-9,
@@ -380,7 +386,8 @@ fn completeness(seed: u64, n: usize, vehicle: &Arc<Vehicle>) -> (f64, f64, f64) 
         "completeness ({}): {} cases x 2 integrators (seed {seed}), {SAMPLES} samples per step \
          for every vertex of both outlines; {overlaps} with a sampled overlap, each reported as \
          a contact no later; the check's minimum above the sampled one by at most {above:.3e} m, \
-         below it by at most {below:.3e} m (sampling bound at most {bound:.3e} m)",
+         below it by at most {below:.3e} m (sampling bound at most {bound:.3e} m); {knots} \
+         pieces split off at table breakpoints (rk4), each sampled as its own step",
         vehicle.data.name, n
     );
     (above, below, bound)
@@ -463,62 +470,34 @@ fn sweep_grid(step: Option<&str>, margin: Option<&str>) -> Vec<Answer> {
         .collect()
 }
 
-/// The minimum clearance of grid point `a` at DV `dv` and step `step_s`, m.
-fn min_clearance_at(a: &Answer, dv: f64, step_s: f64) -> f64 {
-    let mut case = fixtures::case("run0464_proximity");
-    case.conditions.angle_of_attack_rad = a.0.to_radians();
-    case.conditions.dynamic_pressure_pa = a.1 * LB_FT2_PA;
-    case.conditions.delta_v_mps = dv;
-    case.options.aero_mode = if a.2 == 1.0 {
-        AeroMode::FreeFlight
-    } else {
-        AeroMode::Proximity
-    };
-    case.options.duration_s = DURATION_S;
-    case.options.step_s = step_s;
-    case.run().unwrap().min_clearance_m
-}
-
-/// The sweep's minimum DVs at the default step against `fine`, with and without the margin.
-/// Without it every answer agrees within 5 mm/s. With the 0.05 m margin, an answer set by the
-/// thruster post's pass over the pack base (minimum clearance near 9 ms, rising about 1 mm per
-/// m/s of DV) moves by tens of mm/s for a few hundredths of a millimetre of clearance, the
-/// trajectory's own step error there with the afterbody (RK4 second order across the
-/// proximity tables' breakpoints; the check adds nothing: completeness above). Such an answer
-/// must still be step-independent in clearance: the fine-step run at the default step's answer
-/// within 0.1 mm of the margin. Both are printed.
+/// The sweep's minimum DVs at the default step against `fine`, with and without the 0.05 m
+/// margin: every answer within 5 mm/s. (With the afterbody and the margin, an answer set by the
+/// thruster post's pass over the pack base near 9 ms, whose clearance rises only about 1 mm per
+/// m/s of DV, needs the trajectory to a few micrometres: it moved by up to 39 mm/s before the
+/// steps were split at the tables' breakpoints.)
 fn sweep_step_independence(fine: &str, name: &str) {
-    let fine_s: f64 = fine.parse().unwrap();
     for margin in [None, Some("0.05")] {
         let (coarse, reference) = (sweep_grid(None, margin), sweep_grid(Some(fine), margin));
         assert_eq!(coarse.len(), 18);
-        let (mut worst, mut conditioned, mut worst_clearance) = (0.0f64, 0, 0.0f64);
+        assert_eq!(reference.len(), 18);
+        let mut worst = 0.0f64;
         for (a, b) in coarse.iter().zip(&reference) {
             let d = (a.3 - b.3).abs();
             worst = worst.max(d);
-            if d <= 0.005 {
-                continue;
-            }
-            let m: f64 = margin.map_or(0.0, |m| m.parse().unwrap());
-            let at_fine = min_clearance_at(a, a.3, fine_s);
-            worst_clearance = worst_clearance.max((at_fine - m).abs());
             assert!(
-                margin.is_some() && (at_fine - m).abs() <= 1e-4,
+                d <= 0.005,
                 "alpha {} q {} lb/ft^2 free_flight {} margin {margin:?}: {} m/s at 2^-8 s, {} \
-                 m/s at {name} (fine-step minimum clearance {at_fine} m at the former)",
+                 m/s at {name}",
                 a.0,
                 a.1,
                 a.2,
                 a.3,
                 b.3
             );
-            conditioned += 1;
         }
         println!(
             "sweep step independence: 3 x 3 (alpha 10..90 deg, q 20..400 lb/ft^2) x both modes, \
-             margin {}: worst |min DV(2^-8) - min DV({name})| = {worst:.4} m/s; {conditioned} \
-             answers beyond 5 mm/s, each within {worst_clearance:.2e} m of the margin in \
-             clearance at {name}",
+             margin {}: worst |min DV(2^-8) - min DV({name})| = {worst:.4} m/s (at most 0.005)",
             margin.unwrap_or("0")
         );
     }

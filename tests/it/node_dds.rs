@@ -132,3 +132,81 @@ async fn node_at_defaults_answers_contact_where_a_fine_step_run_does() {
     assert!(c.normal_velocity < 0.0 && c.impact_energy > 0.0, "{c:?}");
     rig.stop().await;
 }
+
+/// The report's DIST vehicle (`srb_nose_cap_dist.toml`, its contact check from the report's
+/// 0.0195313 s) over DDS: `CapState.checking` is false at every step before that instant and
+/// true from it on, and `ClearanceStatus.min_clearance` is the current clearance before the
+/// window and never rises inside it, ending at the batch runner's minimum.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network namespace"]
+async fn dist_vehicle_checks_from_its_window_and_min_clearance_never_rises_in_it() {
+    use nosecap::msgs::nosecap_msgs::CapState;
+    let path = format!(
+        "vehicle:={}/config/vehicles/srb_nose_cap_dist.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let vehicle =
+        nosecap::config::load_vehicle(std::path::Path::new(&path["vehicle:=".len()..])).unwrap();
+    let window = vehicle.envelope.check_after_s;
+    assert!(window > 0.019 && window < 0.02, "{window}");
+    let mut case = fixtures::case("run0464_proximity");
+    case.vehicle = vehicle;
+    let want = case.run().unwrap();
+
+    let mut rig = Rig::start(
+        &["--ros-args", "-p", &path, "-p", "time_scale:=1.0"],
+        "tester",
+    );
+    let Io {
+        booster,
+        commands,
+        status,
+    } = rig.io().await;
+    let states = rig.peer.subscription::<CapState>(
+        "/cap_state",
+        reliable(1000, ros2_client::qos::Durability::Volatile),
+    );
+    rig.peer.wait_publisher(&states, "cap_state").await;
+    send_booster(&booster, &run0464_booster()).await;
+    commands.publish(run0464_command(3, false)).unwrap();
+    let st = collect_until(&status, T, |s| final_phase(s, 3)).await;
+    let cap = collect_until(&states, T, |c| c.len() >= 42).await;
+
+    let before = cap.iter().filter(|c| c.elapsed < window).count();
+    assert_eq!(before, 6, "steps 0..=5 lie before {window} s");
+    for c in &cap {
+        assert_eq!(c.checking, c.elapsed >= window, "step {}", c.step);
+    }
+    let run: Vec<&ClearanceStatus> = st
+        .iter()
+        .filter(|m| m.command_id == 3 && m.phase == ClearanceStatus::SEPARATING)
+        .collect();
+    let (mut last, mut inside) = (f64::INFINITY, 0);
+    for m in &run {
+        if m.elapsed < window {
+            assert_eq!(
+                m.min_clearance, m.clearance,
+                "before the window, at {} s",
+                m.elapsed
+            );
+        } else {
+            assert!(
+                m.min_clearance <= last && m.min_clearance <= m.clearance,
+                "min_clearance rose at {} s: {} after {last}",
+                m.elapsed,
+                m.min_clearance
+            );
+            last = m.min_clearance;
+            inside += 1;
+        }
+    }
+    assert!(inside >= 30, "{inside} statuses inside the window");
+    let end = st.iter().rev().find(|m| m.command_id == 3).unwrap();
+    assert_eq!(end.min_clearance, want.min_clearance_m, "{end:?}");
+    println!(
+        "DIST vehicle over DDS: {before} cap_state before the {window} s window with checking \
+         false, {inside} statuses inside it with min_clearance never rising, final {} m",
+        end.min_clearance
+    );
+    rig.stop().await;
+}
