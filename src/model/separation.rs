@@ -407,7 +407,7 @@ impl Run {
             kinematics: None,
             clamps: ClampCounts::default(),
             breakpoints,
-            knots: Vec::new(),
+            knots: Vec::with_capacity(super::breakpoints::MAX_KNOTS_PER_STEP),
         })
     }
 

@@ -264,6 +264,8 @@ pub struct Incoming {
 pub struct Endpoints {
     requests: ros2_client::Subscription<Raw>,
     replies: rustdds::no_key::DataWriter<Raw, rustdds::CDRSerializerAdapter<Raw>>,
+    /// The readers `replies` has matched (from its statuses, see `wait_for_client`).
+    matched_readers: std::sync::Mutex<std::collections::HashSet<rustdds::GUID>>,
     /// `~/<relative>` (for logs).
     pub name: String,
 }
@@ -313,6 +315,7 @@ impl Endpoints {
         Ok(Endpoints {
             requests,
             replies,
+            matched_readers: Default::default(),
             name: format!("~/{relative}"),
         })
     }
@@ -329,7 +332,11 @@ impl Endpoints {
         }
     }
 
-    /// Answer request `id`, which came in `framing`, with `resp`.
+    /// Answer request `id`, which came in `framing`, with `resp`. The reply is volatile: a
+    /// client that sends its request as soon as it sees the server may do so before this
+    /// writer has discovered the client's reply reader, so the reply first waits (at most
+    /// [`REPLY_MATCH_WAIT`]) for a matched reader of the requesting participant, as
+    /// rmw_fastrtps_cpp's service does for its responses.
     pub async fn reply<T: Serialize>(
         &self,
         id: ros2_client::RmwRequestId,
@@ -337,6 +344,7 @@ impl Endpoints {
         resp: &T,
     ) -> Result<(), String> {
         let raw = encode_reply(framing, resp)?;
+        self.wait_for_client(&id).await;
         let options = rustdds::WriteOptionsBuilder::new()
             .source_timestamp(rustdds::Timestamp::now())
             .related_sample_identity(rustdds::rpc::SampleIdentity::from(id))
@@ -346,6 +354,49 @@ impl Endpoints {
             .await
             .map(|_| ())
             .map_err(|e| format!("{}: {e:?}", self.name))
+    }
+}
+
+/// Longest a reply waits for its writer to match the requesting client's reply reader.
+pub const REPLY_MATCH_WAIT: std::time::Duration = std::time::Duration::from_millis(500);
+
+impl Endpoints {
+    /// Wait until the reply writer has matched a reader of the participant that sent request
+    /// `id` (its writer's GUID prefix), or [`REPLY_MATCH_WAIT`] has passed. The matched readers
+    /// are followed from the writer's `PublicationMatched` statuses.
+    async fn wait_for_client(&self, id: &ros2_client::RmwRequestId) {
+        use rustdds::StatusEvented;
+        let prefix = rustdds::GUID::from_bytes(id.writer_gid.to_bytes16()).prefix;
+        let deadline = tokio::time::Instant::now() + REPLY_MATCH_WAIT;
+        loop {
+            {
+                let mut matched = self
+                    .matched_readers
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner());
+                while let Some(status) = self.replies.try_recv_status() {
+                    if let rustdds::dds::statusevents::DataWriterStatus::PublicationMatched {
+                        current,
+                        reader,
+                        ..
+                    } = status
+                    {
+                        if current.count_change() > 0 {
+                            matched.insert(reader);
+                        } else if current.count_change() < 0 {
+                            matched.remove(&reader);
+                        }
+                    }
+                }
+                if matched.iter().any(|r| r.prefix == prefix) {
+                    return;
+                }
+            }
+            if tokio::time::Instant::now() >= deadline {
+                return;
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(2)).await;
+        }
     }
 }
 

@@ -585,8 +585,8 @@ def scenario_lifecycle(args):
     if gr.get_subscription_matched_status().current_count == 0:
         print(f"{base}/send_goal: no reply writer matched within 20 s", file=sys.stderr)
     # Discovery runs each way on its own: the node's writer may learn of this reader a moment
-    # after this reader learned of it.
-    time.sleep(1.0)
+    # after this reader learned of it. The node's reply waits for that (ros/service.rs), so the
+    # request goes out at once.
     gid = args.id + 10
     g = A["Goal"](header=header(time.time_ns()), id=gid, delta_v=23.1648, free_flight=True, duration=0.0)
     gw.write(A["SendGoal_Request"](goal_id=UUID(uuid=list(uuidlib.uuid4().bytes)), goal=g))
