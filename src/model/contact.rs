@@ -59,7 +59,7 @@
 //! not computed.
 
 use super::geometry::{Feature, Outline};
-use super::roots::newton_root;
+use super::roots::{golden_min, newton_root, Hermite};
 use super::vehicle::Vehicle;
 use nalgebra::{Rotation2, Vector2};
 
@@ -830,61 +830,6 @@ fn interpolate(a: &Kinematics, b: &Kinematics, s: f64) -> Kinematics {
     }
 }
 
-/// The cubic Hermite curve through `p0`, `p1` with end derivatives `m0`, `m1` (per unit of
-/// the step's fraction s in [0, 1]).
-#[derive(Debug, Clone, Copy)]
-struct Hermite {
-    p0: Vector2<f64>,
-    m0: Vector2<f64>,
-    p1: Vector2<f64>,
-    m1: Vector2<f64>,
-}
-
-impl Hermite {
-    fn new(p0: Vector2<f64>, m0: Vector2<f64>, p1: Vector2<f64>, m1: Vector2<f64>) -> Self {
-        Self { p0, m0, p1, m1 }
-    }
-
-    /// The same cubic on `[a, b]` (fractions), as a curve of its own over [0, 1].
-    fn part(&self, a: f64, b: f64) -> Self {
-        let w = b - a;
-        Self::new(
-            self.at(a),
-            self.velocity(a) * w,
-            self.at(b),
-            self.velocity(b) * w,
-        )
-    }
-
-    #[inline]
-    fn at(&self, s: f64) -> Vector2<f64> {
-        let (s2, s3) = (s * s, s * s * s);
-        self.p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-            + self.m0 * (s3 - 2.0 * s2 + s)
-            + self.p1 * (3.0 * s2 - 2.0 * s3)
-            + self.m1 * (s3 - s2)
-    }
-
-    /// The most the curve strays from the chord of any part of it, as a fraction `f` of the
-    /// step: `f^2` times this. Its second derivative is linear in s, so the larger of its end
-    /// values bounds it, and a curve strays from a chord by at most 1/8 of that bound.
-    fn sag(&self) -> f64 {
-        let d = (self.p1 - self.p0) * 6.0;
-        let at0 = d - self.m0 * 4.0 - self.m1 * 2.0;
-        let at1 = -d + self.m0 * 2.0 + self.m1 * 4.0;
-        // The larger norm (the square root is monotone and correctly rounded: the same value).
-        at0.norm_squared().max(at1.norm_squared()).sqrt() / 8.0
-    }
-
-    /// d/ds.
-    fn velocity(&self, s: f64) -> Vector2<f64> {
-        let s2 = s * s;
-        (self.p0 - self.p1) * (6.0 * s2 - 6.0 * s)
-            + self.m0 * (3.0 * s2 - 4.0 * s + 1.0)
-            + self.m1 * (3.0 * s2 - 2.0 * s)
-    }
-}
-
 /// What the search of one point over one step found.
 #[derive(Debug, Clone, Copy)]
 struct Found {
@@ -1123,33 +1068,4 @@ fn end_minimum(
         return None;
     }
     (u.dot(&m1) < -4.0 * sag).then_some(d)
-}
-
-/// The minimum of `g` on [a, b] by golden section (assumes one minimum there; its ends count),
-/// given the ends with their values `g(a)`, `g(b)`.
-fn golden_min(g: &impl Fn(f64) -> f64, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> (f64, f64) {
-    const R: f64 = 0.618_033_988_749_894_9;
-    let ends = [(a, ga), (b, gb)];
-    let (mut a, mut b) = (a, b);
-    let mut c = b - R * (b - a);
-    let mut d = a + R * (b - a);
-    let (mut gc, mut gd) = (g(c), g(d));
-    for _ in 0..30 {
-        if gc < gd {
-            b = d;
-            d = c;
-            gd = gc;
-            c = b - R * (b - a);
-            gc = g(c);
-        } else {
-            a = c;
-            c = d;
-            gc = gd;
-            d = a + R * (b - a);
-            gd = g(d);
-        }
-    }
-    let inner = if gc < gd { (c, gc) } else { (d, gd) };
-    ends.into_iter()
-        .fold(inner, |m, x| if x.1 < m.1 { x } else { m })
 }

@@ -1,6 +1,10 @@
 //! Root finders on a bracket: Newton's method from the cubic Hermite model of a step
 //! ([`newton_root`]) with the Illinois variant of regula falsi ([`illinois`]) as its fallback.
-//! The envelope crossing and the contact are located with them.
+//! The envelope crossing and the contact are located with them. Beside them the numerics the
+//! contact search runs on: the cubic [`Hermite`] curve of a step (the integrator's dense output)
+//! and the golden-section minimum ([`golden_min`]).
+
+use nalgebra::Vector2;
 
 /// Largest last Newton correction, as a fraction of the step, applied to the evaluated point by
 /// first-order extrapolation instead of another evaluation: the extrapolation's error, of the
@@ -149,6 +153,90 @@ pub fn illinois(
         }
     }
     c
+}
+
+/// The cubic Hermite curve through `p0`, `p1` with end derivatives `m0`, `m1` (per unit of
+/// the step's fraction s in [0, 1]).
+#[derive(Debug, Clone, Copy)]
+pub struct Hermite {
+    pub p0: Vector2<f64>,
+    pub m0: Vector2<f64>,
+    pub p1: Vector2<f64>,
+    pub m1: Vector2<f64>,
+}
+
+impl Hermite {
+    pub fn new(p0: Vector2<f64>, m0: Vector2<f64>, p1: Vector2<f64>, m1: Vector2<f64>) -> Self {
+        Self { p0, m0, p1, m1 }
+    }
+
+    /// The same cubic on `[a, b]` (fractions), as a curve of its own over [0, 1].
+    pub fn part(&self, a: f64, b: f64) -> Self {
+        let w = b - a;
+        Self::new(
+            self.at(a),
+            self.velocity(a) * w,
+            self.at(b),
+            self.velocity(b) * w,
+        )
+    }
+
+    #[inline]
+    pub fn at(&self, s: f64) -> Vector2<f64> {
+        let (s2, s3) = (s * s, s * s * s);
+        self.p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+            + self.m0 * (s3 - 2.0 * s2 + s)
+            + self.p1 * (3.0 * s2 - 2.0 * s3)
+            + self.m1 * (s3 - s2)
+    }
+
+    /// The most the curve strays from the chord of any part of it, as a fraction `f` of the
+    /// step: `f^2` times this. Its second derivative is linear in s, so the larger of its end
+    /// values bounds it, and a curve strays from a chord by at most 1/8 of that bound.
+    pub fn sag(&self) -> f64 {
+        let d = (self.p1 - self.p0) * 6.0;
+        let at0 = d - self.m0 * 4.0 - self.m1 * 2.0;
+        let at1 = -d + self.m0 * 2.0 + self.m1 * 4.0;
+        // The larger norm (the square root is monotone and correctly rounded: the same value).
+        at0.norm_squared().max(at1.norm_squared()).sqrt() / 8.0
+    }
+
+    /// d/ds.
+    pub fn velocity(&self, s: f64) -> Vector2<f64> {
+        let s2 = s * s;
+        (self.p0 - self.p1) * (6.0 * s2 - 6.0 * s)
+            + self.m0 * (3.0 * s2 - 4.0 * s + 1.0)
+            + self.m1 * (3.0 * s2 - 2.0 * s)
+    }
+}
+
+/// The minimum of `g` on [a, b] by golden section (assumes one minimum there; its ends count),
+/// given the ends with their values `g(a)`, `g(b)`.
+pub fn golden_min(g: &impl Fn(f64) -> f64, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> (f64, f64) {
+    const R: f64 = 0.618_033_988_749_894_9;
+    let ends = [(a, ga), (b, gb)];
+    let (mut a, mut b) = (a, b);
+    let mut c = b - R * (b - a);
+    let mut d = a + R * (b - a);
+    let (mut gc, mut gd) = (g(c), g(d));
+    for _ in 0..30 {
+        if gc < gd {
+            b = d;
+            d = c;
+            gd = gc;
+            c = b - R * (b - a);
+            gc = g(c);
+        } else {
+            a = c;
+            c = d;
+            gc = gd;
+            d = a + R * (b - a);
+            gd = g(d);
+        }
+    }
+    let inner = if gc < gd { (c, gc) } else { (d, gd) };
+    ends.into_iter()
+        .fold(inner, |m, x| if x.1 < m.1 { x } else { m })
 }
 
 #[cfg(test)]
