@@ -64,11 +64,6 @@ pub enum AnalysisError {
     Check(String),
 }
 
-/// Bytes as lower-case hexadecimal (the SHA-256 digests of cases and campaigns).
-pub(crate) fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 impl AnalysisError {
     pub(crate) fn input(message: impl Into<String>) -> Self {
         AnalysisError::Input(message.into())

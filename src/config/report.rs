@@ -2,6 +2,7 @@
 //! E15.6 as the Fortran FORMAT statements print them, and DISTIN between the steps where the
 //! envelope is crossed. A reader of the memorandum should recognise it.
 
+use crate::model::contact::FeatureNames;
 use crate::model::units::*;
 use crate::model::{Case, CrossingEvent, Sample};
 use std::fmt::Write;

@@ -162,15 +162,27 @@ pub struct ContactEvent {
     pub located: bool,
 }
 
-impl ContactEvent {
-    /// The name of the cap feature in contact (the `point_name` of the outputs).
-    pub fn point_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
-        vehicle.cap.feature_name(self.cap_feature)
+/// The features an event names (the cap's and the pack's, nearest to each other), and their
+/// names in the vehicle's outlines: one naming for the contact ([`ContactEvent`]) and the
+/// clearance before the check window (`separation::PreCheck`).
+pub trait FeatureNames {
+    /// The cap's feature and the pack's.
+    fn features(&self) -> (Feature, Feature);
+
+    /// The name of the cap's feature (the `point_name` of the outputs).
+    fn point_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
+        vehicle.cap.feature_name(self.features().0)
     }
 
-    /// The name of the pack feature in contact (a side, the top, the base or a corner).
-    pub fn pack_feature_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
-        vehicle.envelope.outline().feature_name(self.pack_feature)
+    /// The name of the pack's feature (a side, the top, the base or a corner).
+    fn pack_feature_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
+        vehicle.envelope.outline().feature_name(self.features().1)
+    }
+}
+
+impl FeatureNames for ContactEvent {
+    fn features(&self) -> (Feature, Feature) {
+        (self.cap_feature, self.pack_feature)
     }
 }
 

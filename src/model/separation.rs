@@ -7,8 +7,8 @@
 //! interpolation between the step ends for `legacy`.
 
 use super::angles::Reference;
-pub use super::contact::ContactEvent;
 use super::contact::{ContactCheck, Frames, Kinematics, Step};
+pub use super::contact::{ContactEvent, FeatureNames};
 use super::dynamics::{
     body_to_inertial_from, idx, inertial_to_body, Conditions, Dynamics, Forces, State, StateVector,
 };
@@ -217,15 +217,9 @@ pub struct PreCheck {
     pub pack_feature: Feature,
 }
 
-impl PreCheck {
-    /// The name of the cap's feature (the `point_name` of the outputs).
-    pub fn point_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
-        vehicle.cap.feature_name(self.cap_feature)
-    }
-
-    /// The name of the pack's feature.
-    pub fn pack_feature_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
-        vehicle.envelope.outline().feature_name(self.pack_feature)
+impl FeatureNames for PreCheck {
+    fn features(&self) -> (Feature, Feature) {
+        (self.cap_feature, self.pack_feature)
     }
 }
 

@@ -56,6 +56,12 @@ pub enum CdrError {
     },
 }
 
+/// Bytes as lower-case hexadecimal (the RIHS01 type hashes; the analysis's SHA-256 digests of
+/// cases and campaigns).
+pub(crate) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// Check the encapsulation header; true for little-endian.
 pub(crate) fn encapsulation(bytes: &[u8]) -> Result<bool, CdrError> {
     if bytes.len() < 4 {

@@ -18,6 +18,7 @@ use super::nosecap_msgs::{CapState, ClearanceStatus, ContactEvent};
 use super::std_msgs::{ColorRGBA, Header};
 use super::tf2_msgs::TFMessage;
 use super::visualization_msgs::{Marker, MarkerArray};
+use crate::model::contact::FeatureNames;
 use crate::model::dynamics::idx;
 use crate::model::separation::BoosterFrame;
 use crate::model::{self, Outcome, Sample, Separation, StepOutput};

@@ -5,6 +5,7 @@
 use crate::support::fixtures;
 use nalgebra::Vector2;
 use nosecap::config::{load_vehicle, parse_vehicle};
+use nosecap::model::contact::FeatureNames;
 use nosecap::model::geometry::Feature;
 use nosecap::model::{Case, Conditions, Integrator, Outcome, RunOptions, Vehicle};
 use std::path::Path;

@@ -23,6 +23,7 @@
 use crate::support::fixtures;
 use nalgebra::{Rotation2, Vector2};
 use nosecap::config::{load_vehicle, parse_vehicle};
+use nosecap::model::contact::FeatureNames;
 use nosecap::model::dynamics::{body_to_inertial, idx, inertial_to_body};
 use nosecap::model::geometry::Outline;
 use nosecap::model::{AeroMode, Case, Conditions, Integrator, RunOptions, Vehicle};

@@ -4,6 +4,7 @@
 //! model's own run summary.
 
 use nosecap::config;
+use nosecap::model::contact::FeatureNames;
 use nosecap::model::{Case, Separation};
 use nosecap::msgs::builtin_interfaces::Time;
 use nosecap::msgs::geometry_msgs::{Point, Quaternion};

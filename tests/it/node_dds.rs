@@ -3,6 +3,7 @@
 
 use crate::support::dds::*;
 use crate::support::fixtures;
+use nosecap::model::contact::FeatureNames;
 use nosecap::model::Outcome;
 use nosecap::msgs::nosecap_msgs::ClearanceStatus;
 use std::time::Duration;

@@ -160,12 +160,7 @@ pub fn type_description_json(set: &TypeSet, name: &str) -> Result<String, Dynami
 pub fn rihs01(set: &TypeSet, name: &str) -> Result<String, DynamicError> {
     let json = type_description_json(set, name)?;
     let digest = Sha256::digest(json.as_bytes());
-    let mut s = String::with_capacity(7 + 64);
-    s.push_str("RIHS01_");
-    for b in digest {
-        let _ = write!(s, "{b:02x}");
-    }
-    Ok(s)
+    Ok(format!("RIHS01_{}", crate::msgs::hex(&digest)))
 }
 
 #[cfg(test)]
