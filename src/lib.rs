@@ -34,9 +34,7 @@
 //! bag      -> msgs
 //! ros      -> engine, bag, msgs, config, model
 //! analysis -> model, config, msgs, engine
-//! pipeline -> engine, bag, config, msgs, model, ros
-//!     # TODO(issue 22): pipeline -> ros only for ros::qos::of (the DDS QoS of the topic
-//!     # table, which the bags record); that mapping belongs below ros, then the edge goes.
+//! pipeline -> engine, bag, config, msgs, model
 //! cli      -> any
 //! ```
 

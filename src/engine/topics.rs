@@ -4,8 +4,9 @@
 //! their bag topics from it, the demo talks to the node through it.
 //!
 //! QoS is set explicitly (ros2-client's defaults differ from rclcpp's): what a Jazzy subscriber
-//! or publisher on the other end expects. The DDS and rosbag2 forms of a [`Qos`] are made by
-//! `crate::ros::qos` and `crate::bag::qos`.
+//! or publisher on the other end expects. Its DDS form is [`Qos::dds`] (ros2-client's profile,
+//! as data: the live node's endpoints and the profiles a recording stores, through
+//! `crate::bag::qos::from_dds`); `crate::ros::qos` applies it.
 
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::PoseStamped;
@@ -16,6 +17,7 @@ use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::visualization_msgs::MarkerArray;
 use crate::msgs::RosMessage;
+use std::time::Duration;
 
 /// Delivery guarantee.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,6 +40,26 @@ pub struct Qos {
     pub reliability: Reliability,
     pub durability: Durability,
     pub depth: usize,
+}
+
+impl Qos {
+    /// The ros2-client profile of this QoS, every policy set explicitly (its defaults differ
+    /// from rclcpp's; a full reliable writer history blocks up to 100 ms).
+    pub fn dds(&self) -> ros2_client::qos::QosProfile {
+        use ros2_client::qos::{self as dds, History, QosProfile, WhenFull};
+        QosProfile::publisher_default()
+            .reliability(match self.reliability {
+                Reliability::Reliable => dds::Reliability::Reliable {
+                    when_full: WhenFull::Wait(Duration::from_millis(100)),
+                },
+                Reliability::BestEffort => dds::Reliability::BestEffort,
+            })
+            .durability(match self.durability {
+                Durability::Volatile => dds::Durability::Volatile,
+                Durability::TransientLocal => dds::Durability::TransientLocal,
+            })
+            .history(History::KeepLast { depth: self.depth })
+    }
 }
 
 /// Whether the node reads or writes a topic.

@@ -26,7 +26,5 @@ use crate::engine::topics::Topic;
 /// The rosbag2 QoS a topic of the node's table is recorded with: the profile the node offers
 /// (or reads) it with over DDS.
 fn recorded_qos(t: &Topic) -> QosProfile {
-    // TODO(issue 22): the DDS form of the table's QoS lives in ros/qos.rs; below ros it would
-    // drop this module's one import of ros.
-    from_dds(&crate::ros::qos::of(t))
+    from_dds(&t.qos.dds())
 }

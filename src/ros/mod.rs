@@ -18,7 +18,8 @@
 //! - [`lifecycle`]: the managed-node state machine and its services (`-p managed:=true`).
 //! - [`service`]: how a service is served, in the request/reply mapping of each client's rmw.
 //! - [`dds`]: the DDS participant from `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, ...
-//! - [`qos`]: the DDS profile of each topic's QoS (the QoS itself is in the topic table).
+//! - [`qos`]: each topic's DDS profile as the endpoints take it (the QoS and its DDS form are
+//!   the topic table's).
 //! - [`log`]: console (rcutils format) and `/rosout` logging.
 //! - [`introspection`]: `~/get_type_description` and [`introspection::serve`] for services.
 //! - [`diagnostics`]: what `/diagnostics` reports.
