@@ -9,7 +9,8 @@
 //!   recording; it feeds the [`driver`] and publishes what it emits.
 //! - [`driver`]: the node's loop without DDS: the engine over a stream of inputs, a sink and a
 //!   clock, with the three pacing strategies.
-//! - [`time`]: the ROS clock (system time or `/clock`) and the wall-clock step schedule.
+//! - [`time`]: the ROS clock (system time or `/clock`) and the wall-clock step schedule;
+//!   [`timer`]: the precise timer real-time steps are waited for with.
 //! - [`action`]: the `~/separate` action server, driving the same engine as the topics.
 //! - [`args`]: the `--ros-args` command line as rcl reads it; [`params_file`]: params YAML and
 //!   `-p` overrides as rcl gathers them; [`names`]: name expansion and remapping.
@@ -40,5 +41,6 @@ pub mod params_file;
 pub mod qos;
 pub mod service;
 pub mod time;
+pub mod timer;
 
 pub use node::{run, NodeError, NodeSetup};
