@@ -10,9 +10,9 @@ pub fn run_with_samples(case: &Case) -> Result<(Vec<Sample>, RunSummary), Analys
         source,
     };
     let mut sep = case.start().map_err(model)?;
-    let mut samples = vec![*sep.current()];
-    while let Some(out) = sep.step().map_err(model)? {
-        samples.push(out.sample);
-    }
+    let samples = sep
+        .samples()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(model)?;
     Ok((samples, sep.summary()))
 }

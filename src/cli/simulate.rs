@@ -48,7 +48,8 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let mut samples = vec![*sep.current()];
     let mut legacy = (args.format == Format::Report).then(|| LegacyReport::new(&case));
     let booster_w = sep.booster_velocity().y;
-    while let Some(out) = sep.step()? {
+    for out in sep.steps() {
+        let out = out?;
         if let (Some(r), Some(c)) = (legacy.as_mut(), out.crossing.as_ref()) {
             r.crossing(c);
         }

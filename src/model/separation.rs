@@ -316,6 +316,25 @@ impl Separation {
         }))
     }
 
+    /// The results of the remaining steps, in order: what [`Self::step`] yields at each, until
+    /// the last step; an error is the last item.
+    pub fn steps(&mut self) -> impl Iterator<Item = Result<StepOutput, ModelError>> + '_ {
+        let mut failed = false;
+        std::iter::from_fn(move || {
+            if failed {
+                return None;
+            }
+            self.step().inspect_err(|_| failed = true).transpose()
+        })
+    }
+
+    /// The run's samples from here: the current one (the initial sample before the first step),
+    /// then each remaining step's ([`Self::steps`]); an error is the last item.
+    pub fn samples(&mut self) -> impl Iterator<Item = Result<Sample, ModelError>> + '_ {
+        let current = self.current;
+        std::iter::once(Ok(current)).chain(self.steps().map(|r| r.map(|out| out.sample)))
+    }
+
     /// The summary so far (final once the run is finished).
     pub fn summary(&self) -> RunSummary {
         self.run.summary(&self.case, self.current)

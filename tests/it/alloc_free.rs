@@ -75,7 +75,8 @@ fn stepping_run0464_is_allocation_free() {
             let mut sep = case.start().expect("start");
             let (mut steps, mut crossings, mut contacts) = (0, 0, 0);
             let n = allocations_in(|| {
-                while let Some(out) = sep.step().expect("step") {
+                for out in sep.steps() {
+                    let out = out.expect("step");
                     steps += 1;
                     crossings += usize::from(out.crossing.is_some());
                     contacts += usize::from(out.contact.is_some());

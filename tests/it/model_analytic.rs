@@ -9,11 +9,7 @@ use std::sync::Arc;
 
 fn run_samples(case: &Case) -> Vec<Sample> {
     let mut sep = case.start().unwrap();
-    let mut out = vec![*sep.current()];
-    while let Some(s) = sep.step().unwrap() {
-        out.push(s.sample);
-    }
-    out
+    sep.samples().collect::<Result<_, _>>().unwrap()
 }
 
 fn rel(a: f64, b: f64) -> f64 {

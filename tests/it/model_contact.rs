@@ -85,7 +85,8 @@ fn a_pass_that_dips_into_a_pack_corner_between_step_ends_is_found_at_its_instant
         let case = straight_case(vehicle, integrator, 0.01, dv);
         // A step-end check sees nothing: every step end is clear by more than 1 cm.
         let mut sep = case.start().unwrap();
-        while let Some(out) = sep.step().unwrap() {
+        for out in sep.steps() {
+            let out = out.unwrap();
             assert!(
                 out.sample.clearance_m > 0.01,
                 "{integrator:?} {:?}",

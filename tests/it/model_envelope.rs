@@ -303,10 +303,7 @@ fn brute_force(
 /// A run's printed states (the step ends) and summary.
 fn run_samples(case: &Case) -> (Vec<nosecap::model::Sample>, nosecap::model::RunSummary, f64) {
     let mut sep = case.start().unwrap();
-    let mut samples = vec![*sep.current()];
-    while let Some(out) = sep.step().unwrap() {
-        samples.push(out.sample);
-    }
+    let samples = sep.samples().collect::<Result<Vec<_>, _>>().unwrap();
     let theta0 = sep.theta0_rad();
     (samples, sep.summary(), theta0)
 }

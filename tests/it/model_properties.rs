@@ -9,8 +9,8 @@ use proptest::prelude::*;
 
 fn run_all(case: &Case) -> Result<(), ModelError> {
     let mut sep = case.start()?;
-    while let Some(out) = sep.step()? {
-        let s = out.sample;
+    for out in sep.steps() {
+        let s = out?.sample;
         let values = [
             s.booster.x_m,
             s.booster.z_m,

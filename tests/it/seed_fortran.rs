@@ -219,7 +219,8 @@ fn compare(name: &str, deck: &Path, mode: AeroMode) -> Option<Comparison> {
     let mut sep = case.start().expect("start");
     let mut ours = vec![(0u64, 0.0, sep.current().y)];
     let mut crossing = None;
-    while let Some(out) = sep.step().expect("step") {
+    for out in sep.steps() {
+        let out = out.expect("step");
         if let Some(c) = out.crossing {
             assert!(crossing.is_none(), "one crossing per run");
             crossing = Some((out.sample.step, c));
