@@ -13,7 +13,7 @@
 
 use nosecap::engine::Output;
 use nosecap::msgs::nosecap_msgs::{BoosterState, SeparationCommand};
-use nosecap::ros::driver::{Driver, Input, Inputs, Sink, Timer};
+use nosecap::ros::driver::{Driver, DriverInput, Inputs, Sink, Timer};
 use nosecap::ros::log::{Console, Logger, Severity};
 use nosecap::ros::params::NodeParams;
 use nosecap::ros::time::RosClock;
@@ -21,10 +21,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
 
-struct Chan(mpsc::UnboundedReceiver<Input>);
+struct Chan(mpsc::UnboundedReceiver<DriverInput>);
 
 impl Inputs for Chan {
-    async fn next(&mut self) -> Option<Input> {
+    async fn next(&mut self) -> Option<DriverInput> {
         self.0.recv().await
     }
 }
@@ -90,12 +90,12 @@ fn main() {
                 .await;
             (d, sink)
         });
-        tx.send(Input::Booster(booster)).unwrap();
+        tx.send(DriverInput::Booster(booster)).unwrap();
         // Each run's step 0 is taken when its command is handled; t0 is then.
         let mut starts = Vec::new();
         for id in 0..runs {
             starts.push(Instant::now());
-            tx.send(Input::Command(SeparationCommand {
+            tx.send(DriverInput::Command(SeparationCommand {
                 id,
                 delta_v: c.delta_v_mps,
                 free_flight: true,

@@ -7,12 +7,14 @@
 //! and starts a [`Separation`]; one with no booster state yet, a non-finite or out-of-range
 //! field, or one arriving while a separation runs is `REJECTED` with a detail saying why; a
 //! repeated id is ignored), the [`EngineConfig`] the node's parameters wrap, the table of the
-//! node's topics ([`topics`]), the one [`Output`] enum and its order ([`output`]), the start-up
+//! node's topics ([`topics`]), the one [`Output`] enum (one published message) and its order
+//! ([`output`]), what one step publishes ([`StepOutputs`]), the start-up
 //! messages and the step schedule ([`schedule`]); replay in bag time drives it from
 //! [`crate::pipeline::bag_time`].
 //!
-//! Each [`Engine::step`] advances the running separation one step and returns the messages of
-//! that sample (built by [`crate::msgs::outputs`]); the run ends in `CLEARED` or `CONTACT`.
+//! Each [`Engine::step`] advances the running separation one step (the model's
+//! [`crate::model::StepResult`]) and returns its [`StepOutputs`] (the sample's messages built by
+//! [`crate::msgs::outputs`]); the run ends in `CLEARED` or `CONTACT`.
 //!
 //! Depends on [`crate::model`] and [`crate::msgs`] only.
 
@@ -29,16 +31,18 @@ use crate::model::tables::Table1;
 use crate::model::{atmosphere, AeroMode, Case, Conditions, ModelError, RunOptions, Separation};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
-use crate::msgs::outputs::{self, OutputBuilder, StepMessages, DEFAULT_TRAIL_POINTS};
+use crate::msgs::outputs::{self, OutputBuilder, SampleMessages, DEFAULT_TRAIL_POINTS};
 use std::collections::{HashSet, VecDeque};
 use std::sync::Arc;
 
 /// How many recent command ids are remembered to ignore repeats.
 pub const REMEMBERED_IDS: usize = 4096;
 
-/// What to publish after one step (or at the start, for step 0).
+/// What the node publishes for one step (or at the start, for step 0): the sample's
+/// [`SampleMessages`], which of them are due, and the run's summary and static markers, handed
+/// out as [`Output`]s by [`StepOutputs::outputs`].
 #[derive(Debug, Clone)]
-pub struct StepEmit {
+pub struct StepOutputs {
     pub command_id: u32,
     /// Steps taken (0: the initial sample).
     pub step: u64,
@@ -50,14 +54,14 @@ pub struct StepEmit {
     /// (`publish_every`; the first, last and event steps always are).
     pub publish: bool,
     /// The messages of this sample.
-    pub messages: StepMessages,
+    pub messages: SampleMessages,
     /// The run's summary, on its last step.
     pub summary: Option<crate::model::RunSummary>,
     /// `markers_static` for the run's vehicle, at step 0.
     pub markers_static: Option<crate::msgs::visualization_msgs::MarkerArray>,
 }
 
-impl StepEmit {
+impl StepOutputs {
     /// The messages to publish, in the one order: the per-step streams when due (`cap_pose`,
     /// `cap_state`, `/tf`, `markers`, `clearance_status`), then the step's `contact_event`, then
     /// (step 0) `markers_static`.
@@ -83,8 +87,8 @@ impl StepEmit {
 /// What became of a command.
 #[derive(Debug, Clone)]
 pub enum CommandOutcome {
-    /// Started: publish the initial emit.
-    Accepted(Box<StepEmit>),
+    /// Started: publish the initial sample's outputs.
+    Accepted(Box<StepOutputs>),
     /// Refused: publish this `REJECTED` status.
     Rejected(ClearanceStatus),
     /// An id seen before: ignored (log it).
@@ -366,7 +370,7 @@ impl Engine {
             publish_every: p.publish_every.max(1),
             builder,
         });
-        CommandOutcome::Accepted(Box::new(StepEmit {
+        CommandOutcome::Accepted(Box::new(StepOutputs {
             command_id: c.id,
             step: 0,
             elapsed_s: 0.0,
@@ -388,7 +392,7 @@ impl Engine {
 
     /// Advance the running separation one step, stamping its outputs `stamp`. `None` when
     /// nothing runs. A model error ends the run with a `REJECTED` status naming it.
-    pub fn step(&mut self, stamp: Time) -> Option<Result<StepEmit, ClearanceStatus>> {
+    pub fn step(&mut self, stamp: Time) -> Option<Result<StepOutputs, ClearanceStatus>> {
         let run = self.run.as_mut()?;
         let out = match run.sep.step() {
             Ok(Some(out)) => out,
@@ -415,7 +419,7 @@ impl Engine {
             || out.contact.is_some()
             || out.crossing.is_some()
             || out.sample.step % u64::from(run.publish_every) == 0;
-        let emit = StepEmit {
+        let emit = StepOutputs {
             command_id: run.command_id,
             step: out.sample.step,
             elapsed_s: out.sample.elapsed_s,

@@ -35,7 +35,7 @@ pub use integrator::Integrator;
 pub use separation::{base_points_booster, booster_point, cap_outline_booster, mated_to_booster};
 pub use separation::{
     Case, ClampCounts, ContactEvent, CrossingEvent, Outcome, RunOptions, RunSummary, Sample,
-    Separation, StepOutput,
+    Separation, StepResult,
 };
 pub use vehicle::Vehicle;
 

@@ -173,9 +173,9 @@ pub struct CrossingEvent {
     pub located: bool,
 }
 
-/// What one step yields.
+/// A step's result: what one step of the stepper yields, its sample and its events.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepOutput {
+pub struct StepResult {
     pub sample: Sample,
     pub crossing: Option<CrossingEvent>,
     pub contact: Option<ContactEvent>,
@@ -303,12 +303,12 @@ impl Separation {
     }
 
     /// Advance one step. `Ok(None)` once the run is finished.
-    pub fn step(&mut self) -> Result<Option<StepOutput>, ModelError> {
+    pub fn step(&mut self) -> Result<Option<StepResult>, ModelError> {
         let Some((crossing, contact)) = self.run.advance(&self.case)? else {
             return Ok(None);
         };
         self.current = self.run.sample(&self.case);
-        Ok(Some(StepOutput {
+        Ok(Some(StepResult {
             sample: self.current,
             crossing,
             contact,
@@ -318,7 +318,7 @@ impl Separation {
 
     /// The results of the remaining steps, in order: what [`Self::step`] yields at each, until
     /// the last step; an error is the last item.
-    pub fn steps(&mut self) -> impl Iterator<Item = Result<StepOutput, ModelError>> + '_ {
+    pub fn steps(&mut self) -> impl Iterator<Item = Result<StepResult, ModelError>> + '_ {
         let mut failed = false;
         std::iter::from_fn(move || {
             if failed {

@@ -1,4 +1,5 @@
-//! The node's output messages built from the stepper's outputs: the one mapping shared by the
+//! The node's output messages built from the stepper's samples and step results
+//! ([`SampleMessages`] from a [`StepResult`]): the one mapping shared by the
 //! live node and bag replay, so both publish the same numbers. Pure: no DDS, no I/O, no clock
 //! (stamps are given).
 //!
@@ -21,7 +22,7 @@ use super::visualization_msgs::{Marker, MarkerArray};
 use crate::model::contact::FeatureNames;
 use crate::model::dynamics::idx;
 use crate::model::separation::BoosterFrame;
-use crate::model::{self, Outcome, Sample, Separation, StepOutput};
+use crate::model::{self, Outcome, Sample, Separation, StepResult};
 use nalgebra::Vector2;
 
 /// Frame names of the outputs.
@@ -413,9 +414,10 @@ pub fn markers(
     MarkerArray { markers: out }
 }
 
-/// Everything the node publishes for one sample.
+/// Every message the node may publish for one sample (which of them are due at a step is the
+/// engine's `StepOutputs`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct StepMessages {
+pub struct SampleMessages {
     pub cap_pose: PoseStamped,
     pub cap_state: CapState,
     pub clearance_status: ClearanceStatus,
@@ -463,7 +465,7 @@ impl OutputBuilder {
         phase: u8,
         contact: Option<&model::ContactEvent>,
         stamp: Time,
-    ) -> StepMessages {
+    ) -> SampleMessages {
         let pose = cap_pose(sample, stamp, &self.frames);
         self.trail.push(pose.pose.position);
         let contact_event = contact.map(|c| {
@@ -472,7 +474,7 @@ impl OutputBuilder {
             self.contact = Some(event.point);
             event
         });
-        StepMessages {
+        SampleMessages {
             cap_state: cap_state(sep, self.command_id, sample, stamp, &self.frames),
             clearance_status: clearance_status(
                 sep,
@@ -493,7 +495,7 @@ impl OutputBuilder {
 
     /// The messages of the initial sample (before the first step), phase SEPARATING. Its
     /// markers start with a `DELETEALL`, so a viewer drops what the previous run left.
-    pub fn initial(&mut self, sep: &Separation, stamp: Time) -> StepMessages {
+    pub fn initial(&mut self, sep: &Separation, stamp: Time) -> SampleMessages {
         let sample = *sep.current();
         let mut m = self.build(sep, &sample, ClearanceStatus::SEPARATING, None, stamp);
         m.markers.markers.insert(0, delete_all(stamp, &self.frames));
@@ -503,7 +505,7 @@ impl OutputBuilder {
     /// The messages of one step, stamped `stamp` (the sample's time). The status is SEPARATING,
     /// or CLEARED/CONTACT on the last step; a contact in this step gives a ContactEvent stamped
     /// at the contact instant.
-    pub fn step(&mut self, sep: &Separation, out: &StepOutput, stamp: Time) -> StepMessages {
+    pub fn step(&mut self, sep: &Separation, out: &StepResult, stamp: Time) -> SampleMessages {
         let phase = if out.finished {
             final_phase(sep)
         } else {

@@ -10,7 +10,7 @@
 //! [`Replay::finish`] runs the running separation to its end.
 
 use crate::engine::schedule::due_ns;
-use crate::engine::{startup, CommandOutcome, Engine, EngineConfig, Output, StepEmit};
+use crate::engine::{startup, CommandOutcome, Engine, EngineConfig, Output, StepOutputs};
 use crate::model::Outcome;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
@@ -45,10 +45,11 @@ pub struct RejectedCommand {
     pub detail: String,
 }
 
-/// One input of the node: a message on `booster_state`, `separation_command` or `/clock`
-/// (what a replay reads and a scenario's bag holds).
+/// One input of a replay: a message on `booster_state`, `separation_command` or `/clock` at its
+/// bag time (what a replay reads and a scenario's bag holds; the live node's loop takes
+/// `crate::ros::driver::DriverInput`).
 #[derive(Debug, Clone, PartialEq)]
-pub enum Input {
+pub enum ReplayInput {
     Booster(BoosterState),
     Command(SeparationCommand),
     /// Bag time itself: the caller gives each input its time, so [`Replay::input`] takes
@@ -105,7 +106,7 @@ impl Replay {
 
     fn emit<E>(
         &mut self,
-        e: &StepEmit,
+        e: &StepOutputs,
         t_ns: u64,
         sink: &mut impl FnMut(u64, Output) -> Result<(), E>,
     ) -> Result<(), E> {
@@ -166,7 +167,7 @@ impl Replay {
         Ok(())
     }
 
-    fn finish_run(&mut self, emit: &StepEmit, summary: Option<crate::model::RunSummary>) {
+    fn finish_run(&mut self, emit: &StepOutputs, summary: Option<crate::model::RunSummary>) {
         let Some(run) = self.running.take() else {
             return;
         };
@@ -206,16 +207,16 @@ impl Replay {
     pub fn input<E>(
         &mut self,
         t_ns: u64,
-        input: Input,
+        input: ReplayInput,
         sink: &mut impl FnMut(u64, Output) -> Result<(), E>,
     ) -> Result<(), E> {
         let c = match input {
-            Input::Booster(b) => {
+            ReplayInput::Booster(b) => {
                 self.engine.booster_state(b);
                 return Ok(());
             }
-            Input::Command(c) => c,
-            Input::Clock(_) => return Ok(()),
+            ReplayInput::Command(c) => c,
+            ReplayInput::Clock(_) => return Ok(()),
         };
         match self.engine.command(&self.config, &c, to_time(t_ns)) {
             CommandOutcome::Accepted(first) => {

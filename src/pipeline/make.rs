@@ -3,7 +3,7 @@
 //! `/clock` as `ros2 bag play --clock` offers it. Jazzy's MCAP layout, or a Humble-era sqlite3
 //! bag.
 
-use super::bag_time::Input;
+use super::bag_time::ReplayInput;
 use super::recorded_qos;
 use super::scenario::Scenario;
 use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
@@ -60,15 +60,15 @@ pub fn make(
                 ids.push(w.add_topic(s)?);
             }
             scenario.for_each_message(|t, m| match m {
-                Input::Booster(b) => {
+                ReplayInput::Booster(b) => {
                     let d = encode(&b, out)?;
                     w.write(ids[0], t, t, &d)
                 }
-                Input::Command(c) => {
+                ReplayInput::Command(c) => {
                     let d = encode(&c, out)?;
                     w.write(ids[1], t, t, &d)
                 }
-                Input::Clock(c) => {
+                ReplayInput::Clock(c) => {
                     let d = encode(&c, out)?;
                     w.write(ids[2], t, t, &d)
                 }
@@ -84,9 +84,9 @@ pub fn make(
                 .collect();
             let mut w = crate::bag::humble::HumbleWriter::create(out, &topics)?;
             scenario.for_each_message(|t, m| match m {
-                Input::Booster(b) => w.write(0, t, &encode(&b, out)?),
-                Input::Command(c) => w.write(1, t, &encode(&c, out)?),
-                Input::Clock(c) => w.write(2, t, &encode(&c, out)?),
+                ReplayInput::Booster(b) => w.write(0, t, &encode(&b, out)?),
+                ReplayInput::Command(c) => w.write(1, t, &encode(&c, out)?),
+                ReplayInput::Clock(c) => w.write(2, t, &encode(&c, out)?),
             })?;
             w.finish()
         }

@@ -5,7 +5,7 @@
 //! - [`scenario`]: scenario files (a booster-state history and separation commands) and what a
 //!   replay of their bag must give.
 //! - [`mod@make`]: a scenario's input bag.
-//! - [`bag_time`]: the engine driven in bag time, without I/O: the node's inputs ([`Input`])
+//! - [`bag_time`]: the engine driven in bag time, without I/O: the node's inputs ([`ReplayInput`])
 //!   at their bag times in, every output the node would publish out with the time it is due.
 //! - [`mod@replay`]: a recorded bag through [`bag_time`] into a new bag.
 
@@ -14,7 +14,7 @@ pub mod make;
 pub mod replay;
 pub mod scenario;
 
-pub use bag_time::{Input, Replay};
+pub use bag_time::{Replay, ReplayInput};
 pub use make::{default_output, make, MakeStorage};
 pub use replay::{replay, ReplayError, ReplayOptions, ReplayReport, ReplayTopics};
 pub use scenario::Scenario;

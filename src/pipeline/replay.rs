@@ -8,7 +8,7 @@
 //! and remapped as the node resolves them) and, unless told otherwise, copies of the inputs, so
 //! one bag has the whole exchange.
 
-use super::bag_time::{Input, RejectedCommand, Replay, SeparationReport};
+use super::bag_time::{RejectedCommand, Replay, ReplayInput, SeparationReport};
 use super::recorded_qos;
 use crate::bag::qos::QosProfile;
 use crate::bag::writer::{BagSummary, BagWriter, TopicId, WriterOptions};
@@ -296,14 +296,14 @@ pub fn replay(
         }
         let input = match kind {
             InputTopic::Booster => match msgs::decode::<BoosterState>(&m.data) {
-                Ok(b) => Input::Booster(b),
+                Ok(b) => ReplayInput::Booster(b),
                 Err(_) => {
                     bad[0] += 1;
                     continue;
                 }
             },
             InputTopic::Command => match msgs::decode::<SeparationCommand>(&m.data) {
-                Ok(c) => Input::Command(c),
+                Ok(c) => ReplayInput::Command(c),
                 Err(_) => {
                     bad[1] += 1;
                     continue;

@@ -12,7 +12,7 @@
 //! the case built by the engine's [`crate::engine::Engine::case_for`]), with the node's rule
 //! that a command arriving while a separation runs is refused.
 
-use super::bag_time::Input;
+use super::bag_time::ReplayInput;
 use crate::config::ConfigError;
 use crate::engine::schedule::due_ns;
 use crate::engine::{topics, EngineConfig};
@@ -380,7 +380,7 @@ impl Scenario {
     /// `/clock`, then booster_state, then commands). Streams: memory does not grow with length.
     pub fn for_each_message<E>(
         &self,
-        mut f: impl FnMut(u64, Input) -> Result<(), E>,
+        mut f: impl FnMut(u64, ReplayInput) -> Result<(), E>,
     ) -> Result<(), E> {
         let points = self.resolved();
         let t0 = ns(self.start_time_s);
@@ -417,14 +417,14 @@ impl Scenario {
             match which {
                 0 => {
                     kc += 1;
-                    f(t_ns, Input::Clock(Clock { clock: stamp(t_ns) }))?;
+                    f(t_ns, ReplayInput::Clock(Clock { clock: stamp(t_ns) }))?;
                 }
                 1 => {
                     kb += 1;
                     let v = Self::booster_at(&points, t);
                     f(
                         t_ns,
-                        Input::Booster(BoosterState {
+                        ReplayInput::Booster(BoosterState {
                             header,
                             altitude: v[0],
                             dynamic_pressure: v[1],
@@ -440,7 +440,7 @@ impl Scenario {
                     let mut c = commands[kk].1.clone();
                     kk += 1;
                     c.header = header;
-                    f(t_ns, Input::Command(c))?;
+                    f(t_ns, ReplayInput::Command(c))?;
                 }
             }
         }
@@ -456,9 +456,9 @@ impl Scenario {
         let mut out = Vec::new();
         self.for_each_message(|t_ns, m| {
             match m {
-                Input::Booster(b) => latest = Some(b),
-                Input::Clock(_) => {}
-                Input::Command(c) => {
+                ReplayInput::Booster(b) => latest = Some(b),
+                ReplayInput::Clock(_) => {}
+                ReplayInput::Command(c) => {
                     if !seen.insert(c.id) {
                         return Ok(());
                     }
@@ -562,13 +562,13 @@ mod tests {
         .unwrap();
         // 3 booster states (0, 0.05, 0.1 s) and commands 3 and 4 at 0.05 and 0.06 s.
         assert_eq!(seen.len(), 5);
-        let Input::Booster(b) = &seen[1].1 else {
+        let ReplayInput::Booster(b) = &seen[1].1 else {
             panic!("{:?}", seen[1])
         };
         assert_eq!(b.dynamic_pressure, 150.0);
         assert!((b.angle_of_attack - (std::f64::consts::FRAC_PI_4 + 0.25)).abs() < 1e-12);
-        assert!(matches!(&seen[2].1, Input::Command(c) if c.id == 3));
-        assert!(matches!(&seen[3].1, Input::Command(c) if c.id == 4));
+        assert!(matches!(&seen[2].1, ReplayInput::Command(c) if c.id == 3));
+        assert!(matches!(&seen[3].1, ReplayInput::Command(c) if c.id == 4));
         assert_eq!(seen[3].0, 1_700_000_000_060_000_000);
     }
 

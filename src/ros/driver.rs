@@ -1,4 +1,4 @@
-//! The node's loop without DDS: the [`Driver`] runs the [`Engine`] over a stream of [`Input`]s,
+//! The node's loop without DDS: the [`Driver`] runs the [`Engine`] over a stream of [`DriverInput`]s,
 //! hands what it emits to a [`Sink`], and paces each separation by one of three strategies
 //! ([`Pace`]): as fast as possible (`time_scale` 0), real time or N times real time
 //! (`time_scale` N: wall-clock deadlines), or sim time (`use_sim_time`: steps follow `/clock`).
@@ -24,7 +24,7 @@ use super::time::{Pacer, PacingStats, RosClock};
 use super::timer::{wait_until, Waiting};
 pub use super::timer::{Timer, FINE_WINDOW};
 use crate::engine::schedule::SimSchedule;
-use crate::engine::{CommandOutcome, Engine, Output, StepEmit};
+use crate::engine::{CommandOutcome, Engine, Output, StepOutputs};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::lifecycle_msgs::{State, TransitionEvent};
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
@@ -34,9 +34,11 @@ use std::sync::{Arc, Mutex};
 use tokio::sync::oneshot;
 use tokio::time::{Duration, Instant};
 
-/// One input of the node, as received.
+/// One input of the node's loop, as received: a message on one of its input topics, or a
+/// request of its action or lifecycle services (a replay's input is
+/// `crate::pipeline::ReplayInput`).
 #[derive(Debug)]
-pub enum Input {
+pub enum DriverInput {
     Booster(BoosterState),
     Command(SeparationCommand),
     Clock(Clock),
@@ -57,7 +59,7 @@ pub enum Input {
 /// Where the driver's inputs come from.
 pub trait Inputs {
     /// The next input; `None` ends the loop.
-    fn next(&mut self) -> impl Future<Output = Option<Input>>;
+    fn next(&mut self) -> impl Future<Output = Option<DriverInput>>;
 }
 
 /// What the driver tells the node besides its outputs (for `/diagnostics` and `~/separate`).
@@ -73,8 +75,8 @@ pub enum Note<'a> {
     },
     /// A `~/separate` goal started the run of this command id.
     GoalAccepted(u32),
-    /// A step's messages, before they are handed out.
-    Emitted(&'a StepEmit),
+    /// A step's outputs, before they are handed out.
+    StepOutputs(&'a StepOutputs),
     /// The goal's run was canceled: its CANCELED status and summary so far.
     Canceled(&'a ClearanceStatus, &'a crate::model::RunSummary),
     /// A managed node changed state (one half of a transition): publish on
@@ -91,7 +93,7 @@ pub enum Note<'a> {
 /// Where the driver's outputs go.
 pub trait Sink {
     /// An input, before it is handled (a recording keeps it).
-    fn input(&mut self, _input: &Input) {}
+    fn input(&mut self, _input: &DriverInput) {}
     /// A message to publish, in the engine's order.
     fn output(&mut self, output: Output);
     /// A command's fate or a run's pacing.
@@ -271,18 +273,18 @@ impl Driver {
     }
 
     /// Handle one input.
-    pub fn input(&mut self, input: Input, sink: &mut impl Sink) {
+    pub fn input(&mut self, input: DriverInput, sink: &mut impl Sink) {
         // What the run's first step still holds came before this input.
         self.send_first_rest(sink);
         sink.input(&input);
         match input {
-            Input::Booster(b) => self.engine.booster_state(b),
-            Input::Command(c) => {
+            DriverInput::Booster(b) => self.engine.booster_state(b),
+            DriverInput::Command(c) => {
                 // A refusal is published as a REJECTED status; nobody else to tell.
                 let _ = self.command(&c, sink);
             }
-            Input::Clock(m) => self.clock_tick(m.clock.to_nanos(), sink),
-            Input::Goal { command, reply } => {
+            DriverInput::Clock(m) => self.clock_tick(m.clock.to_nanos(), sink),
+            DriverInput::Goal { command, reply } => {
                 self.log
                     .info(format!("~/separate goal: separation {}", command.id));
                 let answer = self.command(&command, sink);
@@ -304,14 +306,14 @@ impl Driver {
                 }
                 let _ = reply.send(answer);
             }
-            Input::Cancel { reply } => {
+            DriverInput::Cancel { reply } => {
                 let stopped = match self.goal {
                     Some(id) if self.engine.running_id() == Some(id) => self.cancel_run(sink),
                     _ => false,
                 };
                 let _ = reply.send(stopped);
             }
-            Input::Lifecycle(request) => {
+            DriverInput::Lifecycle(request) => {
                 let success = self.change_state(&request.transition, sink);
                 let _ = request.reply.send(success);
             }
@@ -555,7 +557,7 @@ impl Driver {
                 {
                     // The run's first output (its cap_pose) leaves alone; the rest of the
                     // step and the log line once it is delivered (see FIRST_DELIVERY_MAX).
-                    sink.note(Note::Emitted(&first));
+                    sink.note(Note::StepOutputs(&first));
                     let mut outputs = first.outputs();
                     if let Some(o) = outputs.next() {
                         sink.output(o);
@@ -661,8 +663,8 @@ impl Driver {
         }
     }
 
-    fn emit(&self, e: StepEmit, sink: &mut impl Sink) {
-        sink.note(Note::Emitted(&e));
+    fn emit(&self, e: StepOutputs, sink: &mut impl Sink) {
+        sink.note(Note::StepOutputs(&e));
         if let Some(c) = &e.messages.contact_event {
             self.log.warn(format!(
                 "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
@@ -691,31 +693,31 @@ mod tests {
     use tokio::sync::mpsc;
 
     /// Inputs from a channel; the loop ends when the sender is dropped.
-    struct Chan(mpsc::UnboundedReceiver<Input>);
+    struct Chan(mpsc::UnboundedReceiver<DriverInput>);
 
     impl Inputs for Chan {
-        async fn next(&mut self) -> Option<Input> {
+        async fn next(&mut self) -> Option<DriverInput> {
             self.0.recv().await
         }
     }
 
     /// Everything the driver hands out, with the (paused) instant it came.
     #[derive(Default)]
-    struct Tape {
+    struct RecordingSink {
         inputs: Vec<(Instant, &'static str)>,
         outputs: Vec<(Instant, Output)>,
         notes: Vec<String>,
     }
 
-    impl Sink for Tape {
-        fn input(&mut self, input: &Input) {
+    impl Sink for RecordingSink {
+        fn input(&mut self, input: &DriverInput) {
             let kind = match input {
-                Input::Booster(_) => "booster",
-                Input::Command(_) => "command",
-                Input::Clock(_) => "clock",
-                Input::Goal { .. } => "goal",
-                Input::Cancel { .. } => "cancel",
-                Input::Lifecycle(_) => "lifecycle",
+                DriverInput::Booster(_) => "booster",
+                DriverInput::Command(_) => "command",
+                DriverInput::Clock(_) => "clock",
+                DriverInput::Goal { .. } => "goal",
+                DriverInput::Cancel { .. } => "cancel",
+                DriverInput::Lifecycle(_) => "lifecycle",
             };
             self.inputs.push((Instant::now(), kind));
         }
@@ -723,13 +725,13 @@ mod tests {
             self.outputs.push((Instant::now(), output));
         }
         fn note(&mut self, note: Note<'_>) {
-            if !matches!(note, Note::Emitted(_)) {
+            if !matches!(note, Note::StepOutputs(_)) {
                 self.notes.push(format!("{note:?}"));
             }
         }
     }
 
-    impl Tape {
+    impl RecordingSink {
         fn poses(&self) -> Vec<(Instant, i64)> {
             self.outputs
                 .iter()
@@ -773,8 +775,8 @@ mod tests {
     fn start(
         params: NodeParams,
     ) -> (
-        mpsc::UnboundedSender<Input>,
-        tokio::task::JoinHandle<(Driver, Tape)>,
+        mpsc::UnboundedSender<DriverInput>,
+        tokio::task::JoinHandle<(Driver, RecordingSink)>,
     ) {
         let clock = RosClock::new(params.use_sim_time);
         let log = Logger::new("test", Severity::Info, Console::Off, || 0);
@@ -782,7 +784,7 @@ mod tests {
         d.keep_pacing_history();
         let (tx, rx) = mpsc::unbounded_channel();
         let task = tokio::spawn(async move {
-            let mut tape = Tape::default();
+            let mut tape = RecordingSink::default();
             d.run(&mut Chan(rx), &mut tape, std::future::pending())
                 .await;
             (d, tape)
@@ -799,8 +801,8 @@ mod tests {
                 time_scale: scale,
                 ..NodeParams::default()
             });
-            tx.send(Input::Booster(run0464())).unwrap();
-            tx.send(Input::Command(command(1))).unwrap();
+            tx.send(DriverInput::Booster(run0464())).unwrap();
+            tx.send(DriverInput::Command(command(1))).unwrap();
             tokio::time::sleep(Duration::from_secs(1)).await;
             drop(tx);
             let (d, tape) = task.await.unwrap();
@@ -830,8 +832,8 @@ mod tests {
             time_scale: 0.0,
             ..NodeParams::default()
         });
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
         drop(tx);
         let (d, tape) = task.await.unwrap();
@@ -852,7 +854,7 @@ mod tests {
     /// when each `delivered` was asked for, with how many outputs had been handed out then;
     /// `poses` counts the poses handed out, for the test to watch the run.
     struct Gated {
-        tape: Tape,
+        tape: RecordingSink,
         gate: Arc<tokio::sync::Notify>,
         poses: Arc<std::sync::atomic::AtomicUsize>,
         asked: Vec<(Instant, usize)>,
@@ -886,7 +888,7 @@ mod tests {
         let poses = Arc::new(std::sync::atomic::AtomicUsize::new(0));
         let (tx, rx) = mpsc::unbounded_channel();
         let mut sink = Gated {
-            tape: Tape::default(),
+            tape: RecordingSink::default(),
             gate: gate.clone(),
             poses: poses.clone(),
             asked: Vec::new(),
@@ -896,8 +898,8 @@ mod tests {
                 .await;
             sink
         });
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         if open {
             let t0 = Instant::now();
             let seen = || poses.load(std::sync::atomic::Ordering::SeqCst);
@@ -978,14 +980,14 @@ mod tests {
     #[tokio::test(start_paused = true)]
     async fn a_command_during_a_run_is_rejected_busy_and_the_run_goes_on() {
         let (tx, task) = start(NodeParams::default());
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(50)).await;
-        tx.send(Input::Command(command(2))).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Command(command(2))).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_secs(1)).await;
         // After the run, a new command runs.
-        tx.send(Input::Command(command(3))).unwrap();
+        tx.send(DriverInput::Command(command(3))).unwrap();
         tokio::time::sleep(Duration::from_secs(1)).await;
         drop(tx);
         let (_, tape) = task.await.unwrap();
@@ -1032,14 +1034,14 @@ mod tests {
             ..NodeParams::default()
         });
         let clock = |ns: i64| {
-            Input::Clock(Clock {
+            DriverInput::Clock(Clock {
                 clock: Time::from_nanos(ns),
             })
         };
         let t0 = 100_000_000_000;
-        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
         tx.send(clock(t0)).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_secs(5)).await;
         tx.send(clock(t0 + 10 * STEP_NS + 1)).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
@@ -1068,8 +1070,8 @@ mod tests {
         };
         p.engine.publish_every = 10;
         let (tx, task) = start(p);
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
         drop(tx);
         let (_, tape) = task.await.unwrap();
@@ -1108,9 +1110,9 @@ mod tests {
             time_scale: 0.0,
             ..NodeParams::default()
         });
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
         drop(tx);
         let (_, tape) = task.await.unwrap();

@@ -6,7 +6,7 @@
 
 use super::args::{RemapRule, RosArgs};
 use super::diagnostics::{Diagnostics, RecorderState};
-use super::driver::{Driver, Input, Inputs, Note, Sink, Timer};
+use super::driver::{Driver, DriverInput, Inputs, Note, Sink, Timer};
 use super::log::{logger_name, Console, Logger, Severity};
 use super::names::{node_fqn, remap_node_name, remap_node_namespace, resolve_topic_name};
 use super::params::{NodeParams, ParamError, Typing};
@@ -688,7 +688,7 @@ struct NodeInputs<'a> {
     command_topic: &'a str,
     clock_topic: &'a str,
     clock_qos: &'a QosProfile,
-    pending: VecDeque<Input>,
+    pending: VecDeque<DriverInput>,
     housekeeping: tokio::time::Interval,
     /// Undecodable messages on booster_state, separation_command, /clock.
     errors: [ErrorCount; 3],
@@ -699,10 +699,10 @@ struct NodeInputs<'a> {
 impl NodeInputs<'_> {
     /// A command (or goal) comes after the booster states that arrived before it but are not
     /// handled yet (the latest is latched), with the `use_sim_time` parameter followed.
-    fn before_command(&mut self, command: Input) -> Option<Input> {
+    fn before_command(&mut self, command: DriverInput) -> Option<DriverInput> {
         loop {
             match self.booster_sub.take() {
-                Ok(Some((b, _))) => self.pending.push_back(Input::Booster(b)),
+                Ok(Some((b, _))) => self.pending.push_back(DriverInput::Booster(b)),
                 Ok(None) => break,
                 Err(e) => {
                     self.errors[0].note(self.log, self.booster_topic, e);
@@ -763,7 +763,7 @@ impl NodeInputs<'_> {
 }
 
 impl Inputs for NodeInputs<'_> {
-    async fn next(&mut self) -> Option<Input> {
+    async fn next(&mut self) -> Option<DriverInput> {
         if let Some(i) = self.pending.pop_front() {
             return Some(i);
         }
@@ -783,31 +783,31 @@ impl Inputs for NodeInputs<'_> {
             tokio::select! {
                 biased;
                 r = lifecycle => if let Some(r) = r {
-                    return self.before_command(Input::Lifecycle(r));
+                    return self.before_command(DriverInput::Lifecycle(r));
                 },
                 // Answered at once (a parameter change applies from the next separation).
                 f = self.node_calls.recv() => if let Some(f) = f {
                     f(self.node);
                 },
                 c = self.command_sub.async_take() => match c {
-                    Ok((c, _)) => return self.before_command(Input::Command(c)),
+                    Ok((c, _)) => return self.before_command(DriverInput::Command(c)),
                     Err(e) => self.errors[1].note(self.log, self.command_topic, e),
                 },
                 r = self.action_requests.recv() => match r {
                     Some(super::action::Request::Goal { command, reply }) => {
-                        return self.before_command(Input::Goal { command, reply });
+                        return self.before_command(DriverInput::Goal { command, reply });
                     }
                     Some(super::action::Request::Cancel { reply }) => {
-                        return Some(Input::Cancel { reply });
+                        return Some(DriverInput::Cancel { reply });
                     }
                     None => {}
                 },
                 b = self.booster_sub.async_take() => match b {
-                    Ok((b, _)) => return Some(Input::Booster(b)),
+                    Ok((b, _)) => return Some(DriverInput::Booster(b)),
                     Err(e) => self.errors[0].note(self.log, self.booster_topic, e),
                 },
                 m = clock_msg => match m {
-                    Ok((m, _)) => return Some(Input::Clock(m)),
+                    Ok((m, _)) => return Some(DriverInput::Clock(m)),
                     Err(e) => self.errors[2].note(self.log, self.clock_topic, e),
                 },
                 _ = self.housekeeping.tick() => {
@@ -831,21 +831,23 @@ struct NodeSink<'a> {
 }
 
 impl Sink for NodeSink<'_> {
-    fn input(&mut self, input: &Input) {
+    fn input(&mut self, input: &DriverInput) {
         match input {
-            Input::Booster(m) => self
-                .out
-                .received(self.booster.0, self.booster.1, m, self.log),
-            Input::Command(m) => self
-                .out
-                .received(self.command.0, self.command.1, m, self.log),
-            Input::Clock(m) => self.out.received(self.clock.0, self.clock.1, m, self.log),
+            DriverInput::Booster(m) => {
+                self.out
+                    .received(self.booster.0, self.booster.1, m, self.log)
+            }
+            DriverInput::Command(m) => {
+                self.out
+                    .received(self.command.0, self.command.1, m, self.log)
+            }
+            DriverInput::Clock(m) => self.out.received(self.clock.0, self.clock.1, m, self.log),
             // A goal's command is recorded as the command it becomes.
-            Input::Goal { command, .. } => {
+            DriverInput::Goal { command, .. } => {
                 self.out
                     .received(self.command.0, self.command.1, command, self.log)
             }
-            Input::Cancel { .. } | Input::Lifecycle(_) => {}
+            DriverInput::Cancel { .. } | DriverInput::Lifecycle(_) => {}
         }
     }
 
@@ -878,7 +880,7 @@ impl Sink for NodeSink<'_> {
             Note::Repeated => self.out.health().repeated += 1,
             Note::PacedRun { summary, steps } => self.out.health().note_paced_run(summary, steps),
             Note::GoalAccepted(id) => self.out.action().active = Some(id),
-            Note::Emitted(e) => {
+            Note::StepOutputs(e) => {
                 if e.publish || e.finished {
                     self.out.action().status(
                         e.command_id,

@@ -315,12 +315,12 @@ fn unknown_topics_are_ignored_with_a_warning_and_echo_names_the_topics() {
     w.write(bs, 1_699_999_999_000_000_000, 0, &[0, 1, 0, 0, 1])
         .unwrap();
     s.for_each_message(|t, m| match m {
-        nosecap::pipeline::Input::Booster(b) => w.write(bs, t, t, &msgs::encode(&b)),
-        nosecap::pipeline::Input::Command(c) => {
+        nosecap::pipeline::ReplayInput::Booster(b) => w.write(bs, t, t, &msgs::encode(&b)),
+        nosecap::pipeline::ReplayInput::Command(c) => {
             w.write(ch, t, t, &cdr_string("go"))?;
             w.write(sc, t, t, &msgs::encode(&c))
         }
-        nosecap::pipeline::Input::Clock(_) => Ok(()),
+        nosecap::pipeline::ReplayInput::Clock(_) => Ok(()),
     })
     .unwrap();
     w.finish().unwrap();
@@ -453,9 +453,9 @@ fn killed_writer_leaves_whole_chunks_that_recover_restores() {
     s.for_each_message(|t, m| {
         if k < got.len() {
             let data = match m {
-                nosecap::pipeline::Input::Booster(b) => msgs::encode(&b),
-                nosecap::pipeline::Input::Command(c) => msgs::encode(&c),
-                nosecap::pipeline::Input::Clock(c) => msgs::encode(&c),
+                nosecap::pipeline::ReplayInput::Booster(b) => msgs::encode(&b),
+                nosecap::pipeline::ReplayInput::Command(c) => msgs::encode(&c),
+                nosecap::pipeline::ReplayInput::Clock(c) => msgs::encode(&c),
             };
             assert_eq!(
                 (got[k].log_time_ns, &got[k].data),

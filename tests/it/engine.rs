@@ -4,7 +4,7 @@
 //! Run 0464 comes from `config/cases` (see `support::fixtures`).
 
 use crate::support::fixtures::{case, run0464_booster, run0464_command};
-use nosecap::engine::{conditions, inputs_for, CommandOutcome, Engine, EngineConfig, StepEmit};
+use nosecap::engine::{conditions, inputs_for, CommandOutcome, Engine, EngineConfig, StepOutputs};
 use nosecap::model::{atmosphere, Outcome, Vehicle};
 use nosecap::msgs::builtin_interfaces::Time;
 use nosecap::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
@@ -19,7 +19,7 @@ fn run0464(free_flight: bool) -> (BoosterState, SeparationCommand) {
     (run0464_booster(), run0464_command(7, free_flight))
 }
 
-fn drive(e: &mut Engine) -> Vec<StepEmit> {
+fn drive(e: &mut Engine) -> Vec<StepOutputs> {
     let mut v = Vec::new();
     while let Some(r) = e.step(Time::default()) {
         v.push(r.unwrap());

@@ -9,7 +9,7 @@ use nosecap::model::{Case, Separation};
 use nosecap::msgs::builtin_interfaces::Time;
 use nosecap::msgs::geometry_msgs::{Point, Quaternion};
 use nosecap::msgs::nosecap_msgs::ClearanceStatus;
-use nosecap::msgs::outputs::{self, FrameIds, OutputBuilder, StepMessages, Trail};
+use nosecap::msgs::outputs::{self, FrameIds, OutputBuilder, SampleMessages, Trail};
 use nosecap::msgs::visualization_msgs::Marker;
 
 /// Rotate `v` by the unit quaternion `q` (q v q*).
@@ -38,8 +38,8 @@ fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
 
 struct Run {
     sep: Separation,
-    initial: StepMessages,
-    steps: Vec<StepMessages>,
+    initial: SampleMessages,
+    steps: Vec<SampleMessages>,
 }
 
 fn run(case: &Case, command_id: u32) -> Run {
