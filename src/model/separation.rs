@@ -8,8 +8,8 @@
 
 use super::angles::Reference;
 use super::breakpoints::{rk4_across_breakpoints, Breakpoints, Knot};
-pub use super::contact::ContactEvent;
 use super::contact::{ContactCheck, Frames, Kinematics, Step};
+pub use super::contact::{ContactEvent, FeatureNames};
 use super::dynamics::{
     body_to_inertial_from, idx, inertial_to_body, Conditions, Dynamics, Forces, State, StateVector,
 };
@@ -174,9 +174,9 @@ pub struct CrossingEvent {
     pub located: bool,
 }
 
-/// What one step yields.
+/// A step's result: what one step of the stepper yields, its sample and its events.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepOutput {
+pub struct StepResult {
     pub sample: Sample,
     pub crossing: Option<CrossingEvent>,
     pub contact: Option<ContactEvent>,
@@ -218,15 +218,9 @@ pub struct PreCheck {
     pub pack_feature: Feature,
 }
 
-impl PreCheck {
-    /// The name of the cap's feature (the `point_name` of the outputs).
-    pub fn point_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
-        vehicle.cap.feature_name(self.cap_feature)
-    }
-
-    /// The name of the pack's feature.
-    pub fn pack_feature_name<'a>(&self, vehicle: &'a Vehicle) -> &'a str {
-        vehicle.envelope.outline().feature_name(self.pack_feature)
+impl FeatureNames for PreCheck {
+    fn features(&self) -> (Feature, Feature) {
+        (self.cap_feature, self.pack_feature)
     }
 }
 
@@ -310,17 +304,36 @@ impl Separation {
     }
 
     /// Advance one step. `Ok(None)` once the run is finished.
-    pub fn step(&mut self) -> Result<Option<StepOutput>, ModelError> {
+    pub fn step(&mut self) -> Result<Option<StepResult>, ModelError> {
         let Some((crossing, contact)) = self.run.advance(&self.case)? else {
             return Ok(None);
         };
         self.current = self.run.sample(&self.case);
-        Ok(Some(StepOutput {
+        Ok(Some(StepResult {
             sample: self.current,
             crossing,
             contact,
             finished: self.is_finished(),
         }))
+    }
+
+    /// The results of the remaining steps, in order: what [`Self::step`] yields at each, until
+    /// the last step; an error is the last item.
+    pub fn steps(&mut self) -> impl Iterator<Item = Result<StepResult, ModelError>> + '_ {
+        let mut failed = false;
+        std::iter::from_fn(move || {
+            if failed {
+                return None;
+            }
+            self.step().inspect_err(|_| failed = true).transpose()
+        })
+    }
+
+    /// The run's samples from here: the current one (the initial sample before the first step),
+    /// then each remaining step's ([`Self::steps`]); an error is the last item.
+    pub fn samples(&mut self) -> impl Iterator<Item = Result<Sample, ModelError>> + '_ {
+        let current = self.current;
+        std::iter::once(Ok(current)).chain(self.steps().map(|r| r.map(|out| out.sample)))
     }
 
     /// The summary so far (final once the run is finished).

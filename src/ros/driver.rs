@@ -1,4 +1,4 @@
-//! The node's loop without DDS: the [`Driver`] runs the [`Engine`] over a stream of [`Input`]s,
+//! The node's loop without DDS: the [`Driver`] runs the [`Engine`] over a stream of [`DriverInput`]s,
 //! hands what it emits to a [`Sink`], and paces each separation by one of three strategies
 //! ([`Pace`]): as fast as possible (`time_scale` 0), real time or N times real time
 //! (`time_scale` N: wall-clock deadlines), or sim time (`use_sim_time`: steps follow `/clock`).
@@ -13,17 +13,18 @@
 //! a command that arrives meanwhile is refused as busy (by the engine's rule).
 //!
 //! Real time: step k of a run started at instant t0 is due at `t0 + k * step / time_scale`
-//! ([`Pacer`]); the wait sleeps on tokio's timer to within [`FINE_WINDOW`] of the deadline, then
-//! waits the rest precisely on a timer thread of its own (an OS sleep with 1 ns timer slack,
-//! then a short spin), so no runtime worker blocks ([`Timer::Precise`]). Under a paused test
-//! clock [`Timer::Tokio`] waits on tokio's timer alone.
+//! ([`Pacer`]), waited for by the precise timer of [`super::timer`] ([`Timer::Precise`]: tokio's
+//! timer to within [`FINE_WINDOW`] of the deadline, then a timer thread of its own); under a
+//! paused test clock [`Timer::Tokio`] waits on tokio's timer alone.
 
 use super::lifecycle::{CallbackReturn, Machine, Step};
 use super::log::Logger;
 use super::params::NodeParams;
 use super::time::{Pacer, PacingStats, RosClock};
+use super::timer::{wait_until, Waiting};
+pub use super::timer::{Timer, FINE_WINDOW};
 use crate::engine::schedule::SimSchedule;
-use crate::engine::{CommandOutcome, Engine, Output, StepEmit};
+use crate::engine::{CommandOutcome, Engine, Output, StepOutputs};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::lifecycle_msgs::{State, TransitionEvent};
 use crate::msgs::nosecap_msgs::{BoosterState, ClearanceStatus, SeparationCommand};
@@ -33,9 +34,11 @@ use std::sync::{Arc, Mutex};
 use tokio::sync::oneshot;
 use tokio::time::{Duration, Instant};
 
-/// One input of the node, as received.
+/// One input of the node's loop, as received: a message on one of its input topics, or a
+/// request of its action or lifecycle services (a replay's input is
+/// `crate::pipeline::ReplayInput`).
 #[derive(Debug)]
-pub enum Input {
+pub enum DriverInput {
     Booster(BoosterState),
     Command(SeparationCommand),
     Clock(Clock),
@@ -56,7 +59,7 @@ pub enum Input {
 /// Where the driver's inputs come from.
 pub trait Inputs {
     /// The next input; `None` ends the loop.
-    fn next(&mut self) -> impl Future<Output = Option<Input>>;
+    fn next(&mut self) -> impl Future<Output = Option<DriverInput>>;
 }
 
 /// What the driver tells the node besides its outputs (for `/diagnostics` and `~/separate`).
@@ -72,8 +75,8 @@ pub enum Note<'a> {
     },
     /// A `~/separate` goal started the run of this command id.
     GoalAccepted(u32),
-    /// A step's messages, before they are handed out.
-    Emitted(&'a StepEmit),
+    /// A step's outputs, before they are handed out.
+    StepOutputs(&'a StepOutputs),
     /// The goal's run was canceled: its CANCELED status and summary so far.
     Canceled(&'a ClearanceStatus, &'a crate::model::RunSummary),
     /// A managed node changed state (one half of a transition): publish on
@@ -90,7 +93,7 @@ pub enum Note<'a> {
 /// Where the driver's outputs go.
 pub trait Sink {
     /// An input, before it is handled (a recording keeps it).
-    fn input(&mut self, _input: &Input) {}
+    fn input(&mut self, _input: &DriverInput) {}
     /// A message to publish, in the engine's order.
     fn output(&mut self, output: Output);
     /// A command's fate or a run's pacing.
@@ -104,20 +107,6 @@ pub trait Sink {
     }
 }
 
-/// How a real-time deadline is waited for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Timer {
-    /// tokio's timer to within [`FINE_WINDOW`], then the precise timer thread (the node).
-    Precise,
-    /// tokio's timer alone (millisecond-grained; a paused test clock).
-    Tokio,
-}
-
-/// How long before a deadline the coarse (tokio, millisecond-grained) sleep ends and the precise
-/// wait takes over. tokio wakes a sleep up to about 2 ms after its deadline (rounded up to the
-/// next millisecond, then the driver's tick), so 3 ms leaves margin.
-pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
-
 /// At `time_scale` 0, how long the rest of a run waits at most for its first output (step 0's
 /// `cap_pose`) to be delivered ([`Sink::delivered`]). The rest (step 0's other outputs and
 /// the start log line, then 40 steps, about 200 writes) then follows at once. Without the
@@ -128,118 +117,6 @@ pub const FINE_WINDOW: Duration = Duration::from_micros(3000);
 /// round trip; the bound keeps a subscriber that never acknowledges from holding the run
 /// (tokio's timer: up to a millisecond more).
 pub const FIRST_DELIVERY_MAX: Duration = Duration::from_millis(1);
-
-/// The last part of a precise wait is a spin: an OS sleep, even with a timer slack of 1 ns,
-/// wakes tens of microseconds late on a VM (a halted vCPU is woken by an interrupt), and more
-/// when the machine is busy.
-const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
-
-/// The precise timer: one thread of its own (`nosecap-timer`, started on first use) that waits
-/// for the deadlines it is given, earliest first, and answers each on its oneshot at the
-/// deadline. The thread runs with a timer slack of 1 ns (`PR_SET_TIMERSLACK`; the default 50 us
-/// slack lets the kernel fire a sleep that much later to batch wake-ups), sleeps to within
-/// `SPIN` of the earliest deadline, then spins. Nothing of it runs on a runtime worker, and
-/// it is always there: no blocking-pool thread has to be found or started per step.
-mod precise {
-    use super::SPIN;
-    use std::collections::BinaryHeap;
-    use std::sync::mpsc;
-    use std::sync::OnceLock;
-    use std::time::Instant;
-    use tokio::sync::oneshot;
-
-    /// A deadline and who to tell (ordered earliest first in a max-heap).
-    struct Wait(Instant, oneshot::Sender<()>);
-
-    impl PartialEq for Wait {
-        fn eq(&self, o: &Self) -> bool {
-            self.0 == o.0
-        }
-    }
-    impl Eq for Wait {}
-    impl PartialOrd for Wait {
-        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-            Some(self.cmp(o))
-        }
-    }
-    impl Ord for Wait {
-        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-            o.0.cmp(&self.0)
-        }
-    }
-
-    fn thread() -> Option<&'static mpsc::Sender<Wait>> {
-        static TX: OnceLock<Option<mpsc::Sender<Wait>>> = OnceLock::new();
-        TX.get_or_init(|| {
-            let (tx, rx) = mpsc::channel::<Wait>();
-            std::thread::Builder::new()
-                .name("nosecap-timer".into())
-                .spawn(move || run(rx))
-                .ok()
-                .map(|_| tx)
-        })
-        .as_ref()
-    }
-
-    fn run(rx: mpsc::Receiver<Wait>) {
-        #[cfg(target_os = "linux")]
-        // SAFETY: PR_SET_TIMERSLACK takes an unsigned long and touches no memory.
-        unsafe {
-            libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0);
-        }
-        let mut waits: BinaryHeap<Wait> = BinaryHeap::new();
-        loop {
-            // Sleep (taking new requests) until the earliest wait's spin starts.
-            let got = match waits.peek().map(|w| w.0) {
-                None => rx.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
-                Some(t) => match (t.checked_sub(SPIN)).filter(|s| *s > Instant::now()) {
-                    Some(s) => rx.recv_timeout(s - Instant::now()),
-                    None => Err(mpsc::RecvTimeoutError::Timeout),
-                },
-            };
-            match got {
-                Ok(w) => {
-                    waits.push(w);
-                    continue;
-                }
-                Err(mpsc::RecvTimeoutError::Disconnected) if waits.is_empty() => return,
-                Err(_) => {}
-            }
-            let Some(t) = waits.peek().map(|w| w.0) else {
-                continue;
-            };
-            if t.checked_sub(SPIN).is_some_and(|s| s > Instant::now()) {
-                continue;
-            }
-            while Instant::now() < t {
-                std::hint::spin_loop();
-            }
-            while waits.peek().is_some_and(|w| w.0 <= Instant::now()) {
-                if let Some(Wait(_, tx)) = waits.pop() {
-                    let _ = tx.send(());
-                }
-            }
-        }
-    }
-
-    /// Resolves at `deadline`, the thread spinning its last `SPIN` (at once if the timer
-    /// thread could not be started: the wait is then as precise as tokio's timer, which the
-    /// caller has already slept on).
-    pub fn at(deadline: Instant) -> oneshot::Receiver<()> {
-        let (tx, rx) = oneshot::channel();
-        match thread() {
-            Some(t) => {
-                if let Err(mpsc::SendError(Wait(_, tx))) = t.send(Wait(deadline, tx)) {
-                    let _ = tx.send(());
-                }
-            }
-            None => {
-                let _ = tx.send(());
-            }
-        }
-        rx
-    }
-}
 
 /// How the running separation is paced.
 #[derive(Debug)]
@@ -252,33 +129,6 @@ pub enum Pace {
     Real(Pacer, PacingStats),
     /// `use_sim_time`: steps due by `/clock`, caught up in whole steps.
     Sim(SimSchedule),
-}
-
-/// A precise wait in progress: its deadline and the timer thread's answer (kept across loop
-/// turns, so an input arriving during the wait does not start another).
-type Waiting = Option<(Instant, oneshot::Receiver<()>)>;
-
-/// Wait for `deadline` by `timer`, reusing the wait in `slot` if it is for the same deadline.
-async fn wait_until(deadline: Instant, timer: Timer, slot: &mut Waiting) {
-    if timer == Timer::Tokio {
-        tokio::time::sleep_until(deadline).await;
-        return;
-    }
-    if slot.as_ref().map(|s| s.0) != Some(deadline) {
-        if let Some(coarse) = deadline.checked_sub(FINE_WINDOW) {
-            if coarse > Instant::now() {
-                tokio::time::sleep_until(coarse).await;
-            }
-        }
-        if Instant::now() >= deadline {
-            return;
-        }
-        *slot = Some((deadline, precise::at(deadline.into_std())));
-    }
-    if let Some((_, rx)) = slot.as_mut() {
-        let _ = rx.await;
-    }
-    *slot = None;
 }
 
 /// The engine, its pacing and its clock.
@@ -423,18 +273,18 @@ impl Driver {
     }
 
     /// Handle one input.
-    pub fn input(&mut self, input: Input, sink: &mut impl Sink) {
+    pub fn input(&mut self, input: DriverInput, sink: &mut impl Sink) {
         // What the run's first step still holds came before this input.
         self.send_first_rest(sink);
         sink.input(&input);
         match input {
-            Input::Booster(b) => self.engine.booster_state(b),
-            Input::Command(c) => {
+            DriverInput::Booster(b) => self.engine.booster_state(b),
+            DriverInput::Command(c) => {
                 // A refusal is published as a REJECTED status; nobody else to tell.
                 let _ = self.command(&c, sink);
             }
-            Input::Clock(m) => self.clock_tick(m.clock.to_nanos(), sink),
-            Input::Goal { command, reply } => {
+            DriverInput::Clock(m) => self.clock_tick(m.clock.to_nanos(), sink),
+            DriverInput::Goal { command, reply } => {
                 self.log
                     .info(format!("~/separate goal: separation {}", command.id));
                 let answer = self.command(&command, sink);
@@ -456,14 +306,14 @@ impl Driver {
                 }
                 let _ = reply.send(answer);
             }
-            Input::Cancel { reply } => {
+            DriverInput::Cancel { reply } => {
                 let stopped = match self.goal {
                     Some(id) if self.engine.running_id() == Some(id) => self.cancel_run(sink),
                     _ => false,
                 };
                 let _ = reply.send(stopped);
             }
-            Input::Lifecycle(request) => {
+            DriverInput::Lifecycle(request) => {
                 let success = self.change_state(&request.transition, sink);
                 let _ = request.reply.send(success);
             }
@@ -707,7 +557,7 @@ impl Driver {
                 {
                     // The run's first output (its cap_pose) leaves alone; the rest of the
                     // step and the log line once it is delivered (see FIRST_DELIVERY_MAX).
-                    sink.note(Note::Emitted(&first));
+                    sink.note(Note::StepOutputs(&first));
                     let mut outputs = first.outputs();
                     if let Some(o) = outputs.next() {
                         sink.output(o);
@@ -813,8 +663,8 @@ impl Driver {
         }
     }
 
-    fn emit(&self, e: StepEmit, sink: &mut impl Sink) {
-        sink.note(Note::Emitted(&e));
+    fn emit(&self, e: StepOutputs, sink: &mut impl Sink) {
+        sink.note(Note::StepOutputs(&e));
         if let Some(c) = &e.messages.contact_event {
             self.log.warn(format!(
                 "separation {}: CONTACT of {} at {:.6} s, {:.4} m up the pack side, {:.3} m/s",
@@ -843,31 +693,31 @@ mod tests {
     use tokio::sync::mpsc;
 
     /// Inputs from a channel; the loop ends when the sender is dropped.
-    struct Chan(mpsc::UnboundedReceiver<Input>);
+    struct Chan(mpsc::UnboundedReceiver<DriverInput>);
 
     impl Inputs for Chan {
-        async fn next(&mut self) -> Option<Input> {
+        async fn next(&mut self) -> Option<DriverInput> {
             self.0.recv().await
         }
     }
 
     /// Everything the driver hands out, with the (paused) instant it came.
     #[derive(Default)]
-    struct Tape {
+    struct RecordingSink {
         inputs: Vec<(Instant, &'static str)>,
         outputs: Vec<(Instant, Output)>,
         notes: Vec<String>,
     }
 
-    impl Sink for Tape {
-        fn input(&mut self, input: &Input) {
+    impl Sink for RecordingSink {
+        fn input(&mut self, input: &DriverInput) {
             let kind = match input {
-                Input::Booster(_) => "booster",
-                Input::Command(_) => "command",
-                Input::Clock(_) => "clock",
-                Input::Goal { .. } => "goal",
-                Input::Cancel { .. } => "cancel",
-                Input::Lifecycle(_) => "lifecycle",
+                DriverInput::Booster(_) => "booster",
+                DriverInput::Command(_) => "command",
+                DriverInput::Clock(_) => "clock",
+                DriverInput::Goal { .. } => "goal",
+                DriverInput::Cancel { .. } => "cancel",
+                DriverInput::Lifecycle(_) => "lifecycle",
             };
             self.inputs.push((Instant::now(), kind));
         }
@@ -875,13 +725,13 @@ mod tests {
             self.outputs.push((Instant::now(), output));
         }
         fn note(&mut self, note: Note<'_>) {
-            if !matches!(note, Note::Emitted(_)) {
+            if !matches!(note, Note::StepOutputs(_)) {
                 self.notes.push(format!("{note:?}"));
             }
         }
     }
 
-    impl Tape {
+    impl RecordingSink {
         fn poses(&self) -> Vec<(Instant, i64)> {
             self.outputs
                 .iter()
@@ -925,8 +775,8 @@ mod tests {
     fn start(
         params: NodeParams,
     ) -> (
-        mpsc::UnboundedSender<Input>,
-        tokio::task::JoinHandle<(Driver, Tape)>,
+        mpsc::UnboundedSender<DriverInput>,
+        tokio::task::JoinHandle<(Driver, RecordingSink)>,
     ) {
         let clock = RosClock::new(params.use_sim_time);
         let log = Logger::new("test", Severity::Info, Console::Off, || 0);
@@ -934,7 +784,7 @@ mod tests {
         d.keep_pacing_history();
         let (tx, rx) = mpsc::unbounded_channel();
         let task = tokio::spawn(async move {
-            let mut tape = Tape::default();
+            let mut tape = RecordingSink::default();
             d.run(&mut Chan(rx), &mut tape, std::future::pending())
                 .await;
             (d, tape)
@@ -951,8 +801,8 @@ mod tests {
                 time_scale: scale,
                 ..NodeParams::default()
             });
-            tx.send(Input::Booster(run0464())).unwrap();
-            tx.send(Input::Command(command(1))).unwrap();
+            tx.send(DriverInput::Booster(run0464())).unwrap();
+            tx.send(DriverInput::Command(command(1))).unwrap();
             tokio::time::sleep(Duration::from_secs(1)).await;
             drop(tx);
             let (d, tape) = task.await.unwrap();
@@ -982,8 +832,8 @@ mod tests {
             time_scale: 0.0,
             ..NodeParams::default()
         });
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
         drop(tx);
         let (d, tape) = task.await.unwrap();
@@ -1004,7 +854,7 @@ mod tests {
     /// when each `delivered` was asked for, with how many outputs had been handed out then;
     /// `poses` counts the poses handed out, for the test to watch the run.
     struct Gated {
-        tape: Tape,
+        tape: RecordingSink,
         gate: Arc<tokio::sync::Notify>,
         poses: Arc<std::sync::atomic::AtomicUsize>,
         asked: Vec<(Instant, usize)>,
@@ -1038,7 +888,7 @@ mod tests {
         let poses = Arc::new(std::sync::atomic::AtomicUsize::new(0));
         let (tx, rx) = mpsc::unbounded_channel();
         let mut sink = Gated {
-            tape: Tape::default(),
+            tape: RecordingSink::default(),
             gate: gate.clone(),
             poses: poses.clone(),
             asked: Vec::new(),
@@ -1048,8 +898,8 @@ mod tests {
                 .await;
             sink
         });
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         if open {
             let t0 = Instant::now();
             let seen = || poses.load(std::sync::atomic::Ordering::SeqCst);
@@ -1130,14 +980,14 @@ mod tests {
     #[tokio::test(start_paused = true)]
     async fn a_command_during_a_run_is_rejected_busy_and_the_run_goes_on() {
         let (tx, task) = start(NodeParams::default());
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(50)).await;
-        tx.send(Input::Command(command(2))).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Command(command(2))).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_secs(1)).await;
         // After the run, a new command runs.
-        tx.send(Input::Command(command(3))).unwrap();
+        tx.send(DriverInput::Command(command(3))).unwrap();
         tokio::time::sleep(Duration::from_secs(1)).await;
         drop(tx);
         let (_, tape) = task.await.unwrap();
@@ -1184,14 +1034,14 @@ mod tests {
             ..NodeParams::default()
         });
         let clock = |ns: i64| {
-            Input::Clock(Clock {
+            DriverInput::Clock(Clock {
                 clock: Time::from_nanos(ns),
             })
         };
         let t0 = 100_000_000_000;
-        tx.send(Input::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
         tx.send(clock(t0)).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_secs(5)).await;
         tx.send(clock(t0 + 10 * STEP_NS + 1)).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
@@ -1220,8 +1070,8 @@ mod tests {
         };
         p.engine.publish_every = 10;
         let (tx, task) = start(p);
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
         drop(tx);
         let (_, tape) = task.await.unwrap();
@@ -1260,9 +1110,9 @@ mod tests {
             time_scale: 0.0,
             ..NodeParams::default()
         });
-        tx.send(Input::Booster(run0464())).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
-        tx.send(Input::Command(command(1))).unwrap();
+        tx.send(DriverInput::Booster(run0464())).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
+        tx.send(DriverInput::Command(command(1))).unwrap();
         tokio::time::sleep(Duration::from_millis(1)).await;
         drop(tx);
         let (_, tape) = task.await.unwrap();

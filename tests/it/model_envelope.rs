@@ -24,6 +24,7 @@
 use crate::support::fixtures;
 use nalgebra::{Rotation2, Vector2};
 use nosecap::config::{load_vehicle, parse_vehicle};
+use nosecap::model::contact::FeatureNames;
 use nosecap::model::dynamics::{body_to_inertial, idx, inertial_to_body};
 use nosecap::model::geometry::Outline;
 use nosecap::model::{AeroMode, Case, Conditions, Integrator, RunOptions, Vehicle};
@@ -306,8 +307,9 @@ fn brute_force(
 fn run_samples(case: &Case) -> (Vec<nosecap::model::Sample>, nosecap::model::RunSummary, f64) {
     let mut sep = case.start().unwrap();
     let mut samples = vec![*sep.current()];
+    // Step by step (not `Separation::samples`): where rk4 split a step at a table breakpoint,
+    // the knots inside it are read before the next step, and its pieces are what the check covers.
     while let Some(out) = sep.step().unwrap() {
-        // Where rk4 split the step at a table breakpoint, its pieces are what the check covers.
         samples.extend(sep.knot_samples());
         samples.push(out.sample);
     }
