@@ -485,8 +485,8 @@ impl Run {
         if elapsed > DIST_FIRST_CALL_S {
             let to_inertial = body_to_inertial_from(f1.attitude_sin_cos);
             for i in 0..case.vehicle.data.tracked_points.len() {
-                let across = self.across_with(case, i, &y1, &to_inertial);
-                let crossing = self.check_crossing(case, i, &step_ends, across);
+                let fix = self.along_across_with(case, i, &y1, &to_inertial);
+                let crossing = self.check_crossing(case, i, &step_ends, fix);
                 events.0 = events.0.or(crossing);
             }
         }
@@ -732,17 +732,6 @@ impl Run {
         case.vehicle
             .envelope
             .along_across(self.point_mated(case, i, y, to_inertial), side)
-    }
-
-    #[inline(always)]
-    fn across_with(
-        &self,
-        case: &Case,
-        i: usize,
-        y: &StateVector,
-        to_inertial: &Rotation2<f64>,
-    ) -> (f64, f64) {
-        self.along_across_with(case, i, y, to_inertial)
     }
 
     /// Detect and locate DIST's crossing of point `i` over the step; `new` is its (along,
