@@ -173,7 +173,9 @@ impl Replay {
         };
         let st = &emit.messages.clearance_status;
         let pose = &emit.messages.cap_pose.pose;
-        let theta = 2.0 * pose.orientation.y.atan2(pose.orientation.w);
+        // The attitude change as published (CapState.pitch), not read back from the pose's
+        // quaternion (built about y from minus the pitch).
+        let theta = emit.messages.cap_state.pitch;
         let outcome = if st.phase == ClearanceStatus::CONTACT {
             Outcome::Contact
         } else {
