@@ -469,10 +469,7 @@ impl Run {
         self.clamps.separation_ratio += u64::from(f1.coefficients.ratio_below_table);
         self.clamps.pressure += u64::from(f1.pressure_clamped);
 
-        // The window starts at exactly `check_after_s` on the continuous trajectory: the step
-        // containing that instant is checked from there; before it, the clearance is tracked.
         let t0 = elapsed - h;
-        let (window, pre) = spans(case.vehicle.envelope.check_after_s, t0, h);
         let mut events: StepEvents = (None, None);
         let step_ends = StepEnds {
             y0: &y0,
@@ -508,11 +505,10 @@ impl Run {
             };
             let (tau0, ya, fa) = from;
             let (piece_t0, piece_h) = (t0 + tau0, tau1 - tau0);
-            let (window, pre) = if knots.is_empty() {
-                (window, pre)
-            } else {
-                spans(case.vehicle.envelope.check_after_s, piece_t0, piece_h)
-            };
+            // The window starts at exactly `check_after_s` on the continuous trajectory: the
+            // piece containing that instant is checked from there; before it, the clearance is
+            // tracked.
+            let (window, pre) = spans(case.vehicle.envelope.check_after_s, piece_t0, piece_h);
             let step_view = Step {
                 start: &start,
                 end: &piece_end,
@@ -604,13 +600,11 @@ impl Run {
 
     /// The samples at the knots inside the last step (where it was split), in order.
     fn knot_samples(&self, case: &Case) -> Vec<Sample> {
-        let t0 = self.step.saturating_sub(1) as f64 * case.options.step_s;
+        let step = self.step.saturating_sub(1);
+        let t0 = step as f64 * case.options.step_s;
         self.knots
             .iter()
-            .map(|k| {
-                let step = self.step.saturating_sub(1);
-                self.sample_of(case, &k.y, &k.forces, step, t0 + k.tau_s)
-            })
+            .map(|k| self.sample_of(case, &k.y, &k.forces, step, t0 + k.tau_s))
             .collect()
     }
 
