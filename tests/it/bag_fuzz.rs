@@ -54,24 +54,26 @@ proptest! {
     }
 }
 
+/// The offset of the first chunk record (opcode 0x06) of an MCAP file: after the magic (8
+/// bytes), records of opcode (1), length (8) and body.
+fn first_chunk(mcap: &[u8]) -> usize {
+    let mut at = 8;
+    while at + 9 <= mcap.len() {
+        let len = u64::from_le_bytes(mcap[at + 1..at + 9].try_into().unwrap()) as usize;
+        if mcap[at] == 0x06 {
+            return at;
+        }
+        at += 9 + len;
+    }
+    panic!("no chunk record in the MCAP file")
+}
+
 /// Regression: a chunk record whose length is still the writer's placeholder (a killed
 /// writer) made the MCAP crate's linear reader overflow; recovery must stop there instead.
 #[test]
 fn placeholder_chunk_length_is_not_a_crash() {
     let orig = std::fs::read(data().join("run0464_sled/run0464_sled_0.mcap")).unwrap();
-    // magic(8), header record, then the first data-section record: find the first chunk.
-    let mut at = 8;
-    let mut chunk_at = None;
-    while at + 9 <= orig.len() {
-        let op = orig[at];
-        let len = u64::from_le_bytes(orig[at + 1..at + 9].try_into().unwrap()) as usize;
-        if op == 0x06 {
-            chunk_at = Some(at);
-            break;
-        }
-        at += 9 + len;
-    }
-    let c = chunk_at.expect("a chunk");
+    let c = first_chunk(&orig);
     let mut bytes = orig[..c + 40].to_vec();
     bytes[c + 1..c + 9].copy_from_slice(&u64::MAX.to_le_bytes());
     let tmp = tempfile::tempdir().unwrap();
@@ -90,17 +92,7 @@ fn placeholder_chunk_length_is_not_a_crash() {
 #[test]
 fn damaged_record_length_inside_a_chunk_is_not_a_crash() {
     let orig = std::fs::read(data().join("several/several_0.mcap")).unwrap();
-    let mut at = 8;
-    let mut chunk_at = None;
-    while at + 9 <= orig.len() {
-        let len = u64::from_le_bytes(orig[at + 1..at + 9].try_into().unwrap()) as usize;
-        if orig[at] == 0x06 {
-            chunk_at = Some(at);
-            break;
-        }
-        at += 9 + len;
-    }
-    let c = chunk_at.expect("a chunk");
+    let c = first_chunk(&orig);
     // Chunk body: start, end, uncompressed size (8 each), CRC (4), compression string
     // (u32 length + bytes), records length (8), then the records.
     let h = c + 9;
