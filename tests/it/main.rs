@@ -27,6 +27,7 @@ mod hardening_physics;
 #[cfg(feature = "security")]
 mod hardening_security;
 mod model_analytic;
+mod model_check_reference;
 mod model_contact;
 mod model_envelope;
 mod model_properties;

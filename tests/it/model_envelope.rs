@@ -70,7 +70,7 @@ impl Draws {
 
 /// Case `k` of the envelope for `seed`: run 0464's vehicle, density and gravity, the drawn
 /// booster state, DV and mode.
-fn envelope_case(seed: u64, k: usize, integrator: Integrator) -> Case {
+pub(crate) fn envelope_case(seed: u64, k: usize, integrator: Integrator) -> Case {
     let mut d = Draws(seed.wrapping_mul(0x1000_0001).wrapping_add(k as u64));
     let mut case = fixtures::case("run0464_proximity");
     let c = case.conditions;
