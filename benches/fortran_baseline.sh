@@ -152,3 +152,27 @@ traj_instr=$(per_call "$out/cg.trajectory_sled" Case::run)
 python3 -c 'import sys; d, t, f = map(int, sys.argv[1:]); print("%-34s %10d %11.2fx %11.2fx" % ("dispersion run (sled), instr", d, d / t, d / f))' \
   "$disp_instr" "$traj_instr" "${fortran_instr[sled]}"
 echo "callgrind: dispersion instructions per run against Case::run (same case) and the Fortran."
+
+# The contact check's cost (issue figures, one commit): run 0464, rk4, afterbody as the bare
+# trajectory (`Case::trajectory`: the same steps, no DIST, no contact check), with the report's
+# one corner checked continuously (`srb_nose_cap_dist.toml`) and with the whole outline (the
+# benchmark group `contact` of benches/trajectory.rs), against the lean Fortran's proximity
+# trajectory (one point, DIST at step ends).
+valgrind --tool=callgrind --callgrind-out-file="$out/cg.contact.bare" \
+  --toggle-collect='*Case::trajectory*' \
+  "$bench_bin" --bench --profile-time 1 'contact/rk4/proximity/bare_trajectory' >/dev/null 2>&1
+bare_instr=$(per_call "$out/cg.contact.bare" Case::trajectory)
+echo
+printf '%-34s %12s %12s %12s\n' "run 0464 rk4 afterbody, callgrind" "instr" "/bare" "/Fortran"
+python3 -c 'import sys; b, f = map(int, sys.argv[1:]); print("%-34s %12d %11.2fx %11.2fx" % ("bare trajectory (no check)", b, 1.0, b / f))' \
+  "$bare_instr" "${fortran_instr[proximity]}"
+for name in single_corner whole_outline; do
+  valgrind --tool=callgrind --callgrind-out-file="$out/cg.contact.$name" \
+    --toggle-collect='*Case::run*' \
+    "$bench_bin" --bench --profile-time 1 "contact/rk4/proximity/$name" >/dev/null 2>&1
+  instr=$(per_call "$out/cg.contact.$name" Case::run)
+  python3 -c 'import sys; n, i, b, f = sys.argv[1], *map(int, sys.argv[2:]); print("%-34s %12d %11.2fx %11.2fx   check adds %.2fx the bare trajectory" % (n, i, i / b, i / f, (i - b) / b))' \
+    "$name" "$instr" "$bare_instr" "${fortran_instr[proximity]}"
+done
+echo "targets: the whole-outline check adds at most 1.0x the bare trajectory; the one corner takes"
+echo "at least 1.5x fewer instructions than the lean Fortran (/Fortran <= 0.67x)."

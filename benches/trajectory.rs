@@ -34,9 +34,10 @@ fn trajectory(c: &mut Criterion) {
     group.finish();
 }
 
-/// The contact check's cost, side by side in one run: run 0464 (rk4, afterbody) with the
-/// report's one corner (`srb_nose_cap_dist.toml`) and with the whole outline (12 cap vertices
-/// against the pack and its 4 vertices against the cap), both checked continuously.
+/// The contact check's cost, side by side in one run: run 0464 (rk4, afterbody) as the bare
+/// trajectory (`Case::trajectory`: the same steps, no DIST, no contact check), with the report's
+/// one corner (`srb_nose_cap_dist.toml`) and with the whole outline (the cap's vertices against
+/// the pack and the pack's 4 vertices against the cap), both checked continuously.
 fn contact(c: &mut Criterion) {
     let mut group = c.benchmark_group("contact");
     group.throughput(Throughput::Elements(1));
@@ -44,6 +45,10 @@ fn contact(c: &mut Criterion) {
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("config/vehicles/srb_nose_cap_dist.toml"),
     )
     .expect("config/vehicles/srb_nose_cap_dist.toml");
+    let bare = run0464();
+    group.bench_function("rk4/proximity/bare_trajectory", |b| {
+        b.iter(|| black_box(black_box(&bare).trajectory().expect("run 0464 runs")))
+    });
     for (name, vehicle) in [("single_corner", Some(dist)), ("whole_outline", None)] {
         let mut case = run0464();
         if let Some(v) = vehicle {

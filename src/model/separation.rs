@@ -105,6 +105,19 @@ impl Case {
         Ok(run.summary(self, run.sample(self)))
     }
 
+    /// The trajectory alone: the same integrator steps as [`Self::run`] (for `rk4`, split at the
+    /// tables' breakpoints), without DIST, the contact check or any sample; the final state, bit
+    /// for bit [`Self::run`]'s. What the benchmarks set the checks' cost against.
+    pub fn trajectory(&self) -> Result<StateVector, ModelError> {
+        let mut run = Run::new(self)?;
+        let mut knots = std::mem::take(&mut run.knots);
+        for _ in 0..run.total_steps {
+            (run.y, run.forces) =
+                run.integrate(self.options.integrator, self.options.step_s, &mut knots);
+        }
+        Ok(run.y)
+    }
+
     /// [`Self::run`] with the contact check's running bounds off: every point of the outlines
     /// is bounded on its step's lines, and searched where they do not clear it, at every step.
     /// The same summary, bit for bit, at a higher cost (what the tests of the bounds compare).
@@ -428,6 +441,32 @@ impl Run {
         self.step >= self.total_steps
     }
 
+    /// The integrator's step of `h` from the current state: the state and forces at its end,
+    /// and in `knots` where it was split (cleared first).
+    #[inline(always)]
+    fn integrate(
+        &self,
+        integrator: Integrator,
+        h: f64,
+        knots: &mut Vec<Knot>,
+    ) -> (StateVector, Forces) {
+        let (y0, f0) = (&self.y, &self.forces);
+        let (y1, f1) = advance_from(integrator, &self.dynamics, y0, h, f0);
+        knots.clear();
+        if self.breakpoints.is_empty() {
+            (y1, f1)
+        } else {
+            rk4_across_breakpoints(
+                &self.dynamics,
+                &self.breakpoints,
+                (y0, f0),
+                h,
+                (y1, f1),
+                knots,
+            )
+        }
+    }
+
     /// Advance one step and check the envelope. `Ok(None)` once the run is finished.
     fn advance(&mut self, case: &Case) -> Result<Option<StepEvents>, ModelError> {
         if self.is_finished() {
@@ -435,22 +474,9 @@ impl Run {
         }
         let h = case.options.step_s;
         let (y0, f0) = (self.y, self.forces);
-        let (y1, f1) = advance_from(case.options.integrator, &self.dynamics, &y0, h, &f0);
         // Kept apart from `self` for the step (its checks borrow both), and put back after.
         let mut knots = std::mem::take(&mut self.knots);
-        knots.clear();
-        let (y1, f1) = if self.breakpoints.is_empty() {
-            (y1, f1)
-        } else {
-            rk4_across_breakpoints(
-                &self.dynamics,
-                &self.breakpoints,
-                (&y0, &f0),
-                h,
-                (y1, f1),
-                &mut knots,
-            )
-        };
+        let (y1, f1) = self.integrate(case.options.integrator, h, &mut knots);
         let step = self.step + 1;
         let elapsed = step as f64 * h;
         if !y1.iter().all(|v| v.is_finite()) {

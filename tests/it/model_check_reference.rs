@@ -123,7 +123,24 @@ fn compute() -> Vec<Group> {
                 .map(|k| {
                     let mut case = envelope_case(seed, k, integrator);
                     case.vehicle = vehicle.clone();
-                    record(k, vehicle, &case.run().unwrap())
+                    let summary = case.run().unwrap();
+                    // The trajectory alone is the checked run's, bit for bit.
+                    let bare = case.trajectory().unwrap();
+                    assert_eq!(
+                        bare.as_slice()
+                            .iter()
+                            .map(|v| v.to_bits())
+                            .collect::<Vec<_>>(),
+                        summary
+                            .final_sample
+                            .y
+                            .as_slice()
+                            .iter()
+                            .map(|v| v.to_bits())
+                            .collect::<Vec<_>>(),
+                        "{name} {integrator:?} case {k}: Case::trajectory"
+                    );
+                    record(k, vehicle, &summary)
                 })
                 .collect();
             out.push(Group {
