@@ -865,8 +865,13 @@ fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) 
     const MOST: usize = 64;
     let chord = (curve.p1 - curve.p0).norm() + sag;
     let n = ((chord / SAMPLE_SPACING_M).ceil() as usize).clamp(2, MOST);
-    let g = |s: f64| other.signed_distance(curve.at(s));
     let curve_sag = curve.sag();
+    // The curve stays within its sag of its chord: within this disc (a point outside it takes
+    // the whole outline, so the disc only saves work).
+    let near = other.near(
+        (curve.p0 + curve.p1) * 0.5,
+        0.5 * (curve.p1 - curve.p0).norm() + curve_sag,
+    );
     // The samples: fraction, clearance, position.
     let mut samples = [(0.0, 0.0, Vector2::zeros()); MOST + 1];
     let mut found = Found {
@@ -884,7 +889,7 @@ fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) 
     for (j, sample) in samples.iter_mut().enumerate().take(n + 1) {
         let s = j as f64 / n as f64;
         let p = curve.at(s);
-        let value = other.signed_distance(p);
+        let value = near.signed_distance(p);
         consider(&mut found, s, value);
         *sample = (s, value, p);
     }
@@ -913,7 +918,15 @@ fn search(other: &Outline, curve: &Hermite, floor: f64, detect: bool, sag: f64) 
             let (s_min, g_min) =
                 match interval.shortcut(other, curve, curve_sag, bound, below, detect) {
                     // The ends' values are the samples' (the same `g` at the same fractions).
-                    Shortcut::Search => golden_min(&g, (prev.0, prev.1), (s, value)),
+                    Shortcut::Search => {
+                        // The interval's part of the curve is within its own sag of its chord.
+                        let near = other.near(
+                            (prev.2 + p) * 0.5,
+                            0.5 * (p - prev.2).norm() + interval.chord_sag,
+                        );
+                        let g = |s: f64| near.signed_distance(curve.at(s));
+                        golden_min(&g, (prev.0, prev.1), (s, value))
+                    }
                     Shortcut::AtEnd => (s, value),
                     Shortcut::Nothing => continue,
                 };

@@ -35,6 +35,51 @@ pub enum Feature {
     Edge(usize),
 }
 
+/// An outline seen from a disc ([`Outline::near`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Near<'a> {
+    outline: &'a Outline,
+    center: Vector2<f64>,
+    radius_squared: f64,
+    /// The edges that can be the nearest in the disc (bit `i`: edge `i`).
+    edges: u64,
+    /// Whether the disc is inside the region; `None` when it meets the boundary (or was not
+    /// worked out).
+    inside: Option<bool>,
+}
+
+impl Near<'_> {
+    /// [`Outline::signed_distance`] of `p`, bit for bit: for a point in the disc, the least of
+    /// the same squared distances over a set of edges that holds the least, with the disc's
+    /// side; otherwise (or where the disc meets the boundary) the whole outline's.
+    #[inline]
+    pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
+        let inside = match self.inside {
+            Some(inside) if (p - self.center).norm_squared() <= self.radius_squared => inside,
+            _ => return self.outline.signed_distance(p),
+        };
+        let mut best_squared = f64::INFINITY;
+        let mut edges = self.edges;
+        while edges != 0 {
+            let i = edges.trailing_zeros() as usize;
+            edges &= edges - 1;
+            let d = self.outline.edge_squared(i, p);
+            if d < best_squared {
+                best_squared = d;
+            }
+        }
+        let d = best_squared.sqrt();
+        if inside {
+            -d
+        } else {
+            d
+        }
+    }
+}
+
+/// What [`Outline::near`] adds to its bounds for the rounding of its distances, m.
+const NEAR_MARGIN_M: f64 = 1e-9;
+
 /// The nearest point of an outline's boundary to a query point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nearest {
@@ -327,6 +372,55 @@ impl Outline {
         } else {
             d
         }
+    }
+
+    /// The squared distance from `p` to edge `i` (the segment from vertex `i` to the next), as
+    /// [`Self::signed_distance`] computes it.
+    #[inline(always)]
+    fn edge_squared(&self, i: usize, p: Vector2<f64>) -> f64 {
+        let (ab, inv) = self.edges[i];
+        let ap = p - self.vertices[i];
+        let t = (ap.dot(&ab) * inv).clamp(0.0, 1.0);
+        (ap - ab * t).norm_squared()
+    }
+
+    /// The outline as seen from the disc of `radius_m` about `center`: the edges that can hold
+    /// the nearest boundary point of a point in the disc and, when the disc does not meet the
+    /// boundary, whether it lies inside. [`Near::signed_distance`] then costs those edges only.
+    pub fn near(&self, center: Vector2<f64>, radius_m: f64) -> Near<'_> {
+        let mut near = Near {
+            outline: self,
+            center,
+            radius_squared: radius_m * radius_m,
+            edges: 0,
+            inside: None,
+        };
+        let n = self.edges.len();
+        if n == 0 || n > 64 || !(radius_m >= 0.0) || !radius_m.is_finite() {
+            return near;
+        }
+        let mut distances = [0.0f64; 64];
+        let mut least = f64::INFINITY;
+        for (i, d) in distances.iter_mut().enumerate().take(n) {
+            *d = self.edge_squared(i, center).sqrt();
+            least = least.min(*d);
+        }
+        // The distance to a set moves no faster than the point: over the disc an edge is at
+        // least its distance from the centre less the radius, and the nearest at the centre is
+        // at most its distance plus the radius. An edge farther than `least + 2 radius` from the
+        // centre is never the nearest in the disc; the margin covers the rounding of the
+        // distances (coordinates within 1000 m: some 1e-13 m).
+        let keep = least + 2.0 * radius_m + NEAR_MARGIN_M;
+        for (i, &d) in distances.iter().enumerate().take(n) {
+            if d <= keep {
+                near.edges |= 1u64 << i;
+            }
+        }
+        // A disc that does not meet the boundary is all inside or all outside.
+        if least > radius_m + NEAR_MARGIN_M {
+            near.inside = Some(self.contains(center));
+        }
+        near
     }
 
     /// The gradient of [`Self::signed_distance`] at `p` (a unit vector pointing out of the
@@ -713,6 +807,54 @@ mod tests {
         assert!((g - Vector2::new(0.0, 1.0)).norm() < 1e-12, "{g:?}");
         assert_eq!(s.parts().len(), 1);
         assert!((s.line_bound(Vector2::new(3.0, 3.0)) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn near_gives_the_whole_outlines_signed_distance_bit_for_bit() {
+        // A "U" (not convex) and discs of every size about points inside, outside and across
+        // its boundary; points in and beyond each disc.
+        let u = outline(&[
+            ("a", 0.0, 0.0),
+            ("b", 3.0, 0.0),
+            ("c", 3.0, 3.0),
+            ("d", 2.0, 3.0),
+            ("e", 2.0, 1.0),
+            ("f", 1.0, 1.0),
+            ("g", 1.0, 3.0),
+            ("h", 0.0, 3.0),
+        ]);
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut local, mut kept) = (0, 0);
+        for _ in 0..4000 {
+            let c = Vector2::new(next() * 5.0 - 1.0, next() * 5.0 - 1.0);
+            let r = [1e-4, 0.01, 0.1, 0.5, 2.0][(next() * 5.0) as usize];
+            let near = u.near(c, r);
+            if near.inside.is_some() {
+                local += 1;
+                kept += near.edges.count_ones() as usize;
+            }
+            for _ in 0..8 {
+                let angle = next() * std::f64::consts::TAU;
+                let p = c + Vector2::new(angle.cos(), angle.sin()) * (r * next() * 1.2);
+                let (a, b) = (near.signed_distance(p), u.signed_distance(p));
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "disc {c:?} r {r}: at {p:?} {a} != {b}"
+                );
+            }
+        }
+        // The discs away from the boundary took the short path with a few edges.
+        assert!(
+            local > 1000 && kept < local * 8,
+            "{local} local discs, {kept} edges kept"
+        );
     }
 
     #[test]
