@@ -396,7 +396,7 @@ impl Outline {
             inside: None,
         };
         let n = self.edges.len();
-        if n == 0 || n > 64 || !(radius_m >= 0.0) || !radius_m.is_finite() {
+        if n == 0 || n > 64 || !radius_m.is_finite() || radius_m < 0.0 {
             return near;
         }
         let mut distances = [0.0f64; 64];
