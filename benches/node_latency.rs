@@ -20,7 +20,11 @@
 //!   trip beside the node's;
 //! - Cyclone DDS's C `ddsperf` ping/pong (Debian `cyclonedds-tools`), the floor of this machine,
 //!   and Cyclone's Python round trip (tests/peers/cyclonedds_peer.py);
-//! - after this binary, `benches/node_latency.sh` runs `benches/rclpy_relay.py`: the peer users
+//! - after this binary, `benches/node_latency.sh` builds and runs a Fast DDS 2.9 C++ peer
+//!   (`benches/fastdds`, Debian's `libfastrtps-dev`): one listener-driven Fast DDS client times a
+//!   listener-driven Fast DDS echo (the same topics and QoS as the relay) and the node's
+//!   command -> first `cap_pose` (the endpoints and messages of this peer), and their ratio;
+//! - then `benches/node_latency.sh` runs `benches/rclpy_relay.py`: the peer users
 //!   would write instead (an rclpy relay) beside the node's command -> first `cap_pose`, both
 //!   timed from one rclpy client (ROS 2 Jazzy's wheels, `.ci/jazzy.sh`), and their ratio.
 //!
@@ -363,7 +367,7 @@ async fn main() {
     }
     // `cargo test --all-targets` runs this binary without `--bench`: nothing to do then.
     if !std::env::args().any(|a| a == "--bench") {
-        println!("node_latency: a benchmark; run benches/node_latency.sh (or cargo bench --bench node_latency inside a network namespace)");
+        println!("node_latency: a benchmark, not run in test mode (nor its ddsperf, Fast DDS C++ and rclpy parts); run benches/node_latency.sh (or cargo bench --bench node_latency inside a network namespace)");
         return;
     }
     let only_lo = std::fs::read_to_string("/proc/net/dev")
