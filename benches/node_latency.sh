@@ -66,14 +66,29 @@ if [ "$parts" != rclpy ]; then
     echo "| measure | p50 | p99 | max | samples |"
     echo "|---|---|---|---|---|"
     # Domain 79: apart from the RustDDS part's 77 and the rclpy part's 78. The echo and the node
-    # are stopped by SIGTERM once the client is done; the client's status is the part's.
-    unshare -n sh -c "$netns
-      export ROS_DOMAIN_ID=79 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-      '$fastdds' echo & echo_pid=\$!
-      '$NOSECAP_BIN' node --ros-args -p time_scale:=0.0 >/dev/null & node_pid=\$!
-      '$fastdds' client --runs '$runs'; rc=\$?
-      kill -TERM \$echo_pid \$node_pid; wait; exit \$rc" ||
-      { echo "Fast DDS C++ client: FAILED (see its message above)"; status=1; }
+    # are stopped by SIGTERM once the client is done; the client's status is the part's. Status
+    # 3: a reader of the node's matched and received nothing on the untimed first command (the
+    # client's row says which); start again with new processes, at most three times in all.
+    attempt=1
+    while :; do
+      rc=0
+      unshare -n sh -c "$netns
+        export ROS_DOMAIN_ID=79 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+        '$fastdds' echo & echo_pid=\$!
+        '$NOSECAP_BIN' node --ros-args -p time_scale:=0.0 >/dev/null & node_pid=\$!
+        '$fastdds' client --runs '$runs'; rc=\$?
+        kill -TERM \$echo_pid \$node_pid; wait; exit \$rc" || rc=$?
+      if [ "$rc" -eq 3 ] && [ "$attempt" -lt 3 ]; then
+        echo "| Fast DDS C++ part: started again with new processes (attempt $((attempt + 1)) of 3) | | | | |"
+        attempt=$((attempt + 1))
+        continue
+      fi
+      break
+    done
+    if [ "$rc" -ne 0 ]; then
+      echo "| Fast DDS C++ part | FAILED (client status $rc, see above) | | | |"
+      status=1
+    fi
   fi
 fi
 

@@ -7,15 +7,19 @@
 //       /relay_out (the node's writer QoS: reliable, volatile, keep last 10): the C++ equivalent
 //       of the bench's RustDDS `--relay` echo. Runs until SIGTERM or SIGINT.
 //
-//   nosecap_fastdds client [--runs N] [--target both|node|echo]
-//       From one listener-driven Fast DDS client, N times (default NODE_BENCH_RUNS, else 200):
+//   nosecap_fastdds client [--runs N] [--first-id ID] [--target both|node|echo]
+//       From one listener-driven Fast DDS client, N times (default NODE_BENCH_RUNS, else 200),
+//       with command ids ID (default 1) on (the node ignores an id it has seen: give another
+//       ID to run again against the same node), after one untimed command and echo:
 //       - node: SeparationCommand i on /separation_command -> the node's first /cap_pose
 //         (geometry_msgs/PoseStamped), then wait for its final /clearance_status of command i;
 //         the topics, QoS and messages of benches/node_latency.rs's ros2-client peer (five
 //         /booster_state samples first, as it sends);
 //       - echo: SeparationCommand i on /relay_in -> the same sample back on /relay_out;
 //       interleaved run by run with `both` (the default). Prints rows of node_latency's table
-//       (p50, p99, max, samples) and the ratios node / echo. Exits 1 if a peer never matched.
+//       (p50, p99, max, samples) and the ratios node / echo. Exits 1 if a peer never matched or
+//       never answered, 3 if the untimed first command's cap_pose or final clearance_status did
+//       not arrive (the caller may start again with new processes).
 //
 // Every time is taken on the steady clock: before DataWriter::write, and in the listener's
 // on_data_available (on Fast DDS's receive thread) when the answer is taken.
@@ -295,7 +299,7 @@ bool matched(DataReader* r)
     return r->get_subscription_matched_status(s) == ReturnCode_t::RETCODE_OK && s.current_count > 0;
 }
 
-int client(int runs, bool node, bool relay)
+int client(int runs, uint32_t first_id, bool node, bool relay)
 {
     DomainParticipant* p = participant("fastdds_bench_client");
     TypeSupport cmd = registered(p, new nosecap_msgs::msg::SeparationCommandPubSubType());
@@ -378,6 +382,49 @@ int client(int runs, bool node, bool relay)
         }
     }
 
+    const auto timeout = std::chrono::milliseconds(5000);
+    // One untimed command (and echo) first, with ids after the timed ones: it shows that the
+    // node answers on both topics. Now and then one of this client's readers of the node matches
+    // and receives nothing at all (a RustDDS writer and this Fast DDS participant; a reader made
+    // again in the same participant receives nothing either): then it says so and exits 3, and
+    // benches/node_latency.sh starts the part again with new processes.
+    uint32_t warm_id = first_id + static_cast<uint32_t>(runs);
+    if (node) {
+        uint32_t id = warm_id++;
+        nosecap_msgs::msg::SeparationCommand c = command(id);
+        {
+            std::lock_guard<std::mutex> l(seen.m);
+            seen.pending = id;
+        }
+        cmd_w->write(&c);
+        bool warm_pose = seen.wait_until([&] { return seen.first_pose.count(id) > 0; }, timeout);
+        bool warm_status = seen.wait_until([&] { return seen.finished.count(id) > 0; }, timeout);
+        {
+            std::lock_guard<std::mutex> l(seen.m);
+            seen.pending = 0;
+        }
+        if (!warm_pose || !warm_status) {
+            std::printf("| Fast DDS C++ client: the untimed first command | matched, nothing "
+                        "received within 5 s on%s%s | | | |\n",
+                        warm_pose ? "" : " cap_pose", warm_status ? "" : " clearance_status");
+            for (DataReader* r : {pose_r, status_r, relay_out}) {
+                if (r != nullptr) {
+                    r->set_listener(nullptr);
+                }
+            }
+            p->delete_contained_entities();
+            DomainParticipantFactory::get_instance()->delete_participant(p);
+            return 3;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (relay) {
+        nosecap_msgs::msg::SeparationCommand c = command(warm_id);
+        relay_in->write(&c);
+        seen.wait_until([&] { return seen.echoed.count(warm_id) > 0; }, timeout);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+
     std::vector<double> node_us;
     std::vector<double> echo_us;
     size_t node_missed = 0;
@@ -386,8 +433,7 @@ int client(int runs, bool node, bool relay)
     auto us_since = [](Clock::time_point t0, Clock::time_point t) {
         return std::chrono::duration<double, std::micro>(t - t0).count();
     };
-    const auto timeout = std::chrono::milliseconds(5000);
-    for (uint32_t i = 1; i <= static_cast<uint32_t>(runs); ++i) {
+    for (uint32_t i = first_id; i < first_id + static_cast<uint32_t>(runs); ++i) {
         if (node) {
             nosecap_msgs::msg::SeparationCommand c = command(i);
             {
@@ -458,10 +504,23 @@ int client(int runs, bool node, bool relay)
     return (node && node_us.empty()) || (relay && echo_us.empty()) ? 1 : 0;
 }
 
+// A positive run count, or -1 (it names the bad value).
+int parse_runs(const char* what, const char* v)
+{
+    char* end = nullptr;
+    long n = std::strtol(v, &end, 10);
+    if (end == v || *end != '\0' || n < 1 || n > 10000000) {
+        std::fprintf(stderr, "nosecap_fastdds client: %s=%s is not a run count (1 to 10000000)\n",
+                     what, v);
+        return -1;
+    }
+    return static_cast<int>(n);
+}
+
 int usage()
 {
     std::fprintf(stderr, "usage: nosecap_fastdds echo\n"
-                         "       nosecap_fastdds client [--runs N] [--target both|node|echo]\n");
+                         "       nosecap_fastdds client [--runs N] [--first-id ID] [--target both|node|echo]\n");
     return 2;
 }
 
@@ -488,13 +547,24 @@ int main(int argc, char** argv)
     }
     int runs = 200;
     if (const char* r = std::getenv("NODE_BENCH_RUNS")) {
-        runs = std::atoi(r);
+        runs = parse_runs("NODE_BENCH_RUNS", r);
     }
     std::string target = "both";
+    uint32_t first_id = 1;
     for (int k = 2; k < argc; ++k) {
         std::string a = argv[k];
         if (a == "--runs" && k + 1 < argc) {
-            runs = std::atoi(argv[++k]);
+            runs = parse_runs("--runs", argv[++k]);
+        } else if (a == "--first-id" && k + 1 < argc) {
+            char* end = nullptr;
+            const char* v = argv[++k];
+            unsigned long n = std::strtoul(v, &end, 10);
+            if (end == v || *end != '\0' || n < 1 || n > 4000000000UL) {
+                std::fprintf(stderr, "nosecap_fastdds client: --first-id=%s is not an id (1 to "
+                                     "4000000000)\n", v);
+                return 2;
+            }
+            first_id = static_cast<uint32_t>(n);
         } else if (a == "--target" && k + 1 < argc) {
             target = argv[++k];
         } else {
@@ -502,11 +572,10 @@ int main(int argc, char** argv)
         }
     }
     if (runs < 1) {
-        std::fprintf(stderr, "nosecap_fastdds client: the run count must be at least 1\n");
         return 2;
     }
     if (target != "both" && target != "node" && target != "echo") {
         return usage();
     }
-    return client(runs, target != "echo", target != "node");
+    return client(runs, first_id, target != "echo", target != "node");
 }
