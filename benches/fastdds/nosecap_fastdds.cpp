@@ -190,6 +190,8 @@ struct Seen {
     uint32_t pending = 0;
     std::map<uint32_t, Clock::time_point> first_pose;
     std::set<uint32_t> finished;
+    // Final statuses that were REJECTED, with their detail.
+    std::map<uint32_t, std::string> rejected;
     std::map<uint32_t, Clock::time_point> echoed;
 
     template <class F>
@@ -232,6 +234,9 @@ struct StatusListener : DataReaderListener {
                 (s.phase() == C::CLEARED || s.phase() == C::CONTACT || s.phase() == C::REJECTED)) {
                 std::lock_guard<std::mutex> l(seen->m);
                 seen->finished.insert(s.command_id());
+                if (s.phase() == C::REJECTED) {
+                    seen->rejected[s.command_id()] = s.detail();
+                }
                 seen->cv.notify_all();
             }
         }
@@ -403,10 +408,20 @@ int client(int runs, uint32_t first_id, bool node, bool relay)
             std::lock_guard<std::mutex> l(seen.m);
             seen.pending = 0;
         }
-        if (!warm_pose || !warm_status) {
-            std::printf("| Fast DDS C++ client: the untimed first command | matched, nothing "
-                        "received within 5 s on%s%s | | | |\n",
-                        warm_pose ? "" : " cap_pose", warm_status ? "" : " clearance_status");
+        std::string why;
+        {
+            std::lock_guard<std::mutex> l(seen.m);
+            if (seen.rejected.count(id) > 0) {
+                why = "the node rejected it: " + seen.rejected[id];
+            }
+        }
+        if (why.empty() && (!warm_pose || !warm_status)) {
+            why = std::string("matched, nothing received within 5 s on") +
+                  (warm_pose ? "" : " cap_pose") + (warm_status ? "" : " clearance_status");
+        }
+        if (!why.empty()) {
+            std::printf("| Fast DDS C++ client: the untimed first command | %s | | | |\n",
+                        why.c_str());
             for (DataReader* r : {pose_r, status_r, relay_out}) {
                 if (r != nullptr) {
                     r->set_listener(nullptr);
