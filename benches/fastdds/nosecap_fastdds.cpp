@@ -375,7 +375,7 @@ int client(int runs, uint32_t first_id, bool node, bool relay)
     // As node_latency.rs: half a second for the remote endpoints to settle, then the booster
     // state a command needs (benches/node_latency.rs `booster`).
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    if (node) {
+    auto send_booster_state = [&] {
         nosecap_msgs::msg::BoosterState b;
         b.dynamic_pressure(9576.051797);
         b.angle_of_attack(80.0 * M_PI / 180.0);
@@ -385,16 +385,23 @@ int client(int runs, uint32_t first_id, bool node, bool relay)
             booster_w->write(&b);
             std::this_thread::sleep_for(std::chrono::milliseconds(10));
         }
+    };
+    if (node) {
+        send_booster_state();
     }
 
     const auto timeout = std::chrono::milliseconds(5000);
     // One untimed command (and echo) first, with ids after the timed ones: it shows that the
-    // node answers on both topics. Now and then one of this client's readers of the node matches
-    // and receives nothing at all (a RustDDS writer and this Fast DDS participant; a reader made
-    // again in the same participant receives nothing either): then it says so and exits 3, and
-    // benches/node_latency.sh starts the part again with new processes.
+    // node answers on both topics. The booster_state samples are best effort: a node that matched
+    // this client's writer after they were sent rejects the command for want of a state; then
+    // they are sent again and another command follows (three in all). Now and then the
+    // clearance_status reader matches and receives nothing at all (a RustDDS writer and this
+    // Fast DDS participant; a reader made again in the same participant receives nothing
+    // either): then the client says so and exits 3, and benches/node_latency.sh starts the part
+    // again with new processes.
     uint32_t warm_id = first_id + static_cast<uint32_t>(runs);
-    if (node) {
+    int resent = 0;
+    for (int attempt = 0; node && attempt < 3; ++attempt) {
         uint32_t id = warm_id++;
         nosecap_msgs::msg::SeparationCommand c = command(id);
         {
@@ -404,18 +411,24 @@ int client(int runs, uint32_t first_id, bool node, bool relay)
         cmd_w->write(&c);
         bool warm_pose = seen.wait_until([&] { return seen.first_pose.count(id) > 0; }, timeout);
         bool warm_status = seen.wait_until([&] { return seen.finished.count(id) > 0; }, timeout);
+        std::string rejected;
         {
             std::lock_guard<std::mutex> l(seen.m);
             seen.pending = 0;
-        }
-        std::string why;
-        {
-            std::lock_guard<std::mutex> l(seen.m);
             if (seen.rejected.count(id) > 0) {
-                why = "the node rejected it: " + seen.rejected[id];
+                rejected = seen.rejected[id];
             }
         }
-        if (why.empty() && (!warm_pose || !warm_status)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        if (!rejected.empty() && attempt < 2) {
+            send_booster_state();
+            resent++;
+            continue;
+        }
+        std::string why;
+        if (!rejected.empty()) {
+            why = "the node rejected it: " + rejected;
+        } else if (!warm_pose || !warm_status) {
             why = std::string("matched, nothing received within 5 s on") +
                   (warm_pose ? "" : " cap_pose") + (warm_status ? "" : " clearance_status");
         }
@@ -431,7 +444,12 @@ int client(int runs, uint32_t first_id, bool node, bool relay)
             DomainParticipantFactory::get_instance()->delete_participant(p);
             return 3;
         }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        break;
+    }
+    if (resent > 0) {
+        std::printf("| Fast DDS C++ client: booster_state sent again (the untimed command was "
+                    "rejected for want of a state) | %d times | | | |\n",
+                    resent);
     }
     if (relay) {
         nosecap_msgs::msg::SeparationCommand c = command(warm_id);
