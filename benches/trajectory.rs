@@ -37,7 +37,7 @@ fn trajectory(c: &mut Criterion) {
 /// The contact check's cost, side by side in one run: run 0464 (rk4, afterbody) as the bare
 /// trajectory (`Case::trajectory`: the same steps, no DIST, no contact check), with the report's
 /// one corner (`srb_nose_cap_dist.toml`) and with the whole outline (the cap's vertices against
-/// the pack and the pack's 4 vertices against the cap), both checked continuously.
+/// the pack and the pack's 6 vertices against the cap), both checked continuously.
 fn contact(c: &mut Criterion) {
     let mut group = c.benchmark_group("contact");
     group.throughput(Throughput::Elements(1));
