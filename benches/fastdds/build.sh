@@ -1,7 +1,8 @@
 #!/bin/sh
 # Builds benches/fastdds/nosecap_fastdds.cpp (the Fast DDS C++ echo and client of
-# benches/node_latency.sh) against Debian's Fast DDS 2.9 into OUT_DIR (default
-# target/bench/fastdds), and prints the executable's path on its last line.
+# benches/node_latency.sh, and the peer of tests/it/node_fastdds.rs) against Debian's Fast DDS 2.9
+# into OUT_DIR (default target/bench/fastdds), and prints the executable's absolute path on its
+# last line.
 #
 # The message types come from the repository's .msg files (one source of truth): Debian's
 # `rosidl translate --to idl` turns msg/msg/*.msg (nosecap_msgs) and src/msgs/defs/*/msg/*.msg
@@ -14,6 +15,8 @@ set -eu
 cd "$(dirname "$0")/../.."
 root=$PWD
 out=${1:-target/bench/fastdds}
+# OUT_DIR relative to the repository's root, or absolute.
+case $out in /*) ;; *) out=$root/$out ;; esac
 missing=
 for tool in g++ fastddsgen rosidl; do
   command -v "$tool" >/dev/null 2>&1 || missing="$missing $tool"
@@ -42,14 +45,14 @@ stamp=$out/inputs.sha256
 sums=$( (cat "$src" benches/fastdds/build.sh
   echo "$types" | while IFS=: read -r pkg dir name; do cat "$dir/msg/$name.msg"; done) | sha256sum)
 if [ -x "$exe" ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sums" ]; then
-  echo "$root/$exe"
+  echo "$exe"
   exit 0
 fi
 
 rm -rf "$out"
 mkdir -p "$out/idl" "$out/gen" "$out/scratch"
 echo "$types" | while IFS=: read -r pkg dir name; do
-  (cd "$dir" && rosidl translate --to idl -o "$root/$out/idl/$pkg" "$pkg" "msg/$name.msg") >/dev/null
+  (cd "$dir" && rosidl translate --to idl -o "$out/idl/$pkg" "$pkg" "msg/$name.msg") >/dev/null
   # fastddsgen also writes the types an IDL includes beside it: keep only the file's own.
   mkdir -p "$out/scratch/$name"
   # -cs: `Pose pose` is two names (its default matching ignores case).
@@ -72,4 +75,4 @@ done
 # shellcheck disable=SC2086 # the object list is split on purpose
 g++ -std=c++17 -O2 -Wall -Wextra -I "$out/gen" "$src" $objs -o "$exe" -lfastrtps -lfastcdr -lpthread
 echo "$sums" >"$stamp"
-echo "$root/$exe"
+echo "$exe"

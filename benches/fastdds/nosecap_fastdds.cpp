@@ -1,5 +1,6 @@
-// A Fast DDS 2.9 C++ peer for benches/node_latency.sh (built by benches/fastdds/build.sh against
-// Debian's libfastrtps-dev, the types generated from the repository's .msg files).
+// A Fast DDS 2.9 C++ peer for benches/node_latency.sh and tests/it/node_fastdds.rs (built by
+// benches/fastdds/build.sh against Debian's libfastrtps-dev, the types generated from the
+// repository's .msg files).
 //
 //   nosecap_fastdds echo
 //       A listener-driven DataReader of SeparationCommand on /relay_in (the node's reader QoS:
@@ -20,6 +21,19 @@
 //       (p50, p99, max, samples) and the ratios node / echo. Exits 1 if a peer never matched or
 //       never answered, 3 if the untimed first command's cap_pose or final clearance_status did
 //       not arrive (the caller may start again with new processes).
+//
+//   nosecap_fastdds verify --id ID [--ns NS] [--free-flight]
+//       One command for the integration tests (tests/it/node_fastdds.rs): the client's endpoints
+//       and QoS under the namespace NS (default none: `/sim` gives `rt/sim/cap_pose`), run 0464's
+//       booster_state (sent every 20 ms until the end), SeparationCommand ID (proximity
+//       aerodynamics unless --free-flight); then prints one JSON line of what it received: the
+//       final ClearanceStatus of ID (command_id, phase, detail, frame_id, min_clearance and
+//       elapsed as IEEE-754 bits) and the cap_pose samples (count, first and last stamps, the
+//       last one's frame_id, position and orientation bits). When the node rejects the command
+//       for want of a booster state, ID+1 and ID+2 follow (`attempts` says how many were sent).
+//       Exits 1 if a peer never matched or no final status arrived, 3 if the clearance_status
+//       reader received nothing (not even the node's transient-local status) before the command
+//       was sent, or cap_pose nothing during the run (the caller may start again).
 //
 // Every time is taken on the steady clock: before DataWriter::write, and in the listener's
 // on_data_available (on Fast DDS's receive thread) when the answer is taken.
@@ -45,6 +59,7 @@
 #include "nosecap_msgs/msg/SeparationCommandPubSubTypes.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -537,6 +552,270 @@ int client(int runs, uint32_t first_id, bool node, bool relay)
     return (node && node_us.empty()) || (relay && echo_us.empty()) ? 1 : 0;
 }
 
+// ---- verify ----
+
+// What the verify listeners saw: every cap_pose and clearance_status sample, in arrival order.
+struct Received {
+    std::mutex m;
+    std::condition_variable cv;
+    std::vector<geometry_msgs::msg::PoseStamped> poses;
+    std::vector<nosecap_msgs::msg::ClearanceStatus> statuses;
+
+    template <class F>
+    bool wait_until(F pred, std::chrono::milliseconds timeout)
+    {
+        std::unique_lock<std::mutex> l(m);
+        return cv.wait_for(l, timeout, pred);
+    }
+};
+
+struct AllPoses : DataReaderListener {
+    Received* got = nullptr;
+    void on_data_available(DataReader* reader) override
+    {
+        geometry_msgs::msg::PoseStamped pose;
+        SampleInfo info;
+        while (reader->take_next_sample(&pose, &info) == ReturnCode_t::RETCODE_OK) {
+            if (info.valid_data) {
+                std::lock_guard<std::mutex> l(got->m);
+                got->poses.push_back(pose);
+                got->cv.notify_all();
+            }
+        }
+    }
+};
+
+struct AllStatuses : DataReaderListener {
+    Received* got = nullptr;
+    void on_data_available(DataReader* reader) override
+    {
+        nosecap_msgs::msg::ClearanceStatus s;
+        SampleInfo info;
+        while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
+            if (info.valid_data) {
+                std::lock_guard<std::mutex> l(got->m);
+                got->statuses.push_back(s);
+                got->cv.notify_all();
+            }
+        }
+    }
+};
+
+// The IEEE-754 bits of a float64 (a JSON number is not read back exactly everywhere).
+unsigned long long bits(double x)
+{
+    uint64_t b = 0;
+    std::memcpy(&b, &x, sizeof b);
+    return static_cast<unsigned long long>(b);
+}
+
+// `s` as a JSON string.
+std::string json_string(const std::string& s)
+{
+    std::string o = "\"";
+    for (unsigned char ch : s) {
+        if (ch == '"' || ch == '\\') {
+            o += '\\';
+            o += static_cast<char>(ch);
+        } else if (ch < 0x20) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\u%04x", ch);
+            o += buf;
+        } else {
+            o += static_cast<char>(ch);
+        }
+    }
+    return o + "\"";
+}
+
+long long stamp_ns(const builtin_interfaces::msg::Time& t)
+{
+    return static_cast<long long>(t.sec()) * 1000000000LL + static_cast<long long>(t.nanosec());
+}
+
+int verify(uint32_t id, const std::string& ns, bool free_flight)
+{
+    DomainParticipant* p = participant("fastdds_verify_client");
+    TypeSupport cmd = registered(p, new nosecap_msgs::msg::SeparationCommandPubSubType());
+    TypeSupport booster = registered(p, new nosecap_msgs::msg::BoosterStatePubSubType());
+    TypeSupport status = registered(p, new nosecap_msgs::msg::ClearanceStatusPubSubType());
+    TypeSupport pose = registered(p, new geometry_msgs::msg::PoseStampedPubSubType());
+    Publisher* pub = p->create_publisher(PUBLISHER_QOS_DEFAULT);
+    Subscriber* sub = p->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+    Received got;
+    AllPoses on_pose;
+    AllStatuses on_status;
+    on_pose.got = on_status.got = &got;
+    // The QoS of the client above (and of tests/peers/cyclonedds_peer.py).
+    DataWriter* booster_w =
+        pub->create_datawriter(topic(p, (ns + "/booster_state").c_str(), booster),
+                               ros_qos(DATAWRITER_QOS_DEFAULT, false, false, 10));
+    DataWriter* cmd_w = pub->create_datawriter(topic(p, (ns + "/separation_command").c_str(), cmd),
+                                               ros_qos(DATAWRITER_QOS_DEFAULT, true, false, 10));
+    DataReader* pose_r = sub->create_datareader(topic(p, (ns + "/cap_pose").c_str(), pose),
+                                                ros_qos(DATAREADER_QOS_DEFAULT, true, false, 100),
+                                                &on_pose);
+    DataReader* status_r =
+        sub->create_datareader(topic(p, (ns + "/clearance_status").c_str(), status),
+                               ros_qos(DATAREADER_QOS_DEFAULT, true, true, 100), &on_status);
+    auto finish = [&](int rc) {
+        for (DataReader* r : {pose_r, status_r}) {
+            if (r != nullptr) {
+                r->set_listener(nullptr);
+            }
+        }
+        p->delete_contained_entities();
+        DomainParticipantFactory::get_instance()->delete_participant(p);
+        return rc;
+    };
+    if (!booster_w || !cmd_w || !pose_r || !status_r) {
+        std::fprintf(stderr, "nosecap_fastdds verify: cannot create its readers and writers\n");
+        return finish(1);
+    }
+    auto all_matched = [&] {
+        return matched(booster_w) && matched(cmd_w) && matched(pose_r) && matched(status_r);
+    };
+    Clock::time_point end = Clock::now() + std::chrono::seconds(30);
+    while (!all_matched() && Clock::now() < end) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (!all_matched()) {
+        std::fprintf(stderr,
+                     "nosecap_fastdds verify: no match within 30 s (booster_state %d, "
+                     "separation_command %d, cap_pose %d, clearance_status %d)\n",
+                     matched(booster_w), matched(cmd_w), matched(pose_r), matched(status_r));
+        return finish(1);
+    }
+    // The node's transient-local status (IDLE, or the last run's) shows that this reader
+    // receives; without it, nothing is sent.
+    if (!got.wait_until([&] { return !got.statuses.empty(); }, std::chrono::milliseconds(5000))) {
+        std::fprintf(stderr, "nosecap_fastdds verify: clearance_status matched, nothing received "
+                             "within 5 s (no command sent)\n");
+        return finish(3);
+    }
+    // Run 0464's booster state (benches/node_latency.rs `booster`), every 20 ms from now on: the
+    // node latches the latest one when the command arrives, and every one is the same.
+    std::atomic<bool> stop{false};
+    std::thread feeder([&] {
+        nosecap_msgs::msg::BoosterState b;
+        b.header().frame_id("srb");
+        b.dynamic_pressure(9576.051797);
+        b.angle_of_attack(80.0 * M_PI / 180.0);
+        b.air_density(1.2255708292);
+        b.gravity(9.81456);
+        while (!stop.load()) {
+            booster_w->write(&b);
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+
+    namespace C = nosecap_msgs::msg::ClearanceStatus_Constants;
+    // The final status of `cid` among those received after `from` (not a transient-local one of
+    // an earlier command with that id, which the node ignores when it comes again).
+    size_t from = 0;
+    auto final_of = [&](uint32_t cid) -> const nosecap_msgs::msg::ClearanceStatus* {
+        for (size_t k = from; k < got.statuses.size(); ++k) {
+            const auto& s = got.statuses[k];
+            if (s.command_id() == cid &&
+                (s.phase() == C::CLEARED || s.phase() == C::CONTACT || s.phase() == C::REJECTED)) {
+                return &s;
+            }
+        }
+        return nullptr;
+    };
+    const std::string no_state = "no booster_state received yet";
+    uint32_t cid = id;
+    int attempts = 0;
+    nosecap_msgs::msg::ClearanceStatus last;
+    bool have_last = false;
+    size_t poses_before = 0;
+    for (; attempts < 3; ++cid) {
+        attempts++;
+        {
+            std::lock_guard<std::mutex> l(got.m);
+            poses_before = got.poses.size();
+            from = got.statuses.size();
+        }
+        nosecap_msgs::msg::SeparationCommand c = command(cid);
+        c.free_flight(free_flight);
+        cmd_w->write(&c);
+        bool done =
+            got.wait_until([&] { return final_of(cid) != nullptr; }, std::chrono::seconds(30));
+        std::lock_guard<std::mutex> l(got.m);
+        if (!done) {
+            break;
+        }
+        last = *final_of(cid);
+        have_last = true;
+        if (last.phase() != C::REJECTED || last.detail().rfind(no_state, 0) != 0) {
+            break;
+        }
+    }
+    if (!have_last) {
+        stop = true;
+        feeder.join();
+        std::fprintf(stderr, "nosecap_fastdds verify: no final clearance_status of command %u "
+                             "within 30 s\n", cid);
+        return finish(1);
+    }
+    // The run's last poses drain: until none has come for 200 ms (at most 5 s).
+    size_t n = 0;
+    Clock::time_point drain_end = Clock::now() + std::chrono::seconds(5);
+    for (;;) {
+        {
+            std::lock_guard<std::mutex> l(got.m);
+            n = got.poses.size();
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        std::lock_guard<std::mutex> l(got.m);
+        if (got.poses.size() == n || Clock::now() > drain_end) {
+            break;
+        }
+    }
+    stop = true;
+    feeder.join();
+    std::vector<geometry_msgs::msg::PoseStamped> poses;
+    {
+        std::lock_guard<std::mutex> l(got.m);
+        poses.assign(got.poses.begin() + static_cast<long>(poses_before), got.poses.end());
+    }
+    if (last.phase() != C::REJECTED && poses.empty()) {
+        std::fprintf(stderr, "nosecap_fastdds verify: cap_pose matched, nothing received during "
+                             "command %u\n", last.command_id());
+        return finish(3);
+    }
+    std::string o = "{";
+    o += "\"attempts\": " + std::to_string(attempts);
+    o += ", \"command_id\": " + std::to_string(last.command_id());
+    o += ", \"phase\": " + std::to_string(static_cast<unsigned>(last.phase()));
+    o += ", \"detail\": " + json_string(last.detail());
+    o += ", \"frame_id\": " + json_string(last.header().frame_id());
+    o += ", \"stamp_ns\": " + std::to_string(stamp_ns(last.header().stamp()));
+    o += ", \"min_clearance_bits\": " + std::to_string(bits(last.min_clearance()));
+    o += ", \"elapsed_bits\": " + std::to_string(bits(last.elapsed()));
+    o += ", \"cap_pose_count\": " + std::to_string(poses.size());
+    if (!poses.empty()) {
+        const geometry_msgs::msg::PoseStamped& l = poses.back();
+        const auto& pos = l.pose().position();
+        const auto& q = l.pose().orientation();
+        o += ", \"cap_pose_first_stamp_ns\": " + std::to_string(stamp_ns(poses.front().header().stamp()));
+        o += ", \"cap_pose_last\": {\"stamp_ns\": " + std::to_string(stamp_ns(l.header().stamp()));
+        o += ", \"frame_id\": " + json_string(l.header().frame_id());
+        o += ", \"x_bits\": " + std::to_string(bits(pos.x()));
+        o += ", \"y_bits\": " + std::to_string(bits(pos.y()));
+        o += ", \"z_bits\": " + std::to_string(bits(pos.z()));
+        o += ", \"qx_bits\": " + std::to_string(bits(q.x()));
+        o += ", \"qy_bits\": " + std::to_string(bits(q.y()));
+        o += ", \"qz_bits\": " + std::to_string(bits(q.z()));
+        o += ", \"qw_bits\": " + std::to_string(bits(q.w())) + "}";
+    }
+    o += "}";
+    std::printf("%s\n", o.c_str());
+    std::fflush(stdout);
+    return finish(0);
+}
+
 // A positive run count, or -1 (it names the bad value).
 int parse_runs(const char* what, const char* v)
 {
@@ -553,8 +832,49 @@ int parse_runs(const char* what, const char* v)
 int usage()
 {
     std::fprintf(stderr, "usage: nosecap_fastdds echo\n"
-                         "       nosecap_fastdds client [--runs N] [--first-id ID] [--target both|node|echo]\n");
+                         "       nosecap_fastdds client [--runs N] [--first-id ID] [--target both|node|echo]\n"
+                         "       nosecap_fastdds verify --id ID [--ns NS] [--free-flight]\n");
     return 2;
+}
+
+// `nosecap_fastdds verify ...`: its arguments, then verify().
+int verify_main(int argc, char** argv)
+{
+    uint32_t id = 0;
+    std::string ns;
+    bool free_flight = false;
+    for (int k = 2; k < argc; ++k) {
+        std::string a = argv[k];
+        if (a == "--id" && k + 1 < argc) {
+            char* end = nullptr;
+            const char* v = argv[++k];
+            unsigned long n = std::strtoul(v, &end, 10);
+            if (end == v || *end != '\0' || n < 1 || n > 4000000000UL) {
+                std::fprintf(stderr, "nosecap_fastdds verify: --id=%s is not an id (1 to "
+                                     "4000000000)\n", v);
+                return 2;
+            }
+            id = static_cast<uint32_t>(n);
+        } else if (a == "--ns" && k + 1 < argc) {
+            ns = argv[++k];
+            if (ns == "/") {
+                ns.clear();
+            }
+            if (!ns.empty() && (ns[0] != '/' || ns.back() == '/')) {
+                std::fprintf(stderr, "nosecap_fastdds verify: --ns=%s is not an absolute "
+                                     "namespace (e.g. /sim)\n", ns.c_str());
+                return 2;
+            }
+        } else if (a == "--free-flight") {
+            free_flight = true;
+        } else {
+            return usage();
+        }
+    }
+    if (id == 0) {
+        return usage();
+    }
+    return verify(id, ns, free_flight);
 }
 
 }  // namespace
@@ -574,6 +894,9 @@ int main(int argc, char** argv)
         sigaddset(&set, SIGINT);
         pthread_sigmask(SIG_BLOCK, &set, nullptr);
         return echo();
+    }
+    if (mode == "verify") {
+        return verify_main(argc, argv);
     }
     if (mode != "client") {
         return usage();

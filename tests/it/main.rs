@@ -39,6 +39,7 @@ mod node_cli;
 mod node_cyclonedds;
 mod node_dds;
 mod node_demo;
+mod node_fastdds;
 mod node_graph;
 mod node_lifecycle;
 mod node_markers;

@@ -6,6 +6,7 @@
 pub mod bags;
 pub mod cyclone;
 pub mod dds;
+pub mod fastdds;
 pub mod fixtures;
 pub mod mutate;
 pub mod process;
