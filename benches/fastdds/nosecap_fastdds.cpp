@@ -744,6 +744,7 @@ int verify(uint32_t id, const std::string& ns, bool free_flight)
             got.wait_until([&] { return final_of(cid) != nullptr; }, std::chrono::seconds(30));
         std::lock_guard<std::mutex> l(got.m);
         if (!done) {
+            have_last = false;
             break;
         }
         last = *final_of(cid);
