@@ -785,6 +785,20 @@ mod tests {
         Outline::new("test", &pts).unwrap()
     }
 
+    /// A "U": the notch from (1, 1) to (2, 3) is outside.
+    fn u_outline() -> Outline {
+        outline(&[
+            ("a", 0.0, 0.0),
+            ("b", 3.0, 0.0),
+            ("c", 3.0, 3.0),
+            ("d", 2.0, 3.0),
+            ("e", 2.0, 1.0),
+            ("f", 1.0, 1.0),
+            ("g", 1.0, 3.0),
+            ("h", 0.0, 3.0),
+        ])
+    }
+
     #[test]
     fn square_distances_inside_and_outside_with_features() {
         // Clockwise on purpose: orientation must not matter.
@@ -813,16 +827,7 @@ mod tests {
     fn near_gives_the_whole_outlines_signed_distance_bit_for_bit() {
         // A "U" (not convex) and discs of every size about points inside, outside and across
         // its boundary; points in and beyond each disc.
-        let u = outline(&[
-            ("a", 0.0, 0.0),
-            ("b", 3.0, 0.0),
-            ("c", 3.0, 3.0),
-            ("d", 2.0, 3.0),
-            ("e", 2.0, 1.0),
-            ("f", 1.0, 1.0),
-            ("g", 1.0, 3.0),
-            ("h", 0.0, 3.0),
-        ]);
+        let u = u_outline();
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut next = || {
             seed ^= seed << 13;
@@ -850,26 +855,17 @@ mod tests {
                 );
             }
         }
-        // The discs away from the boundary took the short path with a few edges.
+        // The discs clear of the boundary take the short path, with half the edges or fewer on
+        // average (of 8).
         assert!(
-            local > 1000 && kept < local * 8,
+            local > 1000 && kept <= local * 4,
             "{local} local discs, {kept} edges kept"
         );
     }
 
     #[test]
     fn non_convex_outline_is_split_and_bounded_below() {
-        // A "U": the notch from (1, 1) to (2, 3) is outside.
-        let u = outline(&[
-            ("a", 0.0, 0.0),
-            ("b", 3.0, 0.0),
-            ("c", 3.0, 3.0),
-            ("d", 2.0, 3.0),
-            ("e", 2.0, 1.0),
-            ("f", 1.0, 1.0),
-            ("g", 1.0, 3.0),
-            ("h", 0.0, 3.0),
-        ]);
+        let u = u_outline();
         // Merged into convex pieces: the U is three (two legs and the bottom), at most four.
         assert!(
             u.parts().len() > 1 && u.parts().len() <= 4,
