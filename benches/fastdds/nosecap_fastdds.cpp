@@ -195,19 +195,11 @@ int echo()
     return 0;
 }
 
-// ---- client ----
-
-// What the listeners saw, each answer with the steady-clock time it was taken.
-struct Seen {
+// State shared between the listeners and the main thread: a mutex, and a condition the main
+// thread waits on for a predicate over the state.
+struct Shared {
     std::mutex m;
     std::condition_variable cv;
-    // The command whose first cap_pose is awaited (0: none).
-    uint32_t pending = 0;
-    std::map<uint32_t, Clock::time_point> first_pose;
-    std::set<uint32_t> finished;
-    // Final statuses that were REJECTED, with their detail.
-    std::map<uint32_t, std::string> rejected;
-    std::map<uint32_t, Clock::time_point> echoed;
 
     template <class F>
     bool wait_until(F pred, std::chrono::milliseconds timeout)
@@ -215,6 +207,19 @@ struct Seen {
         std::unique_lock<std::mutex> l(m);
         return cv.wait_for(l, timeout, pred);
     }
+};
+
+// ---- client ----
+
+// What the listeners saw, each answer with the steady-clock time it was taken.
+struct Seen : Shared {
+    // The command whose first cap_pose is awaited (0: none).
+    uint32_t pending = 0;
+    std::map<uint32_t, Clock::time_point> first_pose;
+    std::set<uint32_t> finished;
+    // Final statuses that were REJECTED, with their detail.
+    std::map<uint32_t, std::string> rejected;
+    std::map<uint32_t, Clock::time_point> echoed;
 };
 
 struct PoseListener : DataReaderListener {
@@ -555,18 +560,9 @@ int client(int runs, uint32_t first_id, bool node, bool relay)
 // ---- verify ----
 
 // What the verify listeners saw: every cap_pose and clearance_status sample, in arrival order.
-struct Received {
-    std::mutex m;
-    std::condition_variable cv;
+struct Received : Shared {
     std::vector<geometry_msgs::msg::PoseStamped> poses;
     std::vector<nosecap_msgs::msg::ClearanceStatus> statuses;
-
-    template <class F>
-    bool wait_until(F pred, std::chrono::milliseconds timeout)
-    {
-        std::unique_lock<std::mutex> l(m);
-        return cv.wait_for(l, timeout, pred);
-    }
 };
 
 struct AllPoses : DataReaderListener {
