@@ -121,12 +121,17 @@ for mode in proximity sled; do
     "$out/nosecap_f90" "$DECK" "$mode" time 200 >/dev/null 2>&1
   fortran_instr[$mode]=$(per_call "$out/cg.fortran.$mode" __nosecap_common_MOD_trajectory)
 done
+# Instructions per call of `fn` in one criterion benchmark `id` of the trajectory bench, its
+# callgrind file named `name`.
+crate_instr() {
+  local name=$1 id=$2 fn=$3
+  valgrind --tool=callgrind --callgrind-out-file="$out/cg.$name" --toggle-collect="*$fn*" \
+    "$bench_bin" --bench --profile-time 1 "$id" >/dev/null 2>&1
+  per_call "$out/cg.$name" "$fn"
+}
 for integrator in legacy rk4; do
   for mode in proximity sled; do
-    valgrind --tool=callgrind --callgrind-out-file="$out/cg.crate.$integrator.$mode" \
-      --toggle-collect='*Case::run*' \
-      "$bench_bin" --bench --profile-time 1 "trajectory/$integrator/$mode" >/dev/null 2>&1
-    rust_instr=$(per_call "$out/cg.crate.$integrator.$mode" Case::run)
+    rust_instr=$(crate_instr "crate.$integrator.$mode" "trajectory/$integrator/$mode" Case::run)
     python3 -c 'import sys; f, r = int(sys.argv[2]), int(sys.argv[3]); print("%-22s %14d %14d %9.2fx" % (sys.argv[1], f, r, f / r))' \
       "$integrator/$mode" "${fortran_instr[$mode]}" "$rust_instr"
   done
@@ -158,19 +163,13 @@ echo "callgrind: dispersion instructions per run against Case::run (same case) a
 # one corner checked continuously (`srb_nose_cap_dist.toml`) and with the whole outline (the
 # benchmark group `contact` of benches/trajectory.rs), against the lean Fortran's proximity
 # trajectory (one point, DIST at step ends).
-valgrind --tool=callgrind --callgrind-out-file="$out/cg.contact.bare" \
-  --toggle-collect='*Case::trajectory*' \
-  "$bench_bin" --bench --profile-time 1 'contact/rk4/proximity/bare_trajectory' >/dev/null 2>&1
-bare_instr=$(per_call "$out/cg.contact.bare" Case::trajectory)
+bare_instr=$(crate_instr contact.bare contact/rk4/proximity/bare_trajectory Case::trajectory)
 echo
 printf '%-34s %12s %12s %12s\n' "run 0464 rk4 afterbody, callgrind" "instr" "/bare" "/Fortran"
 python3 -c 'import sys; b, f = map(int, sys.argv[1:]); print("%-34s %12d %11.2fx %11.2fx" % ("bare trajectory (no check)", b, 1.0, b / f))' \
   "$bare_instr" "${fortran_instr[proximity]}"
 for name in single_corner whole_outline; do
-  valgrind --tool=callgrind --callgrind-out-file="$out/cg.contact.$name" \
-    --toggle-collect='*Case::run*' \
-    "$bench_bin" --bench --profile-time 1 "contact/rk4/proximity/$name" >/dev/null 2>&1
-  instr=$(per_call "$out/cg.contact.$name" Case::run)
+  instr=$(crate_instr "contact.$name" "contact/rk4/proximity/$name" Case::run)
   python3 -c 'import sys; n, i, b, f = sys.argv[1], *map(int, sys.argv[2:]); print("%-34s %12d %11.2fx %11.2fx   check adds %.2fx the bare trajectory" % (n, i, i / b, i / f, (i - b) / b))' \
     "$name" "$instr" "$bare_instr" "${fortran_instr[proximity]}"
 done
